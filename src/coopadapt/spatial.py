@@ -1,0 +1,55 @@
+"""Small SO(3)/SE(3) helpers shared by the models, the plant and the controller.
+
+Conventions used throughout coopadapt:
+
+* A twist is ``[v; w]``: the linear velocity of a named point and the angular velocity,
+  both in world axes (m/s, rad/s).
+* A wrench is ``[f; eta]``: force and moment about a named point, world axes (N, N m).
+* ``skew(a) @ b == np.cross(a, b)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = [
+    "skew",
+    "rot_z",
+    "se3",
+    "quaternion_xyzw",
+    "orientation_error_world",
+]
+
+
+def skew(a: np.ndarray) -> np.ndarray:
+    """Return the cross-product matrix S(a), with S(a) b = a x b; the paper's Omega(r)."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])  # (3, 3)
+
+
+def rot_z(angle: float) -> np.ndarray:
+    """Rotation matrix about the world z axis by ``angle`` (rad)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def se3(position=(0.0, 0.0, 0.0), rotation: np.ndarray | None = None, rpy=None) -> pin.SE3:
+    """Build a placement from a position (m) and a rotation matrix or roll-pitch-yaw (rad)."""
+    if rotation is None:
+        rotation = pin.rpy.rpyToMatrix(*rpy) if rpy is not None else np.eye(3)
+    return pin.SE3(np.asarray(rotation, dtype=float), np.asarray(position, dtype=float))
+
+
+def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of a rotation matrix, with w >= 0."""
+    quat = pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs().copy()  # x, y, z, w
+    return -quat if quat[3] < 0.0 else quat
+
+
+def orientation_error_world(rotation: np.ndarray, rotation_desired: np.ndarray) -> np.ndarray:
+    """Orientation error ``log(R R_d^T)`` (rad), an axis-angle vector in world axes.
+
+    Its time derivative is ``w - w_d`` to first order in the error, which is what the
+    reference signals need; it is zero exactly when ``R == R_d``.
+    """
+    return pin.log3(rotation @ rotation_desired.T)
