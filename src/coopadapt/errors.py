@@ -23,6 +23,7 @@ __all__ = [
     "SingularJacobianError",
     "SimulationError",
     "DivergenceError",
+    "NonFiniteError",
 ]
 
 
@@ -166,3 +167,7 @@ class DivergenceError(SimulationError):
             f"simulation diverged at t = {self.time:.4g} s: {what}; lower the gains or the "
             "time step, or use a capped weighting"
         )
+
+
+class NonFiniteError(SimulationError):
+    """A computation met non-finite numbers (the plant turns it into a DivergenceError)."""

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 __all__ = [
+    "cross",
     "skew",
     "rot_z",
     "se3",
@@ -25,6 +26,13 @@ __all__ = [
 def skew(a: np.ndarray) -> np.ndarray:
     """Return the cross-product matrix S(a), with S(a) b = a x b; the paper's Omega(r)."""
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])  # (3, 3)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (``np.cross`` costs some 50 us a call on small arrays)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def rot_z(angle: float) -> np.ndarray:

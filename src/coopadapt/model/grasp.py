@@ -23,6 +23,7 @@ from coopadapt.spatial import skew
 __all__ = [
     "grasp_transform",
     "grasp_matrix",
+    "grasp_matrix_from_offsets",
     "grasp_matrix_pinv",
     "internal_force_projector",
     "split_wrenches",
@@ -45,6 +46,27 @@ def grasp_matrix(offsets_world: np.ndarray, task: TaskSpace = SPATIAL) -> np.nda
     if offsets_world.ndim != 2 or offsets_world.shape[1] != 3:
         raise ShapeError("grasp offsets", "(k, 3)", offsets_world.shape)
     return np.hstack([grasp_transform(r, task) for r in offsets_world])  # (m, m k)
+
+
+def grasp_matrix_from_offsets(
+    offsets_world: np.ndarray, task: TaskSpace, task_columns: np.ndarray
+) -> np.ndarray:
+    """G for (k, 3) offsets, built in one pass; ``task_columns`` picks the task columns.
+
+    The hot-path form of :func:`grasp_matrix` (no per-grasp matrices).
+    """
+    k = offsets_world.shape[0]
+    full = np.zeros((6, 6 * k))  # (6, 6k)
+    for i, r in enumerate(offsets_world):
+        c = 6 * i
+        full[0, c] = full[1, c + 1] = full[2, c + 2] = 1.0
+        full[3, c + 3] = full[4, c + 4] = full[5, c + 5] = 1.0
+        full[3, c + 1], full[3, c + 2] = -r[2], r[1]
+        full[4, c + 0], full[4, c + 2] = r[2], -r[0]
+        full[5, c + 0], full[5, c + 1] = -r[1], r[0]
+    if task.is_full:
+        return full
+    return full[task.rows, :][:, task_columns]
 
 
 def grasp_matrix_pinv(grasp: np.ndarray, weight: np.ndarray | None = None) -> np.ndarray:

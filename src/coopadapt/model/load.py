@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import ParameterError, ShapeError
-from coopadapt.spatial import skew
+from coopadapt.spatial import cross, skew
 
 __all__ = ["RigidLoad", "inertia_column_matrix"]
 
@@ -91,6 +91,9 @@ class RigidLoad:
         object.__setattr__(self, "mass", float(self.mass))
         object.__setattr__(self, "com", com)
         object.__setattr__(self, "inertia_com", inertia)
+        params = pin.Inertia(self.mass, com, inertia).toDynamicParameters().copy()
+        object.__setattr__(self, "_parameters", params)
+        object.__setattr__(self, "_inertia_origin", _symmetric_from_six(params[4:]))
 
     # -- constructors ---------------------------------------------------------------------
     @classmethod
@@ -133,35 +136,65 @@ class RigidLoad:
     @property
     def parameters(self) -> np.ndarray:
         """The 10 inertial parameters P_o (see the module docstring for their order)."""
-        inertia = pin.Inertia(self.mass, self.com, self.inertia_com)
-        return inertia.toDynamicParameters().copy()
+        return self._parameters.copy()
 
     # -- dynamics (Eq. 7) -------------------------------------------------------------------
-    @staticmethod
-    def _world_moments(parameters: np.ndarray, rotation: np.ndarray):
-        mass = parameters[0]
-        first_moment = rotation @ parameters[1:4]  # h = m R c, (3,)
-        inertia = rotation @ _symmetric_from_six(parameters[4:]) @ rotation.T  # I_p, (3, 3)
-        return mass, first_moment, inertia
+    def _world_moments(self, rotation: np.ndarray):
+        first_moment = rotation @ self._parameters[1:4]  # h = m R c, (3,)
+        inertia = rotation @ self._inertia_origin @ rotation.T  # I_p, (3, 3)
+        return self.mass, first_moment, inertia
 
     def mass_matrix(self, rotation: np.ndarray) -> np.ndarray:
         """M(R) of Eq. (7), symmetric positive definite, (6, 6)."""
-        mass, h, inertia = self._world_moments(self.parameters, rotation)
-        return np.block([[mass * np.eye(3), -skew(h)], [skew(h), inertia]])
+        _, (hx, hy, hz), inertia = self._world_moments(rotation)
+        out = np.zeros((6, 6))
+        out[0, 0] = out[1, 1] = out[2, 2] = self.mass
+        # lower-left S(h), upper-right -S(h) = S(h)^T
+        out[4, 0], out[5, 0], out[3, 1], out[5, 1], out[3, 2], out[4, 2] = hz, -hy, -hz, hx, hy, -hx
+        out[0, 4], out[0, 5], out[1, 3], out[1, 5], out[2, 3], out[2, 4] = hz, -hy, -hz, hx, hy, -hx
+        out[3:, 3:] = inertia
+        return out
 
     def coriolis_matrix(self, rotation: np.ndarray, twist: np.ndarray) -> np.ndarray:
         """N(R, xdot) of Eq. (7), with ``Mdot - 2N`` skew-symmetric (P3), (6, 6)."""
-        _, h, inertia = self._world_moments(self.parameters, rotation)
+        _, h, inertia = self._world_moments(rotation)
         v, w = twist[:3], twist[3:]
-        sw_sh = skew(w) @ skew(h)
-        return np.block(
-            [[np.zeros((3, 3)), -sw_sh], [sw_sh, skew(w) @ inertia + skew(np.cross(h, v))]]
-        )
+        sw = skew(w)
+        out = np.zeros((6, 6))
+        out[3:, :3] = sw @ skew(h)
+        out[:3, 3:] = -out[3:, :3]
+        out[3:, 3:] = sw @ inertia + skew(cross(h, v))
+        return out
 
     def gravity_wrench(self, rotation: np.ndarray, gravity: np.ndarray) -> np.ndarray:
         """G_l(R) of Eq. (7): minus the weight and its moment about the load frame origin."""
-        mass, h, _ = self._world_moments(self.parameters, rotation)
-        return np.concatenate([-mass * gravity, -np.cross(h, gravity)])
+        _, h, _ = self._world_moments(rotation)
+        return np.concatenate([-self.mass * gravity, -cross(h, gravity)])
+
+    def bias_wrench(
+        self, rotation: np.ndarray, twist: np.ndarray, gravity: np.ndarray
+    ) -> np.ndarray:
+        """``N xdot + G_l = [w x (w x h) - m g; w x I_p w - h x g]``, (6,)."""
+        _, h, inertia = self._world_moments(rotation)
+        w = twist[3:]
+        iw = inertia @ w
+        wx, wy, wz = w
+        hx, hy, hz = h
+        gx, gy, gz = gravity
+        m = self.mass
+        # w x h, then w x (w x h); w x (I w); h x g, as scalar arithmetic (3-vectors)
+        ax, ay, az = wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx
+        ix, iy, iz = iw
+        return np.array(
+            [
+                wy * az - wz * ay - m * gx,
+                wz * ax - wx * az - m * gy,
+                wx * ay - wy * ax - m * gz,
+                wy * iz - wz * iy - (hy * gz - hz * gy),
+                wz * ix - wx * iz - (hz * gx - hx * gz),
+                wx * iy - wy * ix - (hx * gy - hy * gx),
+            ]
+        )
 
     def kinetic_energy(self, rotation: np.ndarray, twist: np.ndarray) -> float:
         """Kinetic energy 1/2 xdot^T M xdot (J)."""

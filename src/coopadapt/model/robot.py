@@ -21,6 +21,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -35,7 +36,7 @@ from coopadapt.errors import (
 )
 from coopadapt.model.task import SPATIAL, TaskSpace
 
-__all__ = ["Robot", "PARAMETERS_PER_BODY", "GRASP_FRAME_NAME"]
+__all__ = ["Robot", "DynamicsTerms", "PARAMETERS_PER_BODY", "GRASP_FRAME_NAME"]
 
 PARAMETERS_PER_BODY = 10
 GRASP_FRAME_NAME = "coopadapt_grasp"
@@ -47,6 +48,16 @@ def _check_vector(name: str, value, size: int) -> np.ndarray:
     if arr.shape != (size,):
         raise ShapeError(name, (size,), arr.shape)
     return arr
+
+
+class DynamicsTerms(NamedTuple):
+    """What the closed-chain plant needs from one robot at one state (one Pinocchio pass)."""
+
+    mass_matrix: np.ndarray  # D(q), (n, n)
+    bias: np.ndarray  # C(q, qdot) qdot + G(q), (n,)
+    jacobian: np.ndarray  # J_e, all six rows [v; w], world-aligned, (6, n)
+    drift: np.ndarray  # Jdot_e qdot, all six rows, (6,)
+    grasp_pose: pin.SE3  # world placement of the grasp frame
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,6 +85,9 @@ class Robot:
     grasp_frame_id: int
     grasp_frame: str
     task: TaskSpace
+
+    def __post_init__(self):
+        object.__setattr__(self, "_lower", np.tril_indices(self.model.nv, -1))
 
     # -- construction -----------------------------------------------------------------------
     @classmethod
@@ -291,8 +305,9 @@ class Robot:
     # -- dynamics (Eq. 1) ---------------------------------------------------------------------
     def mass_matrix(self, data: pin.Data, q: np.ndarray) -> np.ndarray:
         """D(q), symmetric positive definite (P1), (n, n)."""
-        upper = pin.crba(self.model, data, q)
-        return np.triu(upper) + np.triu(upper, 1).T
+        mass = pin.crba(self.model, data, q).copy()  # Pinocchio fills the upper triangle
+        mass[self._lower] = mass.T[self._lower]
+        return mass
 
     def coriolis_matrix(self, data: pin.Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """C(q, qdot) in Christoffel form, so that ``Ddot - 2C`` is skew (P2), (n, n)."""
@@ -313,6 +328,16 @@ class Robot:
     def potential_energy(self, data: pin.Data, q: np.ndarray) -> float:
         """Gravitational potential energy (J), zero at the world origin's height."""
         return float(pin.computePotentialEnergy(self.model, data, q))
+
+    def dynamics_terms(self, data: pin.Data, q: np.ndarray, v: np.ndarray) -> DynamicsTerms:
+        """D, C qdot + G, J_e, Jdot_e qdot (all six rows) and the grasp pose, in one pass."""
+        pin.computeAllTerms(self.model, data, q, v)
+        pose = pin.updateFramePlacement(self.model, data, self.grasp_frame_id)
+        mass = data.M.copy()  # Pinocchio fills the upper triangle
+        mass[self._lower] = mass.T[self._lower]
+        jac = pin.getFrameJacobian(self.model, data, self.grasp_frame_id, _LWA)  # (6, n)
+        acc = pin.getFrameClassicalAcceleration(self.model, data, self.grasp_frame_id, _LWA)
+        return DynamicsTerms(mass, data.nle.copy(), jac, acc.vector, pose.copy())
 
     def regressor(
         self,

@@ -55,14 +55,21 @@ class TaskSpace:
         """Positions (within the task vector) of the angular rows."""
         return tuple(i for i, r in enumerate(self.rows) if r >= 3)
 
+    @property
+    def is_full(self) -> bool:
+        """Whether the task has all six rows (then selections return their argument)."""
+        return len(self.rows) == 6
+
     def select(self, spatial: np.ndarray) -> np.ndarray:
-        """Restrict a 6-vector, or the rows of a (6, n) matrix, to the task rows."""
-        return spatial[list(self.rows)]
+        """Restrict a 6-vector, or the rows of a (6, n) matrix, to the task rows.
+
+        A spatial task returns its argument itself, not a copy.
+        """
+        return spatial if self.is_full else spatial[self.rows, ...]
 
     def select_square(self, spatial: np.ndarray) -> np.ndarray:
         """Restrict a (6, 6) matrix to the task rows and columns."""
-        idx = np.asarray(self.rows)
-        return spatial[np.ix_(idx, idx)]
+        return spatial if self.is_full else spatial[self.rows, :][:, self.rows]
 
     def embed(self, task_vector: np.ndarray) -> np.ndarray:
         """Embed a task vector into a 6-vector, zeros elsewhere."""

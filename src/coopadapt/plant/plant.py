@@ -1,0 +1,178 @@
+"""Plant: the true closed-chain system (true robot and load parameters) stepped in time.
+
+The plant is the only place that knows the true parameters. A controller sees it through
+:meth:`Plant.measure` (see :mod:`coopadapt.plant.sensors`) and acts on it through the joint
+torques, held constant over each control period (zero-order hold) while :meth:`Plant.advance`
+takes fixed RK4 steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from coopadapt.errors import DivergenceError, NonFiniteError, ParameterError, ShapeError
+from coopadapt.model.grasp import grasp_transform
+from coopadapt.model.load import RigidLoad
+from coopadapt.model.system import CooperativeSystem
+from coopadapt.plant.dynamics import (
+    ClosedChainAccelerations,
+    closed_chain_terms,
+    forward_dynamics,
+    inverse_dynamics,
+)
+from coopadapt.plant.integrate import project_onto_grasps, rk4_step
+
+__all__ = ["Plant", "PlantState"]
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """Time (s), joint positions q (rad or m) and velocities qdot of all robots, stacked."""
+
+    t: float
+    q: np.ndarray
+    qdot: np.ndarray
+
+
+class Plant:
+    """The true system: a :class:`CooperativeSystem` holding a :class:`RigidLoad`.
+
+    Parameters
+    ----------
+    system : CooperativeSystem
+        Robots (with their true inertial parameters) and grasp placements.
+    load : RigidLoad
+        The true load.
+    step : float
+        Integrator step (s); :meth:`advance` splits each interval into steps of at most this.
+    project : bool
+        Project onto the grasps after each step (on by default).
+    """
+
+    def __init__(
+        self,
+        system: CooperativeSystem,
+        load: RigidLoad,
+        *,
+        step: float = 1e-3,
+        project: bool = True,
+    ):
+        if not step > 0.0:
+            raise ParameterError("plant step", step, "a positive number of seconds")
+        self.system = system
+        self.load = load
+        self.step_size = float(step)
+        self.project = project
+        self._datas = system.create_data()
+
+    # -- states ---------------------------------------------------------------------------
+    def initial_state(
+        self,
+        load_pose: pin.SE3,
+        q_guess: np.ndarray,
+        load_twist: np.ndarray | None = None,
+        t: float = 0.0,
+    ) -> PlantState:
+        """Close every grasp on ``load_pose`` and give the joints the velocity of ``load_twist``.
+
+        Each robot takes the minimum-norm joint velocity that moves its grasp with the load:
+        ``qdot_i = J_ei^+ T_i^T xdot`` (no self-motion).
+        """
+        q = self.system.close(load_pose, q_guess)
+        m = self.system.task.dim
+        twist = np.zeros(m) if load_twist is None else np.asarray(load_twist, dtype=float)
+        if twist.shape != (m,):
+            raise ShapeError("initial load twist", (m,), twist.shape)
+        offsets = self.system.grasp_offsets(load_pose.rotation)
+        qdot = np.zeros(self.system.nv)
+        for robot, data, s, r in zip(
+            self.system.robots, self._datas, self.system.slices, offsets, strict=True
+        ):
+            jac = robot.grasp_jacobian(data, q[s])
+            qdot[s] = np.linalg.lstsq(
+                jac, grasp_transform(r, self.system.task).T @ twist, rcond=None
+            )[0]
+        return PlantState(t, q, qdot)
+
+    # -- dynamics -------------------------------------------------------------------------
+    def terms(self, state: PlantState):
+        """The closed-chain terms at a state (see :func:`closed_chain_terms`)."""
+        return closed_chain_terms(self.system, self.load, self._datas, state.q, state.qdot)
+
+    def accelerations(self, state: PlantState, tau: np.ndarray) -> ClosedChainAccelerations:
+        """qdd, xdd and the grasp wrenches F_e at a state under torques ``tau``."""
+        return forward_dynamics(self.terms(state), tau)
+
+    def holding_torques(
+        self,
+        state: PlantState,
+        internal_wrench: np.ndarray,
+        qdd: np.ndarray | None = None,
+        load_acceleration: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Constrained inverse dynamics: torques giving (qdd, xdd) (zero by default) and F_I."""
+        m = self.system.task.dim
+        qdd = np.zeros(self.system.nv) if qdd is None else qdd
+        xdd = np.zeros(m) if load_acceleration is None else load_acceleration
+        return inverse_dynamics(self.terms(state), qdd, xdd, internal_wrench)
+
+    def step(self, state: PlantState, tau: np.ndarray, h: float) -> PlantState:
+        """One RK4 step of ``h`` seconds with ``tau`` held, then the grasp projection."""
+        tau = np.asarray(tau, dtype=float)
+
+        def accel(q, qdot):
+            terms = closed_chain_terms(self.system, self.load, self._datas, q, qdot)
+            return forward_dynamics(terms, tau).qdd
+
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                q, qdot = rk4_step(accel, state.q, state.qdot, h)
+        except NonFiniteError as err:
+            raise DivergenceError(state.t + h, "the joint state became non-finite") from err
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
+            raise DivergenceError(state.t + h, "the joint state became non-finite")
+        if self.project:
+            q, qdot = project_onto_grasps(self.system, self._datas, q, qdot)
+        return PlantState(state.t + h, q, qdot)
+
+    def advance(self, state: PlantState, tau: np.ndarray, duration: float) -> PlantState:
+        """Hold ``tau`` for ``duration`` seconds in equal steps of at most the plant step."""
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (self.system.nv,):
+            raise ShapeError("joint torques", (self.system.nv,), tau.shape)
+        if not np.all(np.isfinite(tau)):
+            raise DivergenceError(state.t, "the commanded torques are non-finite")
+        n_steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
+        h = duration / n_steps
+        for _ in range(n_steps):
+            state = self.step(state, tau, h)
+        return state
+
+    # -- observables ----------------------------------------------------------------------
+    def load_pose(self, state: PlantState) -> pin.SE3:
+        """World pose of the load frame."""
+        return self.system.load_pose(self._datas, state.q)
+
+    def load_twist(self, state: PlantState) -> np.ndarray:
+        """Load twist ``[v; w]`` of the load frame origin, world axes, task rows."""
+        rotation = self.load_pose(state).rotation
+        return self.system.load_twist(self._datas, state.q, state.qdot, rotation)
+
+    def grasp_residual(self, state: PlantState) -> float:
+        """Largest grasp pose error (m and rad, task rows)."""
+        return self.system.closure_residual(self._datas, state.q)
+
+    def energy(self, state: PlantState) -> float:
+        """Total mechanical energy of robots and load (J)."""
+        total = 0.0
+        for robot, data, s in zip(self.system.robots, self._datas, self.system.slices, strict=True):
+            total += robot.kinetic_energy(data, state.q[s], state.qdot[s])
+            total += robot.potential_energy(data, state.q[s])
+        pose = self.load_pose(state)
+        twist6 = self.system.task.embed(self.load_twist(state))
+        total += self.load.kinetic_energy(pose.rotation, twist6)
+        total += self.load.potential_energy(pose.translation, pose.rotation, self.system.gravity)
+        return total
