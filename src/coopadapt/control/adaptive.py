@@ -1,0 +1,290 @@
+"""The adaptive controller of Eqs. (43)-(46), with redundancy resolution (Eq. 33).
+
+    tau = Y_r Phat_r - K_r (qdot - v_r) + J_e^T G^+ [Y_o Phat_o - K_o (xdot - v_o)] + J_e^T tau_f
+    tau_f = F_Id + K_f (F_Id - F_I),   F_I = (I - G^+ G) F_e,   G F_Id = 0          Eq. (44)
+    d/dt Phat_r = -Gamma_r^-1 Y_r^T s_r w^2,   d/dt Phat_o = -Gamma_o^-1 Y_o^T s_o w^2
+
+with ``Y_r = Y_r(q, qdot, v_r, a_r)``, ``Y_o = Y_o(x, xdot, v_o, a_o)``, ``s_r = qdot - v_r``,
+``s_o = xdot - v_o`` and w the weighting (``rho = w s``, Eqs. 36-37, 45-46). The sign of (44)
+follows from the proof of Theorem 2 (the OCR text is garbled there).
+
+The controller sees only a :class:`~coopadapt.plant.sensors.Measurement`, the robots'
+kinematics (their regressors need no inertia) and its own estimates: never the plant's true
+parameters. It is a pure function of (measurement, estimates); the loop integrates the
+estimates with the rates it returns.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from coopadapt.control.redundancy import Cost
+from coopadapt.control.reference import load_reference, robot_reference, rotate_wrenches
+from coopadapt.control.weighting import Weighting
+from coopadapt.errors import ParameterError, ShapeError
+from coopadapt.model.grasp import grasp_matrix_pinv, internal_force_projector
+from coopadapt.model.load import load_regressor
+from coopadapt.model.system import CooperativeSystem
+from coopadapt.plant.sensors import Measurement
+from coopadapt.trajectory import Trajectory
+
+__all__ = ["Gains", "ControllerState", "ControlOutput", "AdaptiveController", "VARIANTS"]
+
+VARIANTS = ("adaptive", "no_adaptation", "no_null_space", "computed_torque")
+
+
+def _diag(name: str, value, size: int) -> np.ndarray:
+    arr = (
+        np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
+        if np.ndim(value) == 0
+        else np.asarray(value, dtype=float)
+    )
+    if arr.shape != (size,):
+        raise ShapeError(name, (size,), arr.shape)
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
+        raise ParameterError(name, arr.tolist(), "non-negative")
+    return arr
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Controller gains; scalars apply to every joint, task row or parameter.
+
+    Attributes
+    ----------
+    gamma : float
+        Task error rate in ``v_o = xdot_d - gamma e`` (1/s).
+    k_r : float or array (n,)
+        Joint velocity-error gain K_r (N m s/rad).
+    k_o : float or array (m,)
+        Load velocity-error gain K_o (N s/m, N m s/rad).
+    k_f : float or array (m k,)
+        Internal-force error gain K_f (dimensionless), 0 for pure feed-forward.
+    adaptation_robot : float or array
+        Gamma_r^-1, the robot parameter adaptation rate.
+    adaptation_load : float or array (10,)
+        Gamma_o^-1, the load parameter adaptation rate.
+    null_space_gain : float or sequence
+        k_H (1/s), per robot or one for all: ``v_r = J^+ v_o - k_H P_J grad H``.
+    """
+
+    gamma: float = 2.0
+    k_r: float | np.ndarray = 10.0
+    k_o: float | np.ndarray = 50.0
+    k_f: float | np.ndarray = 0.0
+    adaptation_robot: float | np.ndarray = 0.05
+    adaptation_load: float | np.ndarray = 0.5
+    null_space_gain: float | Sequence[float] = 1.0
+
+    def __post_init__(self):
+        if not (np.isfinite(self.gamma) and self.gamma > 0.0):
+            raise ParameterError("gain gamma", self.gamma, "positive (1/s)")
+
+
+class ControllerState(NamedTuple):
+    """The controller's own state: its parameter estimates."""
+
+    robot_parameters: np.ndarray  # Phat_r, (sum of 10 n_bodies,)
+    load_parameters: np.ndarray  # Phat_o, (10,)
+
+
+class ControlOutput(NamedTuple):
+    """The torque command, the estimate rates and the signals the checks need."""
+
+    tau: np.ndarray  # (n,)
+    robot_parameter_rate: np.ndarray
+    load_parameter_rate: np.ndarray
+    error: np.ndarray  # e, (m,)
+    error_rate: np.ndarray  # edot, (m,)
+    joint_velocity_error: np.ndarray  # s_r = qdot - v_r, (n,)
+    load_velocity_error: np.ndarray  # s_o = xdot - v_o, (m,)
+    weight: float  # w
+    weight_rate: float  # lambda = wdot / w
+    cost: np.ndarray  # H_i, (k,)
+    null_gradient: np.ndarray  # ||P_J grad H_i||, (k,)
+    internal_force: np.ndarray  # F_I, (m k,), world
+    internal_force_desired: np.ndarray  # F_Id projected, (m k,), world
+    reference_velocity: np.ndarray  # v_r, (n,)
+    reference_acceleration: np.ndarray  # a_r, (n,)
+    reference_velocity_rate: np.ndarray  # vdot_r, (n,)
+    load_reference_velocity: np.ndarray  # v_o, (m,)
+    load_reference_velocity_rate: np.ndarray  # vdot_o, (m,)
+
+
+@dataclass(frozen=True, eq=False)
+class AdaptiveController:
+    """The paper's controller and its baselines (``variant``), for one cooperative system.
+
+    Parameters
+    ----------
+    system : CooperativeSystem
+        Robots (kinematics only are used) and grasp placements.
+    trajectory : Trajectory
+        The desired load path.
+    gains : Gains
+    weighting : Weighting
+    costs : sequence of Cost or None, one per robot
+        Redundancy costs H_i; None for no self-motion control of that robot.
+    internal_force : array (m k,)
+        Desired internal wrenches, per grasp ``[f; eta]`` in load-frame axes (N, N m); the
+        controller rotates them to world axes and projects them onto the null space of G.
+    variant : str
+        ``adaptive`` (the paper), ``no_adaptation`` (the same law, estimates frozen),
+        ``no_null_space`` (k_H = 0), ``computed_torque`` (fixed nominal parameters, the
+        regressor taken at the measured velocity, no adaptation).
+    """
+
+    system: CooperativeSystem
+    trajectory: Trajectory
+    gains: Gains = field(default_factory=Gains)
+    weighting: Weighting = field(default_factory=Weighting)
+    costs: tuple[Cost | None, ...] | None = None
+    internal_force: np.ndarray | None = None
+    variant: str = "adaptive"
+
+    def __post_init__(self):
+        system = self.system
+        if self.variant not in VARIANTS:
+            raise ParameterError("controller variant", self.variant, f"one of {list(VARIANTS)}")
+        k = system.n_robots
+        m = system.task.dim
+        costs = (None,) * k if self.costs is None else tuple(self.costs)
+        if len(costs) != k:
+            raise ShapeError("redundancy costs", (k,), (len(costs),))
+        object.__setattr__(self, "costs", costs)
+        f_id = (
+            np.zeros(m * k)
+            if self.internal_force is None
+            else np.asarray(self.internal_force, dtype=float)
+        )
+        if f_id.shape != (m * k,):
+            raise ShapeError("desired internal force", (m * k,), f_id.shape)
+        object.__setattr__(self, "internal_force", f_id)
+        n_params = sum(r.n_parameters for r in system.robots)
+        g = self.gains
+        kh = g.null_space_gain
+        kh = np.full(k, float(kh)) if np.ndim(kh) == 0 else np.asarray(kh, dtype=float)
+        if kh.shape != (k,):
+            raise ShapeError("null_space_gain", (k,), kh.shape)
+        if self.variant == "no_null_space":
+            kh = np.zeros(k)
+        adapt = self.variant == "adaptive"
+        object.__setattr__(self, "_k_r", _diag("gain k_r", g.k_r, system.nv))
+        object.__setattr__(self, "_k_o", _diag("gain k_o", g.k_o, m))
+        object.__setattr__(self, "_k_f", _diag("gain k_f", g.k_f, m * k))
+        rate_r = _diag("adaptation_robot", g.adaptation_robot, n_params)
+        rate_o = _diag("adaptation_load", g.adaptation_load, 10)
+        object.__setattr__(self, "_rate_r", rate_r if adapt else np.zeros(n_params))
+        object.__setattr__(self, "_rate_o", rate_o if adapt else np.zeros(10))
+        object.__setattr__(self, "_k_h", kh)
+        object.__setattr__(self, "_datas", system.create_data())
+        param_slices, start = [], 0
+        for r in system.robots:
+            param_slices.append(slice(start, start + r.n_parameters))
+            start += r.n_parameters
+        object.__setattr__(self, "_param_slices", tuple(param_slices))
+
+    @property
+    def adaptation_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """(Gamma_r^-1, Gamma_o^-1) as diagonals, zero where nothing adapts."""
+        return self._rate_r, self._rate_o
+
+    @property
+    def velocity_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """(K_r, K_o) as diagonals."""
+        return self._k_r, self._k_o
+
+    def compute(self, meas: Measurement, state: ControllerState) -> ControlOutput:
+        """The torque and the estimate rates for one sample (pure in its arguments)."""
+        system = self.system
+        task = system.task
+        m = task.dim
+        g = self.gains
+        w, lam = self.weighting(meas.t)
+        desired = self.trajectory.sample(meas.t)
+        load_ref = load_reference(
+            task, meas.load_position, meas.load_rotation, meas.load_twist, desired, g.gamma
+        )
+        twist6 = task.embed(meas.load_twist)
+        offsets = system.grasp_offsets(meas.load_rotation)
+        grasp = system.grasp_matrix(meas.load_rotation)  # (m, m k)
+        g_pinv = grasp_matrix_pinv(grasp)  # (m k, m)
+        proj_int = internal_force_projector(grasp, g_pinv)  # (m k, m k)
+
+        n = system.nv
+        tau = np.empty(n)
+        v_r = np.empty(n)
+        a_r = np.empty(n)
+        vdot_r = np.empty(n)
+        costs = np.zeros(system.n_robots)
+        null_grad = np.zeros(system.n_robots)
+        jac_blocks = []
+        rate_r = np.zeros_like(state.robot_parameters)
+        s_r_all = meas.qdot.copy()
+        for i, (robot, data, s, ps) in enumerate(
+            zip(system.robots, self._datas, system.slices, self._param_slices, strict=True)
+        ):
+            q_i, qd_i = meas.q[s], meas.qdot[s]
+            ref = robot_reference(
+                robot,
+                data,
+                q_i,
+                qd_i,
+                offsets[i],
+                twist6[3:],
+                load_ref,
+                self.costs[i],
+                self._k_h[i],
+            )
+            s_r = qd_i - ref.velocity
+            a_i = ref.velocity_rate - lam * s_r  # Eq. (41)
+            v_ff = qd_i if self.variant == "computed_torque" else ref.velocity
+            y_r = robot.regressor(data, q_i, qd_i, v_ff, a_i)  # (n_i, p_i)
+            tau[s] = y_r @ state.robot_parameters[ps] - self._k_r[s] * s_r
+            rate_r[ps] = -self._rate_r[ps] * (y_r.T @ s_r) * w**2  # Eq. (45)
+            v_r[s], a_r[s], vdot_r[s] = ref.velocity, a_i, ref.velocity_rate
+            s_r_all[s] = s_r
+            costs[i] = ref.cost
+            null_grad[i] = np.linalg.norm(ref.projected_gradient)
+            jac_blocks.append(ref.jacobian)
+
+        s_o = meas.load_twist - load_ref.velocity
+        a_o = load_ref.velocity_rate - lam * s_o  # Eq. (42)
+        v_ff_o = meas.load_twist if self.variant == "computed_torque" else load_ref.velocity
+        y_o = task.select(
+            load_regressor(
+                meas.load_rotation, twist6, task.embed(v_ff_o), task.embed(a_o), system.gravity
+            )
+        )  # (m, 10)
+        load_wrench = y_o @ state.load_parameters - self._k_o * s_o
+        f_id = proj_int @ rotate_wrenches(task, meas.load_rotation, self.internal_force)
+        f_i = proj_int @ meas.wrenches
+        tau_f = f_id + self._k_f * (f_id - f_i)  # Eq. (44)
+        wrench_cmd = g_pinv @ load_wrench + tau_f  # (m k,)
+        for i, (s, jac) in enumerate(zip(system.slices, jac_blocks, strict=True)):
+            tau[s] += jac.T @ wrench_cmd[i * m : (i + 1) * m]  # Eq. (43)
+        rate_o = -self._rate_o * (y_o.T @ s_o) * w**2  # Eq. (46)
+        return ControlOutput(
+            tau,
+            rate_r,
+            rate_o,
+            load_ref.error,
+            load_ref.error_rate,
+            s_r_all,
+            s_o,
+            w,
+            lam,
+            costs,
+            null_grad,
+            f_i,
+            f_id,
+            v_r,
+            a_r,
+            vdot_r,
+            load_ref.velocity,
+            load_ref.velocity_rate,
+        )

@@ -1,0 +1,184 @@
+"""The closed loop: sample the plant, run the controller, hold the torque, integrate, record.
+
+Each control period T: the sensors sample the plant (the wrench under the torque held
+until then), the controller computes the torque and its estimate rates, the plant advances
+T seconds with that torque held (zero-order hold) and the estimates take an explicit Euler
+step ``Phat += T * Phat_rate``. Every sample is recorded, with the quantities that judge the
+paper's claims: the Lyapunov function V of Eq. (53), computed with the plant's true D, M
+and parameters (which the controller never sees), and the dissipation integral of Eq. (58).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
+from coopadapt.errors import CoopAdaptError, DivergenceError, ParameterError
+from coopadapt.plant.plant import Plant, PlantState
+from coopadapt.plant.sensors import Sensors
+from coopadapt.spatial import quaternion_xyzw
+
+__all__ = ["SimulationLog", "simulate", "lyapunov_terms"]
+
+DIVERGENCE_ERROR_LIMIT = 10.0  # m or rad: a task error beyond this is a divergence
+
+
+@dataclass
+class SimulationLog:
+    """Every recorded signal, one row per control sample; see ``SIGNALS`` for the names."""
+
+    signals: dict[str, list] = field(default_factory=dict)
+    failure: str | None = None  # the diagnosis when the run stopped early
+    final_state: PlantState | None = None
+
+    def append(self, row: dict[str, object]) -> None:
+        """Add one sample."""
+        for key, value in row.items():
+            self.signals.setdefault(key, []).append(value)
+
+    def array(self, name: str) -> np.ndarray:
+        """One signal as an array, samples first."""
+        return np.asarray(self.signals[name])
+
+    def __len__(self) -> int:
+        return len(self.signals.get("t", ()))
+
+
+def lyapunov_terms(
+    plant: Plant,
+    controller: AdaptiveController,
+    state: PlantState,
+    out: ControlOutput,
+    estimates: ControllerState,
+) -> tuple[float, float]:
+    """V of Eq. (53) with the true D, M, P, and the dissipation rate of Eq. (58).
+
+    ``V = 1/2 rho_r^T D rho_r + 1/2 rho_o^T M rho_o + 1/2 Pt_r^T Gamma_r Pt_r +
+    1/2 Pt_o^T Gamma_o Pt_o`` and ``rho_r^T K_r rho_r + rho_o^T K_o rho_o``, rho = w s.
+    Parameters that do not adapt (zero rate) are left out of V.
+    """
+    system = plant.system
+    w = out.weight
+    rho_r = w * out.joint_velocity_error
+    rho_o = w * out.load_velocity_error
+    kinetic = 0.0
+    datas = plant._datas
+    for robot, data, s in zip(system.robots, datas, system.slices, strict=True):
+        kinetic += 0.5 * rho_r[s] @ robot.mass_matrix(data, state.q[s]) @ rho_r[s]
+    pose = plant.load_pose(state)
+    m_load = system.task.select_square(plant.load.mass_matrix(pose.rotation))
+    kinetic += 0.5 * rho_o @ m_load @ rho_o
+    rate_r, rate_o = controller.adaptation_gains
+    true_r = np.concatenate([r.parameters for r in system.robots])
+    err_r = estimates.robot_parameters - true_r
+    err_o = estimates.load_parameters - plant.load.parameters
+    adapt_r, adapt_o = rate_r > 0, rate_o > 0
+    potential = 0.5 * np.sum(err_r[adapt_r] ** 2 / rate_r[adapt_r])
+    potential += 0.5 * np.sum(err_o[adapt_o] ** 2 / rate_o[adapt_o])
+    k_r, k_o = controller.velocity_gains
+    dissipation = float(rho_r @ (k_r * rho_r) + rho_o @ (k_o * rho_o))
+    return float(kinetic + potential), dissipation
+
+
+def simulate(
+    plant: Plant,
+    controller: AdaptiveController,
+    initial_state: PlantState,
+    estimates: ControllerState,
+    duration: float,
+    control_period: float,
+    *,
+    sensors: Sensors | None = None,
+    log: SimulationLog | None = None,
+    record_lyapunov: bool = True,
+    progress=None,
+) -> SimulationLog:
+    """Run the closed loop for ``duration`` seconds at ``control_period`` (s).
+
+    A divergence (non-finite numbers, a task error above 10 m or rad, a singular grasp
+    Jacobian) stops the run; the samples so far are kept and ``log.failure`` says why.
+    ``progress``, if given, is called with the simulated time after each period.
+    """
+    if not control_period > 0.0:
+        raise ParameterError("control period", control_period, "a positive number of seconds")
+    steps = int(round(duration / control_period))
+    if steps < 1 or abs(steps * control_period - duration) > 1e-9 * max(1.0, duration):
+        raise ParameterError(
+            "duration", duration, f"a whole number of control periods ({control_period} s)"
+        )
+    sensors = Sensors(plant) if sensors is None else sensors
+    log = SimulationLog() if log is None else log
+    state = initial_state
+    tau_prev = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
+    dissipated = 0.0
+    last_rate = None
+    v0 = None
+    try:
+        for step in range(steps + 1):
+            meas = sensors.measure(state, tau_prev)
+            out = controller.compute(meas, estimates)
+            if not np.all(np.isfinite(out.tau)):
+                raise DivergenceError(state.t, "the controller's torques are non-finite")
+            err = float(np.abs(out.error).max())
+            if err > DIVERGENCE_ERROR_LIMIT:
+                raise DivergenceError(state.t, f"the load error reached {err:.3g} m or rad")
+            row = _sample_row(plant, controller, state, meas, out, estimates)
+            if record_lyapunov:
+                v, rate = lyapunov_terms(plant, controller, state, out, estimates)
+                if last_rate is not None:
+                    dissipated += 0.5 * control_period * (rate + last_rate)
+                last_rate = rate
+                v0 = v if v0 is None else v0
+                row["V"] = v
+                row["dissipation"] = dissipated
+                row["V_balance"] = v + dissipated
+            log.append(row)
+            if step == steps:
+                break
+            state = plant.advance(state, out.tau, control_period)
+            estimates = ControllerState(
+                estimates.robot_parameters + control_period * out.robot_parameter_rate,
+                estimates.load_parameters + control_period * out.load_parameter_rate,
+            )
+            tau_prev = out.tau
+            if progress is not None:
+                progress(state.t)
+    except (DivergenceError, CoopAdaptError) as err:
+        log.failure = str(err)
+    log.final_state = state
+    return log
+
+
+def _sample_row(plant, controller, state, meas, out, estimates) -> dict[str, object]:
+    system = plant.system
+    task = system.task
+    desired = controller.trajectory.sample(state.t)
+    return {
+        "t": state.t,
+        "q": meas.q.copy(),
+        "qd": meas.qdot.copy(),
+        "tau": out.tau,
+        "x": np.concatenate([meas.load_position, quaternion_xyzw(meas.load_rotation)]),
+        "x_des": np.concatenate([desired.position, quaternion_xyzw(desired.rotation)]),
+        "xd": task.embed(meas.load_twist),
+        "xd_des": desired.twist.copy(),
+        "e": out.error,
+        "e_rate": out.error_rate,
+        "s_r": out.joint_velocity_error,
+        "s_o": out.load_velocity_error,
+        "F_e": meas.wrenches,
+        "F_I": out.internal_force,
+        "F_I_des": out.internal_force_desired,
+        "P_r_hat": estimates.robot_parameters.copy(),
+        "P_o_hat": estimates.load_parameters.copy(),
+        "w": out.weight,
+        "H": out.cost,
+        "null_grad": out.null_gradient,
+        "v_r": out.reference_velocity,
+        "vdot_r": out.reference_velocity_rate,
+        "v_o": out.load_reference_velocity,
+        "vdot_o": out.load_reference_velocity_rate,
+        "grasp_residual": plant.grasp_residual(state),
+    }

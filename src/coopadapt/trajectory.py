@@ -1,0 +1,185 @@
+"""Desired load paths: hold, waypoints with minimum-jerk timing, circle and figure-eight.
+
+Each path gives, at time t (s), the load frame's desired pose (position in m, rotation), its
+twist ``[v; w]`` (m/s, rad/s, world axes) and the time derivative of that twist. Paths are
+smooth (C2), so ``xdd_d`` is bounded (assumption A3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from coopadapt.errors import ParameterError
+
+__all__ = [
+    "DesiredState",
+    "Trajectory",
+    "Hold",
+    "Waypoints",
+    "Circle",
+    "FigureEight",
+    "min_jerk",
+]
+
+
+class DesiredState(NamedTuple):
+    """The desired load motion at one instant."""
+
+    position: np.ndarray  # (3,), m
+    rotation: np.ndarray  # (3, 3)
+    twist: np.ndarray  # (6,), [v; w], world
+    acceleration: np.ndarray  # (6,), d/dt of twist
+
+
+class Trajectory(Protocol):
+    """Anything that gives a :class:`DesiredState` at a time."""
+
+    def sample(self, t: float) -> DesiredState:
+        """The desired state at time ``t`` (s)."""
+        ...
+
+
+def min_jerk(tau: float) -> tuple[float, float, float]:
+    """The quintic 10 s^3 - 15 s^4 + 6 s^5 and its first two derivatives, clamped to [0, 1]."""
+    if tau <= 0.0:
+        return 0.0, 0.0, 0.0
+    if tau >= 1.0:
+        return 1.0, 0.0, 0.0
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    ds = 30.0 * tau**2 * (1.0 - tau) ** 2
+    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
+    return s, ds, dds
+
+
+@dataclass(frozen=True)
+class Hold:
+    """Stay at one pose."""
+
+    pose: pin.SE3
+
+    def sample(self, t: float) -> DesiredState:
+        """The held pose, at rest."""
+        return DesiredState(
+            self.pose.translation.copy(), self.pose.rotation.copy(), np.zeros(6), np.zeros(6)
+        )
+
+
+@dataclass(frozen=True)
+class Waypoints:
+    """Poses reached at given times, each leg timed by a minimum-jerk profile.
+
+    Position moves along the straight segment and orientation along the geodesic
+    ``R_a exp(s log(R_a^T R_b))``; velocity and acceleration are zero at every waypoint.
+    Before the first time the path holds the first pose, after the last it holds the last.
+    """
+
+    times: tuple[float, ...]
+    poses: tuple[pin.SE3, ...]
+
+    def __post_init__(self):
+        times = tuple(float(t) for t in self.times)
+        if len(times) != len(self.poses) or len(times) < 1:
+            raise ParameterError("waypoints", len(self.poses), f"{len(times)} poses, one a time")
+        if any(b <= a for a, b in zip(times[:-1], times[1:], strict=True)):
+            raise ParameterError("waypoint times", list(times), "strictly increasing")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "poses", tuple(self.poses))
+
+    def sample(self, t: float) -> DesiredState:
+        """Position, rotation, twist and acceleration at ``t``."""
+        times = self.times
+        if t <= times[0] or len(times) == 1:
+            return Hold(self.poses[0]).sample(t)
+        if t >= times[-1]:
+            return Hold(self.poses[-1]).sample(t)
+        leg = int(np.searchsorted(times, t, side="right")) - 1
+        t0, t1 = times[leg], times[leg + 1]
+        a, b = self.poses[leg], self.poses[leg + 1]
+        duration = t1 - t0
+        s, ds, dds = min_jerk((t - t0) / duration)
+        ds, dds = ds / duration, dds / duration**2
+        dp = b.translation - a.translation
+        theta = pin.log3(a.rotation.T @ b.rotation)  # body-frame rotation vector of the leg
+        rotation = a.rotation @ pin.exp3(s * theta)
+        axis_world = a.rotation @ theta
+        return DesiredState(
+            a.translation + s * dp,
+            rotation,
+            np.concatenate([ds * dp, ds * axis_world]),
+            np.concatenate([dds * dp, dds * axis_world]),
+        )
+
+
+def _ramped_phase(t: float, omega: float, ramp: float) -> tuple[float, float, float]:
+    """Phase, rate and acceleration of a rotation that speeds up smoothly to ``omega``."""
+    if ramp <= 0.0:
+        return omega * t, omega, 0.0
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0
+    if t >= ramp:
+        return omega * (t - 0.5 * ramp), omega, 0.0
+    u = t / ramp
+    s, ds, _ = min_jerk(u)
+    integral = ramp * (2.5 * u**4 - 3.0 * u**5 + u**6)  # integral of the quintic
+    return omega * integral, omega * s, omega * ds / ramp
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A circle in the plane of two world axes, orientation fixed, speed ramped in smoothly.
+
+    The load frame starts at ``start`` (on the circle) and goes round a centre ``radius``
+    metres away along ``-axis_u``, with period ``period`` (s) once ramped up over ``ramp`` s.
+    """
+
+    start: pin.SE3
+    radius: float
+    period: float
+    axes: tuple[int, int] = (0, 1)
+    ramp: float = 1.0
+
+    def sample(self, t: float) -> DesiredState:
+        """Desired state at ``t``."""
+        phi, dphi, ddphi = _ramped_phase(t, 2.0 * np.pi / self.period, self.ramp)
+        u, v = np.eye(3)[self.axes[0]], np.eye(3)[self.axes[1]]
+        centre = self.start.translation - self.radius * u
+        rad = self.radius
+        pos = centre + rad * (np.cos(phi) * u + np.sin(phi) * v)
+        d_dir = -np.sin(phi) * u + np.cos(phi) * v
+        dd_dir = -np.cos(phi) * u - np.sin(phi) * v
+        vel = rad * dphi * d_dir
+        acc = rad * (ddphi * d_dir + dphi**2 * dd_dir)
+        return DesiredState(
+            pos, self.start.rotation.copy(), np.r_[vel, 0, 0, 0], np.r_[acc, 0, 0, 0]
+        )
+
+
+@dataclass(frozen=True)
+class FigureEight:
+    """A lemniscate ``(a sin phi, a sin phi cos phi)`` in the plane of two world axes."""
+
+    start: pin.SE3
+    size: float
+    period: float
+    axes: tuple[int, int] = (0, 1)
+    ramp: float = 1.0
+
+    def sample(self, t: float) -> DesiredState:
+        """Desired state at ``t``."""
+        phi, dphi, ddphi = _ramped_phase(t, 2.0 * np.pi / self.period, self.ramp)
+        u, v = np.eye(3)[self.axes[0]], np.eye(3)[self.axes[1]]
+        a = self.size
+        f = np.array([a * np.sin(phi), 0.5 * a * np.sin(2 * phi)])
+        df = np.array([a * np.cos(phi), a * np.cos(2 * phi)])
+        ddf = np.array([-a * np.sin(phi), -2.0 * a * np.sin(2 * phi)])
+        basis = np.stack([u, v], axis=1)  # (3, 2)
+        pos = self.start.translation + basis @ f
+        vel = basis @ (df * dphi)
+        acc = basis @ (ddf * dphi**2 + df * ddphi)
+        return DesiredState(
+            pos, self.start.rotation.copy(), np.r_[vel, 0, 0, 0], np.r_[acc, 0, 0, 0]
+        )
