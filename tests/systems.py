@@ -57,3 +57,77 @@ def two_planar_arms(n_links=3, gravity=None) -> tuple[CooperativeSystem, np.ndar
 def box_load() -> ca.RigidLoad:
     """A 2.5 kg box with an off-centre centre of mass (kg, m)."""
     return ca.RigidLoad.box(2.5, (0.1, 0.232, 0.1), com=(0.01, 0.0, -0.02))
+
+
+def true_estimates(system, load):
+    """The controller state holding the true parameters (for the exact-parameter claims)."""
+    from coopadapt.control import ControllerState
+
+    return ControllerState(np.concatenate([r.parameters for r in system.robots]), load.parameters)
+
+
+def wrong_estimates(system, relative=0.3, load_mass=1.0):
+    """Robot parameters off by up to ``relative`` and a 1 kg box guess for the load."""
+    from coopadapt.control import ControllerState
+
+    robots = np.concatenate(
+        [r.perturbed_parameters(relative, seed=i) for i, r in enumerate(system.robots)]
+    )
+    return ControllerState(robots, ca.RigidLoad.box(load_mass, (0.1, 0.2, 0.1)).parameters)
+
+
+def two_ppp_robots() -> tuple[CooperativeSystem, np.ndarray, pin.SE3]:
+    """Two of the paper's Figure 1 PPP robots, bases 1 m apart, holding a load between them."""
+    left = ca.ppp_robot(base=se3((-0.5, 0.0, 0.0)), name="left")
+    right = ca.ppp_robot(base=se3((0.5, 0.0, 0.0)), name="right")
+    q_left = np.array([0.2, 0.1, 0.1])
+    q_right = np.array([-0.2, 0.1, -0.1])
+    q = np.r_[q_left, q_right]
+    tips = [
+        r.grasp_pose(r.create_data(), qq).translation
+        for r, qq in ((left, q_left), (right, q_right))
+    ]
+    load_pose = se3(0.5 * (tips[0] + tips[1]))
+    return CooperativeSystem.from_configuration([left, right], q, load_pose), q, load_pose
+
+
+def run_loop(
+    system,
+    q,
+    load_pose,
+    *,
+    trajectory,
+    duration,
+    period,
+    load=None,
+    estimates=None,
+    gains=None,
+    weighting=None,
+    costs=None,
+    variant="adaptive",
+    internal_force=None,
+    plant_step=None,
+    record_lyapunov=True,
+):
+    """Build the plant and controller and run the closed loop; returns (log, controller)."""
+    from coopadapt.control import AdaptiveController, Gains, Weighting
+    from coopadapt.plant import Plant
+    from coopadapt.sim import simulate
+
+    load = box_load() if load is None else load
+    plant = Plant(system, load, step=period if plant_step is None else plant_step)
+    state = plant.initial_state(load_pose, q)
+    controller = AdaptiveController(
+        system,
+        trajectory,
+        gains or Gains(),
+        weighting or Weighting(),
+        costs=costs,
+        internal_force=internal_force,
+        variant=variant,
+    )
+    estimates = true_estimates(system, load) if estimates is None else estimates
+    log = simulate(
+        plant, controller, state, estimates, duration, period, record_lyapunov=record_lyapunov
+    )
+    return log, controller

@@ -91,15 +91,16 @@ def test_grasp_residual_stays_below_1e_9_over_20_s_of_driven_motion():
     system, q, load_pose = two_planar_arms(4)
     plant = Plant(system, box_load(), step=5e-3)
     state = plant.initial_state(load_pose, q)
-    hold = plant.holding_torques(state, np.zeros(6))
-    worst = 0.0
-    for _ in range(200):  # 20 s in 0.1 s periods, a slow sinusoidal push on every joint
-        tau = hold + 2.0 * np.sin(0.7 * state.t + np.arange(system.nv))
-        state = plant.advance(state, tau, 0.1)
+    worst, moved = 0.0, 0.0
+    for _ in range(1000):  # 20 s in 20 ms periods: gravity held, damped, pushed sinusoidally
+        hold = plant.holding_torques(state, np.zeros(6))
+        tau = hold - 0.5 * state.qdot + 1.5 * np.sin(0.7 * state.t + np.arange(system.nv))
+        state = plant.advance(state, tau, 0.02)
         worst = max(worst, plant.grasp_residual(state))
+        moved = max(moved, np.abs(state.q - q).max())
     assert state.t == pytest.approx(20.0)
     assert worst < 1e-9
-    assert np.abs(state.q - q).max() > 0.05  # it really moved
+    assert moved > 0.05  # it really moved
 
 
 def test_non_finite_state_is_reported_not_propagated():

@@ -172,7 +172,7 @@ class AdaptiveController:
             raise ShapeError("null_space_gain", (k,), kh.shape)
         if self.variant == "no_null_space":
             kh = np.zeros(k)
-        adapt = self.variant == "adaptive"
+        adapt = self.variant in ("adaptive", "no_null_space")
         object.__setattr__(self, "_k_r", _diag("gain k_r", g.k_r, system.nv))
         object.__setattr__(self, "_k_o", _diag("gain k_o", g.k_o, m))
         object.__setattr__(self, "_k_f", _diag("gain k_f", g.k_f, m * k))

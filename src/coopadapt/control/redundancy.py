@@ -108,15 +108,15 @@ class JointLimitCost(Cost):
         return float(np.sum(c / (a * b)))
 
     def gradient(self, q):
-        """dH/dq = c (a - b) / (a b)^2 with a = u - q, b = q - l."""
+        """dH/dq = c (b - a) / (a b)^2 with a = u - q, b = q - l."""
         a, b, c = self._parts(q)
-        return c * (a - b) / (a * b) ** 2
+        return c * (b - a) / (a * b) ** 2
 
     def hessian_times(self, q, v):
         """Diagonal Hessian times v."""
         a, b, c = self._parts(q)
         p = a * b
-        # d/dq [(a - b) / p^2] = (-2 p^2 - (a - b) 2 p (a - b)) / p^4 = -2 (p + (a - b)^2) / p^3
+        # d/dq [(b - a) / p^2] with p = a b, p' = a - b: 2 (p + (a - b)^2) / p^3
         return c * 2.0 * (p + (a - b) ** 2) / p**3 * v
 
 

@@ -55,26 +55,28 @@ class TaskSpace:
         """Positions (within the task vector) of the angular rows."""
         return tuple(i for i, r in enumerate(self.rows) if r >= 3)
 
-    @property
-    def is_full(self) -> bool:
-        """Whether the task has all six rows (then selections return their argument)."""
-        return len(self.rows) == 6
+    def __post_init__(self):
+        object.__setattr__(self, "is_full", len(self.rows) == 6)
+        object.__setattr__(self, "_index", np.array(self.rows))
+        object.__setattr__(self, "_square", np.ix_(self.rows, self.rows))
 
     def select(self, spatial: np.ndarray) -> np.ndarray:
         """Restrict a 6-vector, or the rows of a (6, n) matrix, to the task rows.
 
         A spatial task returns its argument itself, not a copy.
         """
-        return spatial if self.is_full else spatial[self.rows, ...]
+        return spatial if self.is_full else spatial.take(self._index, axis=0)
 
     def select_square(self, spatial: np.ndarray) -> np.ndarray:
         """Restrict a (6, 6) matrix to the task rows and columns."""
-        return spatial if self.is_full else spatial[self.rows, :][:, self.rows]
+        return spatial if self.is_full else spatial[self._square]
 
     def embed(self, task_vector: np.ndarray) -> np.ndarray:
         """Embed a task vector into a 6-vector, zeros elsewhere."""
+        if self.is_full:
+            return np.asarray(task_vector, dtype=float)
         out = np.zeros(6)
-        out[list(self.rows)] = task_vector
+        out[self._index] = task_vector
         return out
 
 
