@@ -5,6 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.optimize import minimize
+
+from coopadapt import analysis
+from coopadapt.control import AdaptiveController, Gains, QuadraticCost, Weighting
+from coopadapt.model.system import CooperativeSystem, pose_error_world
+from coopadapt.plant import Plant, Sensors
+from coopadapt.spatial import se3
+from coopadapt.trajectory import Circle, Hold, Waypoints
 from systems import (
     box_load,
     run_loop,
@@ -14,13 +21,6 @@ from systems import (
     two_ppp_robots,
     wrong_estimates,
 )
-
-from coopadapt import analysis
-from coopadapt.control import AdaptiveController, Gains, QuadraticCost, Weighting
-from coopadapt.model.system import CooperativeSystem, pose_error_world
-from coopadapt.plant import Plant, Sensors
-from coopadapt.spatial import se3
-from coopadapt.trajectory import Circle, Hold, Waypoints
 
 PLANAR_GAINS = Gains(
     gamma=3.0, k_r=10.0, k_o=50.0, adaptation_robot=0.02, adaptation_load=0.5, null_space_gain=3.0

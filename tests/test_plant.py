@@ -165,3 +165,19 @@ def test_sensors_are_exact_by_default_and_noise_is_seeded():
     np.testing.assert_array_equal(a.qdot, b.qdot)
     assert 0.0 < np.abs(a.qdot - state.qdot).max() < 0.1
     assert np.mean(a.wrenches - exact.wrenches) == pytest.approx(1.0, abs=0.6)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_pinocchio_and_kkt_backends_agree_along_a_run(seed):
+    system, q, load_pose = two_pandas()
+    rng = np.random.default_rng(seed)
+    plants = [Plant(system, box_load(), step=2e-3, backend=b) for b in ("kkt", "pinocchio")]
+    twist = 0.3 * rng.standard_normal(6)
+    states = [p.initial_state(load_pose, q, twist) for p in plants]
+    tau = plants[0].holding_torques(states[0], np.zeros(12)) + rng.standard_normal(14)
+    acc = [p.accelerations(s, tau) for p, s in zip(plants, states, strict=True)]
+    for a, b in zip(acc[0], acc[1], strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(a).max()))
+    ends = [p.advance(s, tau, 0.2) for p, s in zip(plants, states, strict=True)]
+    np.testing.assert_allclose(ends[0].q, ends[1].q, atol=1e-9)
+    np.testing.assert_allclose(ends[0].qdot, ends[1].qdot, atol=1e-8)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import builtin_robot
 
+from conftest import builtin_robot
 from coopadapt.control import CostSum, JointLimitCost, ManipulabilityCost, QuadraticCost
 
 H = 1e-6

@@ -17,6 +17,7 @@ from coopadapt.errors import DivergenceError, NonFiniteError, ParameterError, Sh
 from coopadapt.model.grasp import grasp_transform
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.system import CooperativeSystem
+from coopadapt.plant.constrained import ConstrainedChain
 from coopadapt.plant.dynamics import (
     ClosedChainAccelerations,
     closed_chain_terms,
@@ -25,7 +26,9 @@ from coopadapt.plant.dynamics import (
 )
 from coopadapt.plant.integrate import project_onto_grasps, rk4_step
 
-__all__ = ["Plant", "PlantState"]
+__all__ = ["Plant", "PlantState", "BACKENDS"]
+
+BACKENDS = ("auto", "kkt", "pinocchio")
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,10 @@ class Plant:
         Integrator step (s); :meth:`advance` splits each interval into steps of at most this.
     project : bool
         Project onto the grasps after each step (on by default).
+    backend : str
+        ``"kkt"`` (the KKT solve of :mod:`coopadapt.plant.dynamics`), ``"pinocchio"``
+        (``constraintDynamics``, :mod:`coopadapt.plant.constrained`, spatial tasks only) or
+        ``"auto"``: pinocchio for spatial tasks, kkt otherwise. Both give the same dynamics.
     """
 
     def __init__(
@@ -59,14 +66,21 @@ class Plant:
         *,
         step: float = 1e-3,
         project: bool = True,
+        backend: str = "auto",
     ):
         if not step > 0.0:
             raise ParameterError("plant step", step, "a positive number of seconds")
+        if backend not in BACKENDS:
+            raise ParameterError("plant backend", backend, f"one of {list(BACKENDS)}")
         self.system = system
         self.load = load
         self.step_size = float(step)
         self.project = project
         self._datas = system.create_data()
+        if backend == "auto":
+            backend = "pinocchio" if system.task.is_full else "kkt"
+        self.backend = backend
+        self._chain = ConstrainedChain(system, load) if backend == "pinocchio" else None
 
     # -- states ---------------------------------------------------------------------------
     def initial_state(
@@ -104,7 +118,15 @@ class Plant:
 
     def accelerations(self, state: PlantState, tau: np.ndarray) -> ClosedChainAccelerations:
         """qdd, xdd and the grasp wrenches F_e at a state under torques ``tau``."""
+        if self._chain is not None:
+            return ClosedChainAccelerations(*self._chain.solve(state.q, state.qdot, tau))
         return forward_dynamics(self.terms(state), tau)
+
+    def _qdd(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        if self._chain is not None:
+            return self._chain.solve(q, qdot, tau)[0]
+        terms = closed_chain_terms(self.system, self.load, self._datas, q, qdot)
+        return forward_dynamics(terms, tau).qdd
 
     def holding_torques(
         self,
@@ -124,8 +146,7 @@ class Plant:
         tau = np.asarray(tau, dtype=float)
 
         def accel(q, qdot):
-            terms = closed_chain_terms(self.system, self.load, self._datas, q, qdot)
-            return forward_dynamics(terms, tau).qdd
+            return self._qdd(q, qdot, tau)
 
         try:
             with np.errstate(over="ignore", invalid="ignore"):
