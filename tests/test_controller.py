@@ -289,15 +289,24 @@ def test_props_1_to_3_joints_velocities_and_torques_stay_bounded_over_60_s():
     system, q, pose = two_planar_arms(4)
     costs = [QuadraticCost(q[s]) for s in system.slices]
     trajectory = Circle(pose, radius=0.05, period=4.0, ramp=1.0)
+    # softer velocity gains than PLANAR_GAINS: stable at a 5 ms control period
+    gains = Gains(
+        gamma=3.0,
+        k_r=5.0,
+        k_o=25.0,
+        adaptation_robot=0.02,
+        adaptation_load=0.5,
+        null_space_gain=3.0,
+    )
     log, _ = run_loop(
         system,
         q,
         pose,
         trajectory=trajectory,
         duration=60.0,
-        period=4e-3,
+        period=5e-3,
         estimates=wrong_estimates(system),
-        gains=PLANAR_GAINS,
+        gains=gains,
         costs=costs,
         weighting=Weighting("capped", 0.5, 5.0),
         record_lyapunov=False,
@@ -310,7 +319,7 @@ def test_props_1_to_3_joints_velocities_and_torques_stay_bounded_over_60_s():
         assert x[second].max() < 1.2 * x[first].max() + 1e-6, name
     e = np.linalg.norm(log.array("e"), axis=1)
     assert e[second].max() < 1.2 * e[first].max()  # no slow drift of the converged error
-    assert e[second].max() < 5e-3
+    assert e[second].max() < 1e-3
 
 
 def test_controller_output_does_not_depend_on_the_true_parameters():
