@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from systems import box_load, two_pandas, two_planar_arms, wrong_estimates
 
 from coopadapt.control import (
     AdaptiveController,
@@ -20,6 +19,7 @@ from coopadapt.plant import Plant, Sensors
 from coopadapt.sim import simulate
 from coopadapt.spatial import se3
 from coopadapt.trajectory import Hold, Waypoints
+from systems import box_load, two_pandas, two_planar_arms, wrong_estimates
 
 H = 1e-5  # s
 
@@ -53,7 +53,7 @@ def test_reference_velocity_rates_match_finite_differences_along_a_run(name):
     tau = log.array("tau")[-1]
     sensors = Sensors(plant)
     outs = []
-    for k in range(3):  # second-order one-sided difference along the true motion
+    for _ in range(3):  # second-order one-sided difference along the true motion
         outs.append(controller.compute(sensors.measure(state, tau), estimates))
         state = plant.advance(state, tau, H)
     for value, rate in (

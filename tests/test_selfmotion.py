@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import builtin_robot
 from scipy.optimize import minimize
 
+from conftest import builtin_robot
 from coopadapt.control import QuadraticCost
 from coopadapt.control.selfmotion import null_space_basis, trace_self_motion, zero_dynamics
 from coopadapt.model.system import pose_error_world
