@@ -112,7 +112,7 @@ def run_loop(
     """Build the plant and controller and run the closed loop; returns (log, controller)."""
     from coopadapt.control import AdaptiveController, Gains, Weighting
     from coopadapt.plant import Plant
-    from coopadapt.sim import simulate
+    from coopadapt.sim import run_closed_loop
 
     load = box_load() if load is None else load
     plant = Plant(system, load, step=period if plant_step is None else plant_step)
@@ -127,7 +127,7 @@ def run_loop(
         variant=variant,
     )
     estimates = true_estimates(system, load) if estimates is None else estimates
-    log = simulate(
+    log = run_closed_loop(
         plant, controller, state, estimates, duration, period, record_lyapunov=record_lyapunov
     )
     return log, controller

@@ -16,7 +16,7 @@ from coopadapt.control import (
 from coopadapt.control.reference import load_reference
 from coopadapt.model.task import SPATIAL
 from coopadapt.plant import Plant, Sensors
-from coopadapt.sim import simulate
+from coopadapt.sim import run_closed_loop
 from coopadapt.spatial import se3
 from coopadapt.trajectory import Hold, Waypoints
 from systems import box_load, two_pandas, two_planar_arms, wrong_estimates
@@ -47,7 +47,7 @@ def test_reference_velocity_rates_match_finite_differences_along_a_run(name):
     """vdot_r and vdot_o (from q, qdot only) equal d/dt of v_r and v_o along the plant motion."""
     system, plant, controller, state = _case(name)
     estimates = wrong_estimates(system)
-    log = simulate(plant, controller, state, estimates, 0.3, 1e-3, record_lyapunov=False)
+    log = run_closed_loop(plant, controller, state, estimates, 0.3, 1e-3, record_lyapunov=False)
     assert log.failure is None
     state = log.final_state
     tau = log.array("tau")[-1]

@@ -4,6 +4,7 @@ Implements, checks and extends the controller of Zribi, Ahmad and Luo, "Adaptive
 redundant multiple robots in cooperative motion", on an exact closed-chain simulation.
 """
 
+from coopadapt.api import simulate
 from coopadapt.errors import CoopAdaptError
 from coopadapt.model import (
     BUILTIN_ROBOTS,
@@ -21,6 +22,8 @@ from coopadapt.model import (
     planar_robot,
     ppp_robot,
 )
+from coopadapt.results import Result
+from coopadapt.scenario import Scenario, ScenarioError, load_scenario
 
 __version__ = "0.1.0"
 
@@ -30,6 +33,9 @@ __all__ = [
     "PLANAR_TRANSLATION",
     "SPATIAL",
     "CoopAdaptError",
+    "Result",
+    "Scenario",
+    "ScenarioError",
     "RigidLoad",
     "Robot",
     "TaskSpace",
@@ -38,7 +44,9 @@ __all__ = [
     "grasp_transform",
     "internal_force_projector",
     "load_robot",
+    "load_scenario",
     "planar_robot",
     "ppp_robot",
+    "simulate",
     "__version__",
 ]

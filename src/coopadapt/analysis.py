@@ -6,7 +6,7 @@ the one the tests check. Each returns a :class:`Claim` with the figure it was ju
 =================== ============================================================ ==========
 claim               what is measured                                             passes if
 =================== ============================================================ ==========
-Theorem 1           max |V(t) + int(rho^T K rho) - V(0)| / V(0)                  < 5 %
+Theorem 1           max |V(t) + int(rho^T K rho) - V(0)| / max V                 < 5 %
 Corollary 1         decay rate of ||s|| fitted over the run's second half        >= 0.9 lambda
 Theorem 2           final ||e_f|| / max(1 N, ||F_Id||)                            < 5 %
 Proposition 5       final ||P_J grad H||, largest over the robots                < 1e-3
@@ -61,15 +61,29 @@ def decay_rate(t: np.ndarray, values: np.ndarray, start: float, stop: float) -> 
     return float(-slope)
 
 
-def theorem1_balance(t: np.ndarray, v: np.ndarray, v_balance: np.ndarray) -> Claim:
-    """Theorem 1 (Eq. 58): V plus the dissipated integral stays equal to V(0)."""
+def theorem1_balance(
+    t: np.ndarray, v: np.ndarray, v_balance: np.ndarray, until: float | None = None
+) -> Claim:
+    """Theorem 1 (Eq. 58): V plus the dissipated integral stays equal to V(0).
+
+    The mismatch is relative to the largest V of the run. ``until`` (s) ends the check, for
+    a run whose true parameters change (a payload change): V jumps there by construction.
+    """
+    if until is not None:
+        keep = t < until
+        t, v, v_balance = t[keep], v[keep], v_balance[keep]
     v0 = float(v[0])
-    mismatch = float(np.max(np.abs(v_balance - v0)) / max(abs(v0), 1e-12))
+    scale = float(np.max(np.abs(v)))
+    if scale < 1e-12:
+        return Claim(
+            "theorem1", None, 0.0, "V stayed at zero: exact estimates at rest, nothing to check"
+        )
+    mismatch = float(np.max(np.abs(v_balance - v0)) / scale)
     return Claim(
         "theorem1",
         bool(mismatch < THEOREM1_TOLERANCE),
         mismatch,
-        f"max |V + int rho^T K rho - V(0)| / V(0) = {mismatch:.3g} (tolerance "
+        f"max |V + int rho^T K rho - V(0)| / max V = {mismatch:.3g} (tolerance "
         f"{THEOREM1_TOLERANCE:g}); V fell from {v0:.4g} to {float(v[-1]):.4g}",
     )
 
@@ -111,9 +125,26 @@ def theorem2_internal_force(f_internal: np.ndarray, f_internal_desired: np.ndarr
     )
 
 
-def proposition5_posture(null_grad: np.ndarray) -> Claim:
-    """Proposition 5: the posture settles where P_J grad H = 0 on the self-motion manifold."""
+def proposition5_posture(
+    null_grad: np.ndarray, t: np.ndarray | None = None, x_des: np.ndarray | None = None
+) -> Claim:
+    """Proposition 5: the posture settles where P_J grad H = 0 on the self-motion manifold.
+
+    It is a claim for a fixed x_d: with ``t`` and ``x_des`` given, it is judged only if the
+    desired pose was held still over at least the last quarter of the run.
+    """
     final = float(np.max(null_grad[-1]))
+    if t is not None and x_des is not None:
+        moving = np.nonzero(np.abs(x_des - x_des[-1]).max(axis=1) > 1e-9)[0]
+        held_since = t[moving[-1] + 1] if moving.size else t[0]
+        if t[-1] - held_since < 0.25 * (t[-1] - t[0]):
+            return Claim(
+                "proposition5",
+                None,
+                final,
+                "not applicable: x_d was not held still "
+                f"over the last quarter of the run; final max ||P_J grad H|| {final:.3g}",
+            )
     return Claim(
         "proposition5",
         bool(final < PROPOSITION5_TOLERANCE),

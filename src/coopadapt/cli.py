@@ -1,20 +1,32 @@
-"""The ``coopadapt`` command line.
+"""The ``coopadapt`` command line: ``run``, ``verify``, ``show``, ``robots``, ``bench``.
 
-Built on click (a well-kept, widely used CLI library): subcommands, typed options, help
-text and exit codes without hand-written argument parsing.
+Built on click (a well-kept CLI library: subcommands, typed options, help, exit codes) and
+tqdm (progress bars). Exit codes: 0 success, 1 a claim failed (``verify``), 2 bad input (a
+one-line message, never a traceback), 3 numerical divergence (data kept up to that point),
+130 interrupted (a valid partial ``trajectory.h5`` is kept).
 """
 
 from __future__ import annotations
 
+import json
 import sys
+from pathlib import Path
 
 import click
-import numpy as np
 
 from coopadapt.errors import CoopAdaptError
-from coopadapt.model.library import BUILTIN_ROBOTS, load_robot
 
+EXIT_CLAIM_FAILED = 1
 EXIT_INPUT_ERROR = 2
+EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
+
+
+class _InputError(click.ClickException):
+    exit_code = EXIT_INPUT_ERROR
+
+    def show(self, file=None):
+        click.echo(f"error: {self.message}", err=True)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -26,39 +38,149 @@ def cli() -> None:
 @cli.command()
 def robots() -> None:
     """List the built-in robot models."""
+    from coopadapt.model.library import BUILTIN_ROBOTS
+
     width = max(len(n) for n in BUILTIN_ROBOTS)
     for name, text in BUILTIN_ROBOTS.items():
         click.echo(f"{name:<{width}}  {text}")
 
 
+def _scenario_path(file: str | None) -> Path:
+    from coopadapt.scenario import DEFAULT_SCENARIO
+
+    return DEFAULT_SCENARIO if file is None else Path(file)
+
+
 @cli.command()
-def run() -> None:
-    """Check the models of the built-in robots (the full job comes with the scenarios)."""
-    for name in BUILTIN_ROBOTS:
-        robot = load_robot(name)
-        data = robot.create_data()
-        rng = np.random.default_rng(0)
-        q = rng.uniform(robot.lower_limits, robot.upper_limits)
-        v, a = rng.standard_normal((2, robot.nv))
-        y = robot.regressor(data, q, v, v, a)
-        ref = robot.mass_matrix(data, q) @ a + robot.bias_torque(data, q, v)
-        err = np.linalg.norm(y @ robot.parameters - ref) / np.linalg.norm(ref)
-        click.echo(
-            f"{name:<13} n = {robot.nv}  task = {robot.task.name:<18} "
-            f"|Y_r P - (D a + C v + G)| / |D a + C v + G| = {err:.1e}"
+@click.argument("file", required=False, type=click.Path(dir_okay=False))
+def show(file: str | None) -> None:
+    """Print the resolved scenario (defaults filled in) of FILE, or of the default."""
+    import tomli_w
+
+    from coopadapt.scenario import load_scenario
+
+    scenario = load_scenario(_scenario_path(file))
+    click.echo(tomli_w.dumps(scenario.resolved()), nl=False)
+
+
+def _summary_table(summary: dict) -> str:
+    rows = [
+        ("final tracking error", f"{summary['final_error']:.3g} m, rad"),
+        ("peak tracking error", f"{summary['peak_error']:.3g} m, rad"),
+        ("final internal-force error", f"{summary['final_internal_force_error_N']:.3g} N"),
+        (
+            "load mass estimate / truth",
+            f"{summary['final_load_mass_estimate_kg']:.3f} / {summary['load_mass_kg']:.3f} kg",
+        ),
+        ("peak torque", f"{summary['peak_torque']:.3g} N m"),
+        ("max grasp residual", f"{summary['max_grasp_residual']:.2g} m, rad"),
+    ]
+    if summary.get("real_time_factor"):
+        rows.append(("real-time factor", f"{summary['real_time_factor']:.2f}"))
+    for name, claim in summary["claims"].items():
+        verdict = {True: "pass", False: "FAIL", None: "n/a"}[claim["passed"]]
+        rows.append((name, f"{verdict:4s}  {claim['detail']}"))
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"  {a:<{width}}  {b}" for a, b in rows)
+
+
+@cli.command()
+@click.argument("file", required=False, type=click.Path(dir_okay=False))
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="results folder (default: runs/<scenario file name>)",
+)
+@click.option("--animate", is_flag=True, default=False, help="also write animation.gif")
+@click.option("--no-report", is_flag=True, default=False, help="skip report.png")
+@click.option("--quiet", is_flag=True, default=False, help="no progress bar")
+def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet: bool) -> None:
+    """Run FILE (a scenario TOML), or the embedded default scenario."""
+    from tqdm import tqdm
+
+    from coopadapt.api import simulate
+    from coopadapt.scenario import load_scenario
+
+    path = _scenario_path(file)
+    scenario = load_scenario(path)
+    out_dir = Path(out) if out else Path("runs") / (path.stem if file else "default")
+    bar = tqdm(
+        total=scenario.simulation.duration,
+        unit="s sim",
+        disable=quiet,
+        bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]",
+    )
+    last = [0.0]
+
+    def progress(t: float) -> None:
+        bar.update(t - last[0])
+        last[0] = t
+
+    try:
+        result = simulate(
+            scenario,
+            out_dir,
+            progress=progress,
+            report=False if no_report else None,
+            animate=True if animate else None,
         )
+    except KeyboardInterrupt:
+        bar.close()
+        click.echo(
+            f"interrupted: the partial trajectory is in {out_dir / 'trajectory.h5'}", err=True
+        )
+        sys.exit(EXIT_INTERRUPTED)
+    bar.close()
+    click.echo(f"{scenario.name}: results in {out_dir}/")
+    click.echo(_summary_table(result.summary))
+    if result.failure:
+        click.echo(f"diverged: {result.failure}; the data up to then are in {out_dir}/", err=True)
+        sys.exit(EXIT_DIVERGED)
+
+
+@cli.command()
+@click.argument("directory", type=click.Path(file_okay=False))
+def verify(directory: str) -> None:
+    """Recompute the paper's claims from DIRECTORY/trajectory.h5; exit 1 if one fails."""
+    from coopadapt.results import judge, read_trajectory
+
+    data = read_trajectory(Path(directory) / "trajectory.h5")
+    claims = judge(data)
+    failed = False
+    for name, claim in claims.items():
+        verdict = {True: "pass", False: "FAIL", None: "n/a"}[claim.passed]
+        click.echo(f"{name:13s} {verdict:4s}  {claim.detail}")
+        failed |= claim.passed is False
+    summary_path = Path(directory) / "summary.json"
+    if summary_path.is_file():
+        recorded = json.loads(summary_path.read_text())["claims"]
+        for name, claim in claims.items():
+            if name in recorded and recorded[name]["passed"] != claim.passed:
+                click.echo(
+                    f"warning: summary.json says {name} "
+                    f"{recorded[name]['passed']}, recomputed {claim.passed}",
+                    err=True,
+                )
+    sys.exit(EXIT_CLAIM_FAILED if failed else 0)
 
 
 def main() -> None:
-    """Entry point: run the CLI, turning our errors into one line and exit code 2."""
+    """Entry point: our errors become one line on stderr and exit code 2."""
     try:
         cli.main(standalone_mode=False)
     except click.exceptions.Abort:
         click.echo("interrupted", err=True)
-        sys.exit(130)
+        sys.exit(EXIT_INTERRUPTED)
+    except KeyboardInterrupt:
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
     except click.ClickException as err:
         err.show()
         sys.exit(err.exit_code)
     except CoopAdaptError as err:
         click.echo(f"error: {err}", err=True)
         sys.exit(EXIT_INPUT_ERROR)
+    except click.exceptions.Exit as err:
+        sys.exit(err.exit_code)

@@ -15,12 +15,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
-from coopadapt.errors import CoopAdaptError, DivergenceError, ParameterError
+from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
+from coopadapt.model.load import RigidLoad
 from coopadapt.plant.plant import Plant, PlantState
 from coopadapt.plant.sensors import Sensors
 from coopadapt.spatial import quaternion_xyzw
 
-__all__ = ["SimulationLog", "simulate", "lyapunov_terms"]
+__all__ = ["SimulationLog", "run_closed_loop", "lyapunov_terms"]
 
 DIVERGENCE_ERROR_LIMIT = 10.0  # m or rad: a task error beyond this is a divergence
 
@@ -82,7 +83,8 @@ def lyapunov_terms(
     return float(kinetic + potential), dissipation
 
 
-def simulate(
+@np.errstate(over="ignore", invalid="ignore")  # a divergence is detected and reported
+def run_closed_loop(
     plant: Plant,
     controller: AdaptiveController,
     initial_state: PlantState,
@@ -94,12 +96,16 @@ def simulate(
     log: SimulationLog | None = None,
     record_lyapunov: bool = True,
     progress=None,
+    on_sample=None,
+    load_change: tuple[float, RigidLoad] | None = None,
 ) -> SimulationLog:
     """Run the closed loop for ``duration`` seconds at ``control_period`` (s).
 
     A divergence (non-finite numbers, a task error above 10 m or rad, a singular grasp
     Jacobian) stops the run; the samples so far are kept and ``log.failure`` says why.
-    ``progress``, if given, is called with the simulated time after each period.
+    ``progress``, if given, is called with the simulated time after each period;
+    ``on_sample`` with each recorded row (a dict), as it is recorded. ``load_change``
+    ``(time, load)`` swaps the plant's load at that time (a payload change).
     """
     if not control_period > 0.0:
         raise ParameterError("control period", control_period, "a positive number of seconds")
@@ -117,6 +123,9 @@ def simulate(
     v0 = None
     try:
         for step in range(steps + 1):
+            if load_change is not None and state.t >= load_change[0] - 1e-12:
+                plant.set_load(load_change[1])
+                load_change = None
             meas = sensors.measure(state, tau_prev)
             out = controller.compute(meas, estimates)
             if not np.all(np.isfinite(out.tau)):
@@ -135,6 +144,8 @@ def simulate(
                 row["dissipation"] = dissipated
                 row["V_balance"] = v + dissipated
             log.append(row)
+            if on_sample is not None:
+                on_sample(row)
             if step == steps:
                 break
             state = plant.advance(state, out.tau, control_period)
@@ -145,7 +156,9 @@ def simulate(
             tau_prev = out.tau
             if progress is not None:
                 progress(state.t)
-    except (DivergenceError, CoopAdaptError) as err:
+    except NonFiniteError:
+        log.failure = str(DivergenceError(state.t, "the closed-chain state became non-finite"))
+    except CoopAdaptError as err:
         log.failure = str(err)
     log.final_state = state
     return log
@@ -181,4 +194,5 @@ def _sample_row(plant, controller, state, meas, out, estimates) -> dict[str, obj
         "v_o": out.load_reference_velocity,
         "vdot_o": out.load_reference_velocity_rate,
         "grasp_residual": plant.grasp_residual(state),
+        "P_o_true": plant.load.parameters,
     }

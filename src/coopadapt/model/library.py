@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.errors import ModelError, ParameterError, UnknownRobotError
+from coopadapt.errors import ModelError, ParameterError, UnknownRobotError, UrdfNotFoundError
 from coopadapt.model.robot import Robot
 from coopadapt.model.task import PLANAR, PLANAR_TRANSLATION, task_space
 
@@ -100,6 +100,8 @@ def load_robot(
     """
     common = {"base": base, "grasp_offset": grasp_offset, "gravity": gravity}
     if name.endswith(".urdf"):
+        if not Path(name).is_file():
+            raise UrdfNotFoundError(name)
         if grasp_frame is None:
             raise ParameterError("grasp_frame", None, "the name of a frame of the URDF")
         return Robot.from_urdf(

@@ -82,6 +82,12 @@ class Plant:
         self.backend = backend
         self._chain = ConstrainedChain(system, load) if backend == "pinocchio" else None
 
+    def set_load(self, load: RigidLoad) -> None:
+        """Replace the load (a payload change); the grasps and the state stay as they are."""
+        self.load = load
+        if self._chain is not None:
+            self._chain = ConstrainedChain(self.system, load)
+
     # -- states ---------------------------------------------------------------------------
     def initial_state(
         self,

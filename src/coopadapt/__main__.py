@@ -1,0 +1,5 @@
+"""``python -m coopadapt``: the command line."""
+
+from coopadapt.cli import main
+
+main()

@@ -1,0 +1,283 @@
+"""The results folder: ``trajectory.h5`` (a stable schema), ``summary.json`` and ``Result``.
+
+``trajectory.h5`` holds one row per control sample (N rows), written as the run goes (so an
+interrupted run leaves a valid, readable file with the rows so far):
+
+=================== ============ ==========================================================
+dataset             shape        meaning (units)
+=================== ============ ==========================================================
+t                   (N,)         time (s)
+q, qd, tau          (N, n)       joints (rad, m), velocities, torques (N m, N); n = sum n_i
+x, x_des            (N, 7)       load frame pose: position (m) and quaternion x, y, z, w
+xd, xd_des          (N, 6)       load twist [v; w], world axes (m/s, rad/s)
+e                   (N, m)       task error (m, rad); m = task_dim
+F_e, F_I, F_I_des   (N, 6k)      wrench by each robot on the load at its grasp, world (N, N m)
+P_r_hat             (N, p)       robot parameter estimates; p = 10 per moving body
+P_o_hat, P_o_true   (N, 10)      load parameter estimate and truth
+P_r_true            (p,)         true robot parameters
+V, V_balance        (N,)         Lyapunov function (53) and V + int(rho^T K rho) (J)
+w                   (N,)         weighting w(t)
+H, null_grad        (N, k)       redundancy cost H_i and ||P_J grad H_i||
+grasp_residual      (N,)         largest grasp pose error (m, rad)
+s_r, s_o            (N, n), (N, m) joint and load velocity errors qdot - v_r, xdot - v_o
+=================== ============ ==========================================================
+
+Attributes: ``robot_names``, ``joint_names`` (one string per joint, prefixed by the robot
+name), ``n_i``, ``task_dim``, ``task``, ``control_period``, ``weighting``, ``weighting_rate``,
+``base_placements`` and ``grasp_placements`` (k, 7: position and quaternion x, y, z, w),
+``coopadapt_version``, ``complete`` (False until the run ended normally) and ``failure``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pinocchio as pin
+
+from coopadapt import analysis
+from coopadapt.errors import CoopAdaptError
+
+__all__ = ["TrajectoryWriter", "Result", "read_trajectory", "judge", "summarize", "DATASETS"]
+
+DATASETS = (
+    "t",
+    "q",
+    "qd",
+    "tau",
+    "x",
+    "x_des",
+    "xd",
+    "xd_des",
+    "e",
+    "F_e",
+    "F_I",
+    "F_I_des",
+    "P_r_hat",
+    "P_o_hat",
+    "P_o_true",
+    "V",
+    "V_balance",
+    "w",
+    "H",
+    "null_grad",
+    "grasp_residual",
+    "s_r",
+    "s_o",
+)
+
+
+def _xyzquat(placement: pin.SE3) -> np.ndarray:
+    return pin.SE3ToXYZQUAT(placement).copy()
+
+
+def _wrench6(task, stacked: np.ndarray) -> np.ndarray:
+    m = task.dim
+    return np.concatenate(
+        [task.embed(stacked[i * m : (i + 1) * m]) for i in range(stacked.size // m)]
+    )
+
+
+class TrajectoryWriter:
+    """Appends recorded rows to ``trajectory.h5``, flushing every ``flush_every`` rows."""
+
+    def __init__(self, path: Path | None, built, flush_every: int = 100):
+        self.path = None if path is None else Path(path)
+        self.built = built
+        self.task = built.system.task
+        self.flush_every = flush_every
+        self._buffer: list[dict] = []
+        if self.path is None:  # in memory only: the same schema, nothing on disk
+            self._file = h5py.File(f"mem-{id(self)}.h5", "w", driver="core", backing_store=False)
+        else:
+            self._file = h5py.File(self.path, "w")
+        self._rows = 0
+        self._write_attributes()
+
+    def _write_attributes(self):
+        system = self.built.system
+        f = self._file
+        names = [r.name for r in system.robots]
+        f.attrs["robot_names"] = names
+        f.attrs["joint_names"] = [f"{r.name}/{j}" for r in system.robots for j in r.joint_names]
+        f.attrs["n_i"] = [r.nv for r in system.robots]
+        f.attrs["task_dim"] = system.task.dim
+        f.attrs["task"] = system.task.name
+        f.attrs["control_period"] = self.built.control_period
+        w = self.built.controller.weighting
+        f.attrs["weighting"] = w.kind
+        f.attrs["weighting_rate"] = w.rate
+        f.attrs["squeeze"] = self.built.scenario.controller.squeeze
+        change = self.built.scenario.load.change
+        f.attrs["load_change_time"] = -1.0 if change is None else change.time
+        f.attrs["base_placements"] = np.array(
+            [_xyzquat(r.model.jointPlacements[1]) for r in system.robots]
+        )
+        f.attrs["grasp_placements"] = np.array(
+            [_xyzquat(g) for g in system.transform_grasp_to_load]
+        )
+        f.attrs["complete"] = False
+        f.attrs["failure"] = ""
+        from coopadapt import __version__
+
+        f.attrs["coopadapt_version"] = __version__
+        f.create_dataset("P_r_true", data=np.concatenate([r.parameters for r in system.robots]))
+
+    def append(self, row: dict) -> None:
+        """Buffer one row; write the buffer out every ``flush_every`` rows."""
+        self._buffer.append(row)
+        if len(self._buffer) >= self.flush_every:
+            self.flush()
+
+    def _row_arrays(self, row: dict) -> dict[str, np.ndarray]:
+        out = {}
+        for name in DATASETS:
+            if name not in row:
+                continue
+            value = np.asarray(row[name], dtype=float)
+            if name in ("F_e", "F_I", "F_I_des"):
+                value = _wrench6(self.task, value)
+            out[name] = value
+        return out
+
+    def flush(self) -> None:
+        """Write the buffered rows and flush the file to disk."""
+        if not self._buffer:
+            return
+        rows = [self._row_arrays(r) for r in self._buffer]
+        n_new = len(rows)
+        for name in rows[0]:
+            block = np.stack([r[name] for r in rows])
+            if name not in self._file:
+                self._file.create_dataset(
+                    name,
+                    data=block,
+                    maxshape=(None, *block.shape[1:]),
+                    chunks=(256, *block.shape[1:]),
+                    compression="gzip",
+                    compression_opts=1,
+                )
+            else:
+                ds = self._file[name]
+                ds.resize(self._rows + n_new, axis=0)
+                ds[self._rows :] = block
+        self._rows += n_new
+        self._buffer.clear()
+        self._file.flush()
+
+    def close(self, failure: str | None = None, complete: bool = False) -> dict | None:
+        """Write what is left, mark the file complete or not, close it; return its contents."""
+        if self._file is None:
+            return None
+        self.flush()
+        self._file.attrs["complete"] = complete
+        self._file.attrs["failure"] = failure or ""
+        contents = _contents(self._file)
+        self._file.close()
+        self._file = None
+        return contents
+
+
+def _contents(f: h5py.File) -> dict[str, object]:
+    data = {name: f[name][()] for name in f}
+    data["attrs"] = {
+        k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in f.attrs.items()
+    }
+    return data
+
+
+def read_trajectory(path: str | Path) -> dict[str, object]:
+    """Every dataset and attribute of a ``trajectory.h5`` (datasets as arrays)."""
+    path = Path(path)
+    if not path.is_file():
+        raise CoopAdaptError(f"no trajectory file at {str(path)!r}; give a run's output folder")
+    try:
+        with h5py.File(path, "r") as f:
+            data = _contents(f)
+    except OSError as err:
+        raise CoopAdaptError(f"{str(path)!r} is not a readable HDF5 file: {err}") from err
+    return data
+
+
+def judge(data: dict) -> dict[str, analysis.Claim]:
+    """The paper's claims on a run's data (from memory or from ``read_trajectory``)."""
+    t = np.asarray(data["t"])
+    claims = {}
+    attrs = data.get("attrs", {})
+    if "V" in data and len(t) > 1:
+        change = float(attrs.get("load_change_time", -1.0))
+        claims["theorem1"] = analysis.theorem1_balance(
+            t,
+            np.asarray(data["V"]),
+            np.asarray(data["V_balance"]),
+            until=change if change >= 0.0 else None,
+        )
+    claims["corollary1"] = analysis.corollary1_rate(
+        t,
+        np.asarray(data["s_r"]),
+        np.asarray(data["s_o"]),
+        float(attrs.get("weighting_rate", 0)),
+        str(attrs.get("weighting", "constant")),
+    )
+    claims["theorem2"] = analysis.theorem2_internal_force(
+        np.asarray(data["F_I"]), np.asarray(data["F_I_des"])
+    )
+    claims["proposition5"] = analysis.proposition5_posture(
+        np.asarray(data["null_grad"]), t, np.asarray(data["x_des"])
+    )
+    return claims
+
+
+def summarize(data: dict, wall_time: float | None = None) -> dict:
+    """summary.json: errors, rates and the claims, as plain data."""
+    t = np.asarray(data["t"])
+    e = np.asarray(data["e"])
+    norm = np.linalg.norm(e, axis=1)
+    attrs = data.get("attrs", {})
+    task_dim = int(attrs.get("task_dim", e.shape[1]))
+    pos = np.linalg.norm(e[:, : 3 if task_dim == 6 else 2], axis=1)  # the translation rows
+    f_err = np.linalg.norm(np.asarray(data["F_I_des"]) - np.asarray(data["F_I"]), axis=1)
+    half = t >= 0.5 * t[-1]
+    claims = judge(data)
+    summary = {
+        "samples": int(t.size),
+        "duration_s": float(t[-1]),
+        "complete": bool(attrs.get("complete", True)),
+        "failure": attrs.get("failure", "") or None,
+        "final_error": float(norm[-1]),
+        "peak_error": float(norm.max()),
+        "final_position_error_m": float(pos[-1]),
+        "mean_error_second_half": float(norm[half].mean()),
+        "error_decay_rate_per_s": analysis.decay_rate(t, norm, 0.0, t[-1]),
+        "final_internal_force_error_N": float(f_err[-1]),
+        "peak_torque": float(np.abs(np.asarray(data["tau"])).max()),
+        "final_load_mass_estimate_kg": float(np.asarray(data["P_o_hat"])[-1, 0]),
+        "load_mass_kg": float(np.asarray(data["P_o_true"])[-1, 0]),
+        "max_grasp_residual": float(np.max(data["grasp_residual"])),
+        "claims": {name: c.as_dict() for name, c in claims.items()},
+    }
+    if wall_time is not None:
+        summary["wall_time_s"] = float(wall_time)
+        summary["real_time_factor"] = float(t[-1] / wall_time) if wall_time > 0 else None
+    return summary
+
+
+@dataclass
+class Result:
+    """A finished (or stopped) run: the recorded signals, the claims and where it was written."""
+
+    data: dict
+    summary: dict
+    out_dir: Path | None = None
+    failure: str | None = None
+    claims: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return np.asarray(self.data[name])
+
+    def write_summary(self, path: Path) -> None:
+        """Write summary.json."""
+        Path(path).write_text(json.dumps(self.summary, indent=2, allow_nan=True) + "\n")
