@@ -166,6 +166,26 @@ def verify(directory: str) -> None:
     sys.exit(EXIT_CLAIM_FAILED if failed else 0)
 
 
+@cli.command()
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="also write the figures as JSON",
+)
+@click.option("--quick", is_flag=True, default=False, help="fewer samples, a 1 s default run")
+def bench(out: str | None, quick: bool) -> None:
+    """Time the controller, the plant and the default run on this machine."""
+    from coopadapt.bench import format_table, run_benchmarks, write_json
+
+    result = run_benchmarks(quick=quick)
+    click.echo(format_table(result))
+    if out:
+        write_json(result, Path(out))
+        click.echo(f"wrote {out}")
+
+
 def main() -> None:
     """Entry point: our errors become one line on stderr and exit code 2."""
     try:

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from coopadapt.control.redundancy import Cost
-from coopadapt.control.reference import load_reference, robot_reference, rotate_wrenches
+from coopadapt.control.reference import load_reference, robot_references
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import ParameterError, ShapeError
 from coopadapt.model.grasp import grasp_matrix_pinv, internal_force_projector
@@ -187,6 +187,21 @@ class AdaptiveController:
             param_slices.append(slice(start, start + r.n_parameters))
             start += r.n_parameters
         object.__setattr__(self, "_param_slices", tuple(param_slices))
+        # robots of equal size share one batched reference computation
+        groups: dict[int, list[int]] = {}
+        for i, r in enumerate(system.robots):
+            groups.setdefault(r.nv, []).append(i)
+        object.__setattr__(
+            self,
+            "_groups",
+            tuple(
+                (tuple(ids), np.concatenate([np.arange(system.nv)[system.slices[i]] for i in ids]))
+                for ids in groups.values()
+            ),
+        )
+        # desired internal wrenches in load axes, per grasp, embedded in 6-D: (k, 2, 3)
+        f6 = np.stack([system.task.embed(f_id[i * m : (i + 1) * m]) for i in range(k)])
+        object.__setattr__(self, "_internal_force6", f6.reshape(k, 2, 3))
 
     @property
     def adaptation_gains(self) -> tuple[np.ndarray, np.ndarray]:
@@ -203,71 +218,75 @@ class AdaptiveController:
         system = self.system
         task = system.task
         m = task.dim
-        g = self.gains
+        k = system.n_robots
         w, lam = self.weighting(meas.t)
         desired = self.trajectory.sample(meas.t)
+        rotation = meas.load_rotation
         load_ref = load_reference(
-            task, meas.load_position, meas.load_rotation, meas.load_twist, desired, g.gamma
+            task, meas.load_position, rotation, meas.load_twist, desired, self.gains.gamma
         )
         twist6 = task.embed(meas.load_twist)
-        offsets = system.grasp_offsets(meas.load_rotation)
-        grasp = system.grasp_matrix(meas.load_rotation)  # (m, m k)
+        offsets = system.grasp_offsets(rotation)  # (k, 3)
+        grasp = system.grasp_matrix(rotation)  # (m, m k)
         g_pinv = grasp_matrix_pinv(grasp)  # (m k, m)
         proj_int = internal_force_projector(grasp, g_pinv)  # (m k, m k)
 
         n = system.nv
-        tau = np.empty(n)
         v_r = np.empty(n)
-        a_r = np.empty(n)
         vdot_r = np.empty(n)
-        costs = np.zeros(system.n_robots)
-        null_grad = np.zeros(system.n_robots)
-        jac_blocks = []
-        rate_r = np.zeros_like(state.robot_parameters)
-        s_r_all = meas.qdot.copy()
-        for i, (robot, data, s, ps) in enumerate(
-            zip(system.robots, self._datas, system.slices, self._param_slices, strict=True)
-        ):
-            q_i, qd_i = meas.q[s], meas.qdot[s]
-            ref = robot_reference(
-                robot,
-                data,
-                q_i,
-                qd_i,
-                offsets[i],
+        costs = np.zeros(k)
+        null_grad = np.zeros(k)
+        jacobians: list = [None] * k
+        for ids, index in self._groups:
+            g = len(ids)
+            q_g = meas.q[index].reshape(g, -1)
+            qd_g = meas.qdot[index].reshape(g, -1)
+            ref = robot_references(
+                [system.robots[i] for i in ids],
+                [self._datas[i] for i in ids],
+                q_g,
+                qd_g,
+                offsets[list(ids)],
                 twist6[3:],
                 load_ref,
-                self.costs[i],
-                self._k_h[i],
+                [self.costs[i] for i in ids],
+                self._k_h[list(ids)],
             )
-            s_r = qd_i - ref.velocity
-            a_i = ref.velocity_rate - lam * s_r  # Eq. (41)
-            v_ff = qd_i if self.variant == "computed_torque" else ref.velocity
-            y_r = robot.regressor(data, q_i, qd_i, v_ff, a_i)  # (n_i, p_i)
-            tau[s] = y_r @ state.robot_parameters[ps] - self._k_r[s] * s_r
-            rate_r[ps] = -self._rate_r[ps] * (y_r.T @ s_r) * w**2  # Eq. (45)
-            v_r[s], a_r[s], vdot_r[s] = ref.velocity, a_i, ref.velocity_rate
-            s_r_all[s] = s_r
-            costs[i] = ref.cost
-            null_grad[i] = np.linalg.norm(ref.projected_gradient)
-            jac_blocks.append(ref.jacobian)
+            v_r[index] = ref.velocity.ravel()
+            vdot_r[index] = ref.velocity_rate.ravel()
+            costs[list(ids)] = ref.cost
+            null_grad[list(ids)] = np.linalg.norm(ref.projected_gradient, axis=1)
+            for j, i in enumerate(ids):
+                jacobians[i] = ref.jacobian[j]
+        s_r_all = meas.qdot - v_r
+        a_r = vdot_r - lam * s_r_all  # Eq. (41)
+        v_ff = meas.qdot if self.variant == "computed_torque" else v_r
+        tau = -self._k_r * s_r_all
+        rate_r = np.empty_like(state.robot_parameters)
+        w2 = w * w
+        for robot, data, sl, ps in zip(
+            system.robots, self._datas, system.slices, self._param_slices, strict=True
+        ):
+            y_r = robot.regressor(data, meas.q[sl], meas.qdot[sl], v_ff[sl], a_r[sl])
+            tau[sl] += y_r @ state.robot_parameters[ps]
+            rate_r[ps] = (y_r.T @ s_r_all[sl]) * (-w2)  # Eq. (45), times Gamma_r^-1 below
+        rate_r *= self._rate_r
 
         s_o = meas.load_twist - load_ref.velocity
         a_o = load_ref.velocity_rate - lam * s_o  # Eq. (42)
         v_ff_o = meas.load_twist if self.variant == "computed_torque" else load_ref.velocity
         y_o = task.select(
-            load_regressor(
-                meas.load_rotation, twist6, task.embed(v_ff_o), task.embed(a_o), system.gravity
-            )
+            load_regressor(rotation, twist6, task.embed(v_ff_o), task.embed(a_o), system.gravity)
         )  # (m, 10)
         load_wrench = y_o @ state.load_parameters - self._k_o * s_o
-        f_id = proj_int @ rotate_wrenches(task, meas.load_rotation, self.internal_force)
+        f_world = (self._internal_force6 @ rotation.T).reshape(k, 6)  # [R f; R eta] per grasp
+        f_id = proj_int @ (f_world if task.is_full else f_world[:, list(task.rows)]).ravel()
         f_i = proj_int @ meas.wrenches
         tau_f = f_id + self._k_f * (f_id - f_i)  # Eq. (44)
         wrench_cmd = g_pinv @ load_wrench + tau_f  # (m k,)
-        for i, (s, jac) in enumerate(zip(system.slices, jac_blocks, strict=True)):
-            tau[s] += jac.T @ wrench_cmd[i * m : (i + 1) * m]  # Eq. (43)
-        rate_o = -self._rate_o * (y_o.T @ s_o) * w**2  # Eq. (46)
+        for i, (sl, jac) in enumerate(zip(system.slices, jacobians, strict=True)):
+            tau[sl] += jac.T @ wrench_cmd[i * m : (i + 1) * m]  # Eq. (43)
+        rate_o = self._rate_o * (y_o.T @ s_o) * (-w2)  # Eq. (46)
         return ControlOutput(
             tau,
             rate_r,

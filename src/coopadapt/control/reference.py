@@ -24,6 +24,7 @@ which equals ``J_i^+ v_o - k_H P_Ji grad H`` since ``J_i^+ = J_e^+ T_i^T``; its 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -32,14 +33,14 @@ import pinocchio as pin
 from coopadapt.control.redundancy import Cost
 from coopadapt.model.robot import Robot
 from coopadapt.model.task import TaskSpace
-from coopadapt.spatial import cross
+from coopadapt.spatial import cross, skew
 from coopadapt.trajectory import DesiredState
 
 __all__ = [
     "LoadReference",
     "RobotReference",
     "load_reference",
-    "robot_reference",
+    "robot_references",
     "rotate_wrenches",
 ]
 
@@ -56,13 +57,13 @@ class LoadReference(NamedTuple):
 
 
 class RobotReference(NamedTuple):
-    """One robot's reference velocity and its rate, and the redundancy cost terms."""
+    """Robots' reference velocities and rates, and the redundancy cost terms (robot first)."""
 
-    velocity: np.ndarray  # v_r, (n,)
-    velocity_rate: np.ndarray  # vdot_r, (n,)
-    cost: float  # H(q)
-    projected_gradient: np.ndarray  # P_J grad H, (n,)
-    jacobian: np.ndarray  # J_e, (m, n)
+    velocity: np.ndarray  # v_r, (g, n)
+    velocity_rate: np.ndarray  # vdot_r, (g, n)
+    cost: np.ndarray  # H(q), (g,)
+    projected_gradient: np.ndarray  # P_J grad H, (g, n)
+    jacobian: np.ndarray  # J_e, (g, m, n)
 
 
 def load_reference(
@@ -106,51 +107,86 @@ def load_reference(
     )
 
 
-def robot_reference(
-    robot: Robot,
-    data: pin.Data,
+def robot_references(
+    robots: Sequence[Robot],
+    datas: Sequence[pin.Data],
     q: np.ndarray,
     qdot: np.ndarray,
-    offset: np.ndarray,
+    offsets: np.ndarray,
     load_angular_velocity: np.ndarray,
     load_ref: LoadReference,
-    cost: Cost | None,
-    null_space_gain: float,
+    costs: Sequence[Cost | None],
+    null_space_gains: np.ndarray,
 ) -> RobotReference:
-    """Eq. (33) and its time derivative for one robot (see the module docstring)."""
-    task = robot.task
+    """Eq. (33) and its time derivative for g robots of equal size at once (batched).
+
+    ``q``, ``qdot``: (g, n); ``offsets``: the r_i, (g, 3); the result's arrays carry the
+    robot index first: ``velocity`` (g, n), ``jacobian`` (g, m, n), ``cost`` (g,). See the
+    module docstring for the formulas.
+    """
+    task = robots[0].task
+    g, n = q.shape
+    rows = list(task.rows)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    jac = np.empty((g, 6, n))
+    jac_dot = np.empty((g, 6, n))
+    for i, (robot, data) in enumerate(zip(robots, datas, strict=True)):
+        pin.computeJointJacobiansTimeVariation(robot.model, data, q[i], qdot[i])
+        pin.updateFramePlacement(robot.model, data, robot.grasp_frame_id)
+        jac[i] = pin.getFrameJacobian(robot.model, data, robot.grasp_frame_id, lwa)
+        jac_dot[i] = pin.getFrameJacobianTimeVariation(robot.model, data, robot.grasp_frame_id, lwa)
+    if not task.is_full:
+        jac, jac_dot = jac[:, rows], jac_dot[:, rows]
     v6, vdot6 = load_ref.velocity6, load_ref.velocity_rate6
-    w_o = v6[3:]
-    r_dot = cross(load_angular_velocity, offset)
-    u = task.select(np.concatenate([v6[:3] + cross(w_o, offset), w_o]))  # T^T v_o
-    u_dot = task.select(
-        np.concatenate([vdot6[:3] + cross(vdot6[3:], offset) + cross(w_o, r_dot), vdot6[3:]])
-    )
-    jac = robot.grasp_jacobian(data, q)  # (m, n)
-    jac_dot = robot.grasp_jacobian_dot(data, q, qdot)  # (m, n)
-    gram_inv = np.linalg.inv(jac @ jac.T)  # (m, m)
-    pinv = jac.T @ gram_inv  # (n, m)
-    proj = np.eye(robot.nv) - pinv @ jac  # (n, n)
-
-    def pinv_rate_times(x):
-        """d(J^+)/dt x."""
-        lam = gram_inv @ x
-        return -pinv @ (jac_dot @ (jac.T @ lam)) + proj @ (jac_dot.T @ lam)
-
-    v_r = pinv @ u
-    vdot_r = pinv_rate_times(u) + pinv @ u_dot
-    if cost is None or null_space_gain == 0.0:
-        value = 0.0 if cost is None else cost.value(q)
-        grad_p = np.zeros(robot.nv) if cost is None else proj @ cost.gradient(q)
-        return RobotReference(v_r, vdot_r, value, grad_p, jac)
-    grad = cost.gradient(q)
-    grad_p = proj @ grad
-    # d/dt (P g) = Pdot g + P Hess qdot, with Pdot g = -(d(J^+)/dt (J g) + J^+ Jdot g)
-    proj_rate_g = -(pinv_rate_times(jac @ grad) + pinv @ (jac_dot @ grad))
-    grad_p_rate = proj_rate_g + proj @ cost.hessian_times(q, qdot)
-    v_r = v_r - null_space_gain * grad_p
-    vdot_r = vdot_r - null_space_gain * grad_p_rate
-    return RobotReference(v_r, vdot_r, cost.value(q), grad_p, jac)
+    # cross products with one common vector a, row by row: a x r_i = r_i @ S(a)^T
+    skew_w_o_t = skew(v6[3:]).T
+    r_dot = offsets @ skew(load_angular_velocity).T  # w x r_i, (g, 3)
+    u6 = np.empty((g, 6))
+    u6[:, :3] = v6[:3] + offsets @ skew_w_o_t  # T^T v_o: the grasp twist
+    u6[:, 3:] = v6[3:]
+    udot6 = np.empty((g, 6))
+    udot6[:, :3] = vdot6[:3] + offsets @ skew(vdot6[3:]).T + r_dot @ skew_w_o_t
+    udot6[:, 3:] = vdot6[3:]
+    u, u_dot = (u6, udot6) if task.is_full else (u6[:, rows], udot6[:, rows])
+    jac_t = jac.transpose(0, 2, 1)  # (g, n, m)
+    gram_inv = np.linalg.inv(jac @ jac_t)  # (g, m, m)
+    pinv = jac_t @ gram_inv  # J^+, (g, n, m)
+    proj = np.eye(n) - pinv @ jac  # P_J, (g, n, n)
+    grads = np.zeros((g, n))
+    hess_v = np.zeros((g, n))
+    values = np.zeros(g)
+    for i, cost in enumerate(costs):
+        if cost is not None:
+            values[i] = cost.value(q[i])
+            grads[i] = cost.gradient(q[i])
+            if null_space_gains[i] != 0.0:
+                hess_v[i] = cost.hessian_times(q[i], qdot[i])
+    # right-hand sides through (J J^T)^-1: [u, J g, u_dot]
+    m = jac.shape[1]
+    rhs = np.empty((g, m, 3))  # [u, J g, u_dot] through (J J^T)^-1
+    rhs[:, :, 0] = u
+    rhs[:, :, 1] = (jac @ grads[:, :, None])[:, :, 0]
+    rhs[:, :, 2] = u_dot
+    lam = gram_inv @ rhs  # (g, m, 3)
+    jt_lam = jac_t @ lam  # [J^+ u = v0, J^+ J g, J^+ u_dot], (g, n, 3)
+    x = np.empty((g, n, 3))  # Jdot applied to [v0, J^+ J g, g]
+    x[:, :, :2] = jt_lam[:, :, :2]
+    x[:, :, 2] = grads
+    pinv_jd_x = pinv @ (jac_dot @ x)  # (g, n, 3)
+    y = np.empty((g, n, 4))  # P applied to [Jdot^T lam_u, Jdot^T lam_z, g, Hess qdot]
+    y[:, :, :2] = jac_dot.transpose(0, 2, 1) @ lam[:, :, :2]
+    y[:, :, 2] = grads
+    y[:, :, 3] = hess_v
+    proj_terms = proj @ y
+    v0 = jt_lam[:, :, 0]
+    # d(J^+)/dt x = -J^+ Jdot J^+ x + P Jdot^T (J J^T)^-1 x, for x = u and x = J g
+    vdot0 = -pinv_jd_x[:, :, 0] + proj_terms[:, :, 0] + jt_lam[:, :, 2]
+    pinv_rate_z = -pinv_jd_x[:, :, 1] + proj_terms[:, :, 1]
+    grad_p = proj_terms[:, :, 2]  # P g
+    # d/dt (P g) = -(d(J^+)/dt (J g) + J^+ Jdot g) + P Hess qdot
+    grad_p_rate = -(pinv_rate_z + pinv_jd_x[:, :, 2]) + proj_terms[:, :, 3]
+    kh = null_space_gains[:, None]
+    return RobotReference(v0 - kh * grad_p, vdot0 - kh * grad_p_rate, values, grad_p, jac)
 
 
 def rotate_wrenches(task: TaskSpace, rotation: np.ndarray, wrenches: np.ndarray) -> np.ndarray:
