@@ -245,6 +245,28 @@ def run_benchmarks(quick: bool = False) -> dict:
     return out
 
 
+def sweep_scaling(sweep_file: str | Path) -> dict:
+    """The same sweep on 1 and 2 LocalCluster workers: wall times and parallel efficiency."""
+    import tempfile
+
+    from coopadapt.sweep import load_sweep, run_sweep
+
+    spec = load_sweep(sweep_file)
+    walls = {}
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            rows = run_sweep(spec, Path(tmp) / "sweep", workers=workers)
+            walls[str(workers)] = time.perf_counter() - start
+    return {
+        "file": str(sweep_file),
+        "cases": len(rows),
+        "wall_s_by_workers": walls,
+        "speedup": walls["1"] / walls["2"],
+        "parallel_efficiency": walls["1"] / (2.0 * walls["2"]),
+    }
+
+
 def format_table(result: dict) -> str:
     """The benchmark figures as a short table."""
     c, p = result["controller_step_us"], result["plant_step_us"]
@@ -264,6 +286,14 @@ def format_table(result: dict) -> str:
         "controller step by joints (us) "
         + "  ".join(f"n={k}: {v:.0f}" for k, v in result["controller_step_us_by_joints"].items()),
     ]
+    sweep = result.get("sweep")
+    if sweep:
+        w = sweep["wall_s_by_workers"]
+        lines.append(
+            f"sweep of {sweep['cases']} cases           1 worker {w['1']:.1f} s, "
+            f"2 workers {w['2']:.1f} s: speed-up {sweep['speedup']:.2f}, parallel "
+            f"efficiency {sweep['parallel_efficiency']:.2f}"
+        )
     mj = result["mujoco_step_us"]
     if mj["us"]:
         lines.append(
