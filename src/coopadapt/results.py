@@ -8,6 +8,7 @@ dataset             shape        meaning (units)
 =================== ============ ==========================================================
 t                   (N,)         time (s)
 q, qd, tau          (N, n)       joints (rad, m), velocities, torques (N m, N); n = sum n_i
+tau_applied         (N, n)       the torque the actuators delivered (after the torque limits)
 x, x_des            (N, 7)       load frame pose: position (m) and quaternion x, y, z, w
 xd, xd_des          (N, 6)       load twist [v; w], world axes (m/s, rad/s)
 e                   (N, m)       task error (m, rad); m = task_dim
@@ -67,6 +68,7 @@ DATASETS = (
     "grasp_residual",
     "s_r",
     "s_o",
+    "tau_applied",
 )
 
 

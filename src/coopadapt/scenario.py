@@ -35,6 +35,7 @@ from coopadapt.control import (
     JointLimitCost,
     ManipulabilityCost,
     QuadraticCost,
+    Robust,
     Weighting,
 )
 from coopadapt.control.weighting import WEIGHTING_KINDS
@@ -44,6 +45,7 @@ from coopadapt.model.load import RigidLoad
 from coopadapt.model.robot import Robot
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant import NoiseModel, Plant, PlantState, Sensors
+from coopadapt.plant.faults import PlantFaults
 from coopadapt.spatial import se3
 from coopadapt.trajectory import Circle, FigureEight, Hold, Trajectory, Waypoints
 
@@ -202,6 +204,27 @@ class WeightingSpec(_Strict):
     w_max: Annotated[float, Field(ge=1.0)] = 10.0
 
 
+class RobustSpec(_Strict):
+    """Robust adaptation (beyond the paper), all off by default: see ``control.robust``."""
+
+    projection: Literal["none", "box", "physical"] = "none"
+    box_margin: NonNegative = 1.0
+    sigma: NonNegative = 0.0
+    dead_zone: NonNegative = 0.0
+
+
+class FaultSpec(_Strict):
+    """Faults of the true system, all off by default: see ``plant.faults``."""
+
+    measurement_delay: Annotated[int, Field(ge=0)] = 0  # whole control periods
+    torque_limits: bool | list[Positive] = False  # true: the URDF effort limits
+    torque_limit_scale: Positive = 1.0  # multiplies the limits
+    viscous_friction: NonNegative = 0.0  # N m s/rad
+    coulomb_friction: NonNegative = 0.0  # N m
+    external_wrench: Annotated[list[float], Field(min_length=6, max_length=6)] = [0.0] * 6
+    external_wrench_frequency: NonNegative = 0.0  # Hz
+
+
 class ControllerSpec(_Strict):
     """The controller: variant, gains, weighting, redundancy costs, desired internal force."""
 
@@ -216,6 +239,7 @@ class ControllerSpec(_Strict):
     weighting: WeightingSpec = WeightingSpec()
     costs: list[CostSpec] = [CostSpec(kind="quadratic")]
     squeeze: float = Field(0.0, description="N, towards the load frame origin at each grasp")
+    robust: RobustSpec = RobustSpec()
 
 
 class SimulationSpec(_Strict):
@@ -273,6 +297,7 @@ class Scenario(_Strict):
     controller: ControllerSpec = ControllerSpec()
     simulation: SimulationSpec = SimulationSpec()
     sensors: SensorSpec = SensorSpec()
+    faults: FaultSpec = FaultSpec()
     outputs: OutputSpec = OutputSpec()
 
     def resolved(self) -> dict[str, Any]:
@@ -495,7 +520,26 @@ def build(scenario: Scenario) -> Built:
         raise ScenarioError("load", str(err)) from err
     sim = scenario.simulation
     period = 1.0 / sim.control_rate
-    plant = Plant(system, load, step=sim.plant_step or period, backend=sim.backend)
+    faults = scenario.faults
+    limits = None
+    if faults.torque_limits is True:
+        limits = np.concatenate([r.effort_limits for r in robots]) * faults.torque_limit_scale
+    elif isinstance(faults.torque_limits, list):
+        limits = np.array(faults.torque_limits) * faults.torque_limit_scale
+        if limits.shape != (system.nv,):
+            raise ScenarioError(
+                "faults.torque_limits", f"expected {system.nv} limits", faults.torque_limits
+            )
+    plant_faults = PlantFaults(
+        torque_limits=limits,
+        viscous_friction=faults.viscous_friction,
+        coulomb_friction=faults.coulomb_friction,
+        external_wrench=np.array(faults.external_wrench),
+        external_frequency=faults.external_wrench_frequency,
+    )
+    plant = Plant(
+        system, load, step=sim.plant_step or period, backend=sim.backend, faults=plant_faults
+    )
     try:
         state = plant.initial_state(load_pose, q_guess)
     except CoopAdaptError as err:
@@ -538,7 +582,20 @@ def build(scenario: Scenario) -> Built:
         ),
         estimate.parameters,
     )
-    sensors = Sensors(plant, NoiseModel(**scenario.sensors.model_dump()))
+    controller = AdaptiveController(
+        system,
+        _trajectory(scenario.trajectory, load_pose),
+        gains,
+        Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
+        costs=costs,
+        internal_force=_squeeze(system, c.squeeze),
+        variant=c.variant,
+        robust=Robust(**c.robust.model_dump()),
+        reference_estimates=estimates,
+    )
+    sensors = Sensors(
+        plant, NoiseModel(**scenario.sensors.model_dump()), delay=faults.measurement_delay
+    )
     return Built(
         scenario, system, load, plant, controller, state, estimates, sensors, period, load_pose
     )

@@ -149,9 +149,11 @@ def run_closed_loop(
             if step == steps:
                 break
             state = plant.advance(state, out.tau, control_period)
-            estimates = ControllerState(
-                estimates.robot_parameters + control_period * out.robot_parameter_rate,
-                estimates.load_parameters + control_period * out.load_parameter_rate,
+            estimates = controller.project(
+                ControllerState(
+                    estimates.robot_parameters + control_period * out.robot_parameter_rate,
+                    estimates.load_parameters + control_period * out.load_parameter_rate,
+                )
             )
             tau_prev = out.tau
             if progress is not None:
@@ -173,6 +175,7 @@ def _sample_row(plant, controller, state, meas, out, estimates) -> dict[str, obj
         "q": meas.q.copy(),
         "qd": meas.qdot.copy(),
         "tau": out.tau,
+        "tau_applied": plant.faults.applied_torque(out.tau),
         "x": np.concatenate([meas.load_position, quaternion_xyzw(meas.load_rotation)]),
         "x_des": np.concatenate([desired.position, quaternion_xyzw(desired.rotation)]),
         "xd": task.embed(meas.load_twist),

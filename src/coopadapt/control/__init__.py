@@ -13,6 +13,7 @@ from coopadapt.control.redundancy import (
     ManipulabilityCost,
     QuadraticCost,
 )
+from coopadapt.control.robust import Robust
 from coopadapt.control.weighting import Weighting
 
 __all__ = [
@@ -25,5 +26,6 @@ __all__ = [
     "JointLimitCost",
     "ManipulabilityCost",
     "QuadraticCost",
+    "Robust",
     "Weighting",
 ]

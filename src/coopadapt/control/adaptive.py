@@ -24,6 +24,7 @@ import numpy as np
 
 from coopadapt.control.redundancy import Cost
 from coopadapt.control.reference import load_reference, robot_references
+from coopadapt.control.robust import Robust, box_bounds, project_physical
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import ParameterError, ShapeError
 from coopadapt.model.grasp import grasp_matrix_pinv, internal_force_projector
@@ -136,6 +137,10 @@ class AdaptiveController:
         ``adaptive`` (the paper), ``no_adaptation`` (the same law, estimates frozen),
         ``no_null_space`` (k_H = 0), ``computed_torque`` (fixed nominal parameters, the
         regressor taken at the measured velocity, no adaptation).
+    robust : Robust
+        Robust-adaptation remedies (off by default), see :mod:`coopadapt.control.robust`.
+    reference_estimates : ControllerState
+        Phat_0 for the sigma-modification and the box (usually the initial estimates).
     """
 
     system: CooperativeSystem
@@ -145,6 +150,8 @@ class AdaptiveController:
     costs: tuple[Cost | None, ...] | None = None
     internal_force: np.ndarray | None = None
     variant: str = "adaptive"
+    robust: Robust = field(default_factory=Robust)
+    reference_estimates: ControllerState | None = None
 
     def __post_init__(self):
         system = self.system
@@ -212,6 +219,36 @@ class AdaptiveController:
     def velocity_gains(self) -> tuple[np.ndarray, np.ndarray]:
         """(K_r, K_o) as diagonals."""
         return self._k_r, self._k_o
+
+    def _robust_rates(self, rate_r, rate_o, s_r, s_o, state):
+        robust = self.robust
+        if robust.dead_zone > 0.0 and np.sqrt(s_r @ s_r + s_o @ s_o) < robust.dead_zone:
+            return np.zeros_like(rate_r), np.zeros_like(rate_o)
+        if robust.sigma > 0.0 and self.reference_estimates is not None:
+            ref = self.reference_estimates
+            rate_r = rate_r - robust.sigma * self._rate_r * (
+                state.robot_parameters - ref.robot_parameters
+            )
+            rate_o = rate_o - robust.sigma * self._rate_o * (
+                state.load_parameters - ref.load_parameters
+            )
+        return rate_r, rate_o
+
+    def project(self, state: ControllerState) -> ControllerState:
+        """The estimates after the projection (identity unless ``robust.projection``)."""
+        kind = self.robust.projection
+        if kind == "none":
+            return state
+        if kind == "physical":
+            return ControllerState(
+                project_physical(state.robot_parameters), project_physical(state.load_parameters)
+            )
+        ref = self.reference_estimates or state
+        lo_r, hi_r = box_bounds(ref.robot_parameters, self.robust.box_margin)
+        lo_o, hi_o = box_bounds(ref.load_parameters, self.robust.box_margin)
+        return ControllerState(
+            np.clip(state.robot_parameters, lo_r, hi_r), np.clip(state.load_parameters, lo_o, hi_o)
+        )
 
     def compute(self, meas: Measurement, state: ControllerState) -> ControlOutput:
         """The torque and the estimate rates for one sample (pure in its arguments)."""
@@ -287,6 +324,8 @@ class AdaptiveController:
         for i, (sl, jac) in enumerate(zip(system.slices, jacobians, strict=True)):
             tau[sl] += jac.T @ wrench_cmd[i * m : (i + 1) * m]  # Eq. (43)
         rate_o = self._rate_o * (y_o.T @ s_o) * (-w2)  # Eq. (46)
+        if self.robust.active:
+            rate_r, rate_o = self._robust_rates(rate_r, rate_o, s_r_all, s_o, state)
         return ControlOutput(
             tau,
             rate_r,

@@ -84,7 +84,7 @@ class ConstrainedChain:
         self._tau = np.zeros(model.nv)
         self._n = system.nv
 
-    def solve(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray):
+    def solve(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, load_wrench=None):
         """``(qdd, load_acceleration, wrenches)``, as ``forward_dynamics`` gives them."""
         n = self._n
         robot = self.system.robots[0]
@@ -104,6 +104,11 @@ class ConstrainedChain:
         self._v[n : n + 3] = rotation.T @ v_origin
         self._v[n + 3 :] = rotation.T @ w
         self._tau[:n] = tau
+        if load_wrench is not None:  # the free flyer's generalised force: the body wrench
+            self._tau[n : n + 3] = rotation.T @ load_wrench[:3]
+            self._tau[n + 3 :] = rotation.T @ load_wrench[3:]
+        else:
+            self._tau[n:] = 0.0
         try:
             ddq = pin.constraintDynamics(
                 self.model,

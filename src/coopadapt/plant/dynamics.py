@@ -105,8 +105,13 @@ def closed_chain_terms(
     )
 
 
-def forward_dynamics(terms: ClosedChainTerms, tau: np.ndarray) -> ClosedChainAccelerations:
+def forward_dynamics(
+    terms: ClosedChainTerms, tau: np.ndarray, load_wrench: np.ndarray | None = None
+) -> ClosedChainAccelerations:
     """Solve the KKT system above for (qdd, xdd, F_e) under joint torques ``tau`` (N m, N).
+
+    ``load_wrench`` (task rows, world axes, about the load frame origin) is an external
+    wrench on the load, added to the right side of its equation.
 
     Raises
     ------
@@ -125,7 +130,8 @@ def forward_dynamics(terms: ClosedChainTerms, tau: np.ndarray) -> ClosedChainAcc
     kkt[n + m :, :n] = terms.jacobian
     kkt[n : n + m, n + m :] = -terms.grasp_matrix
     kkt[n + m :, n : n + m] = -terms.grasp_matrix.T
-    rhs = np.concatenate([tau - terms.bias, -terms.load_bias, terms.rotation_drift - terms.drift])
+    load_rhs = -terms.load_bias if load_wrench is None else load_wrench - terms.load_bias
+    rhs = np.concatenate([tau - terms.bias, load_rhs, terms.rotation_drift - terms.drift])
     if not (np.isfinite(rhs).all() and np.isfinite(kkt).all()):
         raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
     _, _, sol, info = _dgesv(kkt, rhs)

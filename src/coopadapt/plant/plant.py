@@ -24,6 +24,7 @@ from coopadapt.plant.dynamics import (
     forward_dynamics,
     inverse_dynamics,
 )
+from coopadapt.plant.faults import PlantFaults
 from coopadapt.plant.integrate import project_onto_grasps, rk4_step
 
 __all__ = ["Plant", "PlantState", "BACKENDS"]
@@ -67,6 +68,7 @@ class Plant:
         step: float = 1e-3,
         project: bool = True,
         backend: str = "auto",
+        faults: PlantFaults | None = None,
     ):
         if not step > 0.0:
             raise ParameterError("plant step", step, "a positive number of seconds")
@@ -81,6 +83,7 @@ class Plant:
             backend = "pinocchio" if system.task.is_full else "kkt"
         self.backend = backend
         self._chain = ConstrainedChain(system, load) if backend == "pinocchio" else None
+        self.faults = PlantFaults() if faults is None else faults
 
     def set_load(self, load: RigidLoad) -> None:
         """Replace the load (a payload change); the grasps and the state stay as they are."""
@@ -123,16 +126,22 @@ class Plant:
         return closed_chain_terms(self.system, self.load, self._datas, state.q, state.qdot)
 
     def accelerations(self, state: PlantState, tau: np.ndarray) -> ClosedChainAccelerations:
-        """qdd, xdd and the grasp wrenches F_e at a state under torques ``tau``."""
-        if self._chain is not None:
-            return ClosedChainAccelerations(*self._chain.solve(state.q, state.qdot, tau))
-        return forward_dynamics(self.terms(state), tau)
+        """qdd, xdd and the grasp wrenches F_e at a state under the commanded ``tau``.
 
-    def _qdd(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        The faults act: the torque is clipped to the limits, friction and the external
+        load wrench are added.
+        """
+        tau = self.faults.applied_torque(np.asarray(tau, dtype=float))
+        return self._solve(state.q, state.qdot, tau, self.faults.wrench(state.t))
+
+    def _solve(self, q, qdot, tau, wrench) -> ClosedChainAccelerations:
+        if self.faults.has_friction:
+            tau = tau + self.faults.friction_torque(qdot)
         if self._chain is not None:
-            return self._chain.solve(q, qdot, tau)[0]
+            return ClosedChainAccelerations(*self._chain.solve(q, qdot, tau, wrench))
         terms = closed_chain_terms(self.system, self.load, self._datas, q, qdot)
-        return forward_dynamics(terms, tau).qdd
+        load_wrench = None if wrench is None else self.system.task.select(wrench)
+        return forward_dynamics(terms, tau, load_wrench)
 
     def holding_torques(
         self,
@@ -149,10 +158,11 @@ class Plant:
 
     def step(self, state: PlantState, tau: np.ndarray, h: float) -> PlantState:
         """One RK4 step of ``h`` seconds with ``tau`` held, then the grasp projection."""
-        tau = np.asarray(tau, dtype=float)
+        tau = self.faults.applied_torque(np.asarray(tau, dtype=float))
+        wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
 
         def accel(q, qdot):
-            return self._qdd(q, qdot, tau)
+            return self._solve(q, qdot, tau, wrench).qdd
 
         try:
             with np.errstate(over="ignore", invalid="ignore"):

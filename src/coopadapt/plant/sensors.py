@@ -9,6 +9,8 @@ the start of a control cycle sees it.
 
 from __future__ import annotations
 
+import dataclasses
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,12 +82,20 @@ class NoiseModel:
 
 
 class Sensors:
-    """Samples a :class:`Plant` through a :class:`NoiseModel` (exact by default)."""
+    """Samples a :class:`Plant` through a :class:`NoiseModel` (exact by default).
 
-    def __init__(self, plant: Plant, noise: NoiseModel | None = None):
+    ``delay`` (whole samples) hands the controller the measurement taken that many samples
+    earlier, stamped with the current time (the controller knows the clock, not the state).
+    """
+
+    def __init__(self, plant: Plant, noise: NoiseModel | None = None, delay: int = 0):
+        if delay < 0 or int(delay) != delay:
+            raise ParameterError("measurement delay", delay, "a whole number of periods >= 0")
         self.plant = plant
         self.noise = NoiseModel() if noise is None else noise
+        self.delay = int(delay)
         self._rng = np.random.default_rng(self.noise.seed)
+        self._queue: deque[Measurement] = deque()
 
     def _noisy(self, value: np.ndarray, std: float, bias: float = 0.0) -> np.ndarray:
         if std == 0.0 and bias == 0.0:
@@ -93,7 +103,16 @@ class Sensors:
         return value + bias + std * self._rng.standard_normal(value.shape)
 
     def measure(self, state: PlantState, tau: np.ndarray) -> Measurement:
-        """Sample every sensor at ``state``, with ``tau`` the torque acting at that instant."""
+        """Sample every sensor at ``state`` (``tau``: the torque acting), after the delay."""
+        fresh = self._sample(state, tau)
+        if self.delay == 0:
+            return fresh
+        self._queue.append(fresh)
+        while len(self._queue) > self.delay + 1:
+            self._queue.popleft()
+        return dataclasses.replace(self._queue[0], t=state.t)
+
+    def _sample(self, state: PlantState, tau: np.ndarray) -> Measurement:
         plant = self.plant
         pose = plant.load_pose(state)
         twist = plant.load_twist(state)
