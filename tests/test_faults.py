@@ -101,3 +101,13 @@ def test_box_bounds_contain_the_reference_and_scale_with_the_margin():
     assert np.all(lo < ref) and np.all(ref < hi)
     lo2, hi2 = box_bounds(ref, 1.0)
     np.testing.assert_allclose(hi2 - ref, 2.0 * (hi - ref))
+
+
+def test_two_period_delay_destabilises_the_stiff_loop():
+    """Documented in docs/findings.md: the remedy for delay is a lower gain, not adaptation."""
+    scenario = ca.load_scenario(FAULTS / "delay.toml").resolved()
+    scenario["faults"]["measurement_delay"] = 2
+    scenario["controller"].update(k_r=10.0, k_o=50.0)
+    scenario["simulation"]["duration"] = 0.5
+    result = ca.simulate(scenario)
+    assert result.failure is not None and "diverged" in result.failure

@@ -228,24 +228,48 @@ def load_regressor(
     acceleration_ref: np.ndarray,
     gravity: np.ndarray,
 ) -> np.ndarray:
-    """Y_o of Eq. (18) for any load, (6, 10); see :meth:`RigidLoad.regressor`."""
-    v, w = twist[:3], twist[3:]
-    vr_lin, vr_ang = velocity_ref[:3], velocity_ref[3:]
-    a_lin, a_ang = acceleration_ref[:3], acceleration_ref[3:]
+    """Y_o of Eq. (18) for any load, (6, 10); see :meth:`RigidLoad.regressor`.
+
+    With h = R (m c) and I_p = R I_o R^T (``S(a) S(b) = b a^T - (a . b) I``):
+
+    * mass column: ``a_lin - g`` on the force rows;
+    * h columns: force ``[S(a_ang) + vr_ang w^T - (w . vr_ang) I] h``, moment
+      ``[S(g - a_lin) + v vr_ang^T - vr_lin w^T + (w . vr_lin - vr_ang . v) I] h``;
+    * inertia columns: ``I_p a_ang + S(w) I_p vr_ang``.
+    """
+    vx, vy, vz, wx, wy, wz = twist.tolist()
+    rx, ry, rz, ux, uy, uz = velocity_ref.tolist()  # vr_lin = r, vr_ang = u
+    ax, ay, az, bx, by, bz = acceleration_ref.tolist()  # a_lin = a, a_ang = b
+    gx, gy, gz = gravity.tolist()
+    wu = wx * ux + wy * uy + wz * uz
+    dm = wx * rx + wy * ry + wz * rz - (ux * vx + uy * vy + uz * vz)
+    px, py, pz = gx - ax, gy - ay, gz - az
+    h_rows = np.array(
+        [
+            [ux * wx - wu, -bz + ux * wy, by + ux * wz],
+            [bz + uy * wx, uy * wy - wu, -bx + uy * wz],
+            [-by + uz * wx, bx + uz * wy, uz * wz - wu],
+            [vx * ux - rx * wx + dm, -pz + vx * uy - rx * wy, py + vx * uz - rx * wz],
+            [pz + vy * ux - ry * wx, vy * uy - ry * wy + dm, -px + vy * uz - ry * wz],
+            [-py + vz * ux - rz * wx, px + vz * uy - rz * wy, vz * uz - rz * wz + dm],
+        ]
+    )  # (6, 3), acting on h = R (m c)
+    (b0, b1, b2), (c0, c1, c2) = (np.array([[bx, by, bz], [ux, uy, uz]]) @ rotation).tolist()
+    columns = np.array(
+        [
+            [b0, b1, 0.0, b2, 0.0, 0.0],
+            [0.0, b0, b1, 0.0, b2, 0.0],
+            [0.0, 0.0, 0.0, b0, b1, b2],
+            [c0, c1, 0.0, c2, 0.0, 0.0],
+            [0.0, c0, c1, 0.0, c2, 0.0],
+            [0.0, 0.0, 0.0, c0, c1, c2],
+        ]
+    )  # [L(R^T a_ang); L(R^T vr_ang)], (6, 6)
+    left = np.empty((3, 6))
+    left[:, :3] = rotation
+    left[:, 3:] = skew(twist[3:]) @ rotation
     y = np.zeros((6, N_LOAD_PARAMETERS))  # (6, 10)
-    # mass column: m (a - g) on the force rows
-    y[:3, 0] = a_lin - gravity
-    # first-moment columns, for h = R (m c):
-    #   force:  -S(h) a_ang - S(w) S(h) vr_ang            = [S(a_ang) + S(w) S(vr_ang)] h
-    #   moment: S(h) a_lin + S(w) S(h) vr_lin + S(h x v) vr_ang - S(h) g
-    #         = [-S(a_lin) - S(w) S(vr_lin) + S(vr_ang) S(v) + S(g)] h
-    sw = skew(w)
-    force_h = skew(a_ang) + sw @ skew(vr_ang)
-    moment_h = -skew(a_lin) - sw @ skew(vr_lin) + skew(vr_ang) @ skew(v) + skew(gravity)
-    y[:3, 1:4] = force_h @ rotation
-    y[3:, 1:4] = moment_h @ rotation
-    # rotational-inertia columns: I_p a_ang + S(w) I_p vr_ang with I_p = R I_o R^T
-    y[3:, 4:] = rotation @ inertia_column_matrix(rotation.T @ a_ang) + sw @ rotation @ (
-        inertia_column_matrix(rotation.T @ vr_ang)
-    )
+    y[:3, 0] = (-px, -py, -pz)
+    y[:, 1:4] = h_rows @ rotation
+    y[3:, 4:] = left @ columns
     return y

@@ -25,7 +25,7 @@ from coopadapt.spatial import cross
 
 __all__ = ["ConstrainedChain"]
 
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_LOCAL = pin.ReferenceFrame.LOCAL
 
 
 def _prefixed(model: pin.Model, prefix: str) -> pin.Model:
@@ -83,30 +83,33 @@ class ConstrainedChain:
         self._v = np.zeros(model.nv)
         self._tau = np.zeros(model.nv)
         self._n = system.nv
+        self._robot0 = system.robots[0]
+        self._n0 = system.robots[0].nv
+        self._load_to_grasp0 = system.transform_load_to_grasp0
+        self._grasp0_to_load = system.transform_grasp_to_load[0]
 
-    def solve(self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, load_wrench=None):
-        """``(qdd, load_acceleration, wrenches)``, as ``forward_dynamics`` gives them."""
+    def solve(
+        self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, load_wrench=None, full: bool = True
+    ):
+        """``(qdd, load_acceleration, wrenches)``, as ``forward_dynamics`` gives them.
+
+        With ``full=False`` only qdd is computed (the others are None): the RK4 stages.
+        """
         n = self._n
-        robot = self.system.robots[0]
-        s0 = self.system.slices[0]
+        robot = self._robot0
         data0 = self._robot0_data
-        pin.forwardKinematics(robot.model, data0, q[s0], qdot[s0])
+        pin.forwardKinematics(robot.model, data0, q[: self._n0], qdot[: self._n0])
         grasp = pin.updateFramePlacement(robot.model, data0, robot.grasp_frame_id)
-        grasp_vel = pin.getFrameVelocity(robot.model, data0, robot.grasp_frame_id, _LWA)
-        load_pose = grasp * self.system.transform_load_to_grasp0
-        rotation = load_pose.rotation
-        w = grasp_vel.angular
-        offset0 = grasp.translation - load_pose.translation
-        v_origin = grasp_vel.linear - cross(w, offset0)
+        load_pose = grasp * self._load_to_grasp0
         self._q[:n] = q
         self._q[n:] = pin.SE3ToXYZQUAT(load_pose)
         self._v[:n] = qdot
-        self._v[n : n + 3] = rotation.T @ v_origin
-        self._v[n + 3 :] = rotation.T @ w
+        # the load's body twist: robot 0's grasp-frame twist moved into the load frame
+        grasp_twist = pin.getFrameVelocity(robot.model, data0, robot.grasp_frame_id, _LOCAL)
+        self._v[n:] = self._grasp0_to_load.act(grasp_twist).vector
         self._tau[:n] = tau
         if load_wrench is not None:  # the free flyer's generalised force: the body wrench
-            self._tau[n : n + 3] = rotation.T @ load_wrench[:3]
-            self._tau[n + 3 :] = rotation.T @ load_wrench[3:]
+            self._tau[n:] = (load_wrench.reshape(2, 3) @ load_pose.rotation).ravel()
         else:
             self._tau[n:] = 0.0
         try:
@@ -124,17 +127,16 @@ class ConstrainedChain:
             raise SingularJacobianError("closed chain", 0.0, 0.0) from err
         if not np.isfinite(ddq.sum()):  # a non-finite input gives a non-finite output
             raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
+        if not full:
+            return ddq[:n].copy(), None, None
+        rotation = load_pose.rotation
+        v_body = self._v[n : n + 3]
         w_body = self._v[n + 3 :]
-        a_load = np.concatenate(
-            [
-                rotation @ (ddq[n : n + 3] + cross(w_body, self._v[n : n + 3])),
-                rotation @ ddq[n + 3 :],
-            ]
-        )
+        a_load = np.empty(6)
+        a_load[:3] = rotation @ (ddq[n : n + 3] + cross(w_body, v_body))
+        a_load[3:] = rotation @ ddq[n + 3 :]
         wrenches = np.empty(6 * len(self.constraints))
         for i, cdata in enumerate(self.constraint_datas):
-            r_c1 = cdata.oMc1.rotation
-            force = cdata.contact_force
-            wrenches[6 * i : 6 * i + 3] = -(r_c1 @ force.linear)
-            wrenches[6 * i + 3 : 6 * i + 6] = -(r_c1 @ force.angular)
+            force = cdata.contact_force.vector.reshape(2, 3)  # [f; eta] in c1 axes
+            wrenches[6 * i : 6 * i + 6] = -(force @ cdata.oMc1.rotation.T).ravel()
         return ddq[:n].copy(), a_load, wrenches

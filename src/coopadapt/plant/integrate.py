@@ -42,7 +42,7 @@ def project_onto_grasps(
     q: np.ndarray,
     qdot: np.ndarray,
     *,
-    tolerance: float = 1e-14,
+    tolerance: float = 1e-13,
     max_iterations: int = 5,
 ):
     """Move robots 1..k-1 onto the grasps of the load pose that robot 0 defines.
@@ -63,7 +63,7 @@ def project_onto_grasps(
             err = task.select(pose_error_world(target, robot.grasp_pose(data, q[s])))
             if np.abs(err).max() <= tolerance:
                 break
-            q[s] += np.linalg.lstsq(robot.grasp_jacobian(data, q[s]), err, rcond=None)[0]
+            q[s] += _min_norm_step(robot.grasp_jacobian(data, q[s]), err)
     rotation = load_pose.rotation
     twist = system.load_twist(datas, q, qdot, rotation)
     offsets = system.grasp_offsets(rotation)
@@ -72,5 +72,11 @@ def project_onto_grasps(
     ):
         jac = robot.grasp_jacobian(data, q[s])
         mismatch = grasp_transform(r, task).T @ twist - jac @ qdot[s]
-        qdot[s] += np.linalg.lstsq(jac, mismatch, rcond=None)[0]
+        if np.abs(mismatch).max() > tolerance:
+            qdot[s] += _min_norm_step(jac, mismatch)
     return q, qdot
+
+
+def _min_norm_step(jac: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """``J^T (J J^T)^-1 r``: the smallest joint change that removes the residual."""
+    return jac.T @ np.linalg.solve(jac @ jac.T, residual)

@@ -134,11 +134,11 @@ class Plant:
         tau = self.faults.applied_torque(np.asarray(tau, dtype=float))
         return self._solve(state.q, state.qdot, tau, self.faults.wrench(state.t))
 
-    def _solve(self, q, qdot, tau, wrench) -> ClosedChainAccelerations:
+    def _solve(self, q, qdot, tau, wrench, full: bool = True) -> ClosedChainAccelerations:
         if self.faults.has_friction:
             tau = tau + self.faults.friction_torque(qdot)
         if self._chain is not None:
-            return ClosedChainAccelerations(*self._chain.solve(q, qdot, tau, wrench))
+            return ClosedChainAccelerations(*self._chain.solve(q, qdot, tau, wrench, full))
         terms = closed_chain_terms(self.system, self.load, self._datas, q, qdot)
         load_wrench = None if wrench is None else self.system.task.select(wrench)
         return forward_dynamics(terms, tau, load_wrench)
@@ -162,7 +162,7 @@ class Plant:
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
 
         def accel(q, qdot):
-            return self._solve(q, qdot, tau, wrench).qdd
+            return self._solve(q, qdot, tau, wrench, full=False).qdd
 
         try:
             with np.errstate(over="ignore", invalid="ignore"):
