@@ -16,7 +16,6 @@ import tomli_w
 
 from coopadapt.results import Result, TrajectoryWriter, judge, summarize
 from coopadapt.scenario import Scenario, build, load_scenario
-from coopadapt.sim import run_closed_loop
 
 __all__ = ["simulate"]
 
@@ -43,27 +42,9 @@ def simulate(
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "scenario.toml").write_text(tomli_w.dumps(scenario.resolved()))
     writer = TrajectoryWriter(None if out_dir is None else out_dir / "trajectory.h5", built)
-    change = scenario.load.change
-    load_change = None
-    if change is not None:
-        new_load = type(built.load)(
-            change.mass, built.load.com, built.load.inertia_com * change.mass / built.load.mass
-        )
-        load_change = (change.time, new_load)
     start = time.perf_counter()
     try:
-        log = run_closed_loop(
-            built.plant,
-            built.controller,
-            built.initial_state,
-            built.estimates,
-            scenario.simulation.duration,
-            built.control_period,
-            sensors=built.sensors,
-            progress=progress,
-            on_sample=writer.append,
-            load_change=load_change,
-        )
+        log = built.run(progress=progress, on_sample=writer.append)
     except BaseException:
         writer.close(failure="interrupted", complete=False)
         raise

@@ -199,15 +199,7 @@ def run_benchmarks(quick: bool = False) -> dict:
         )
     built = build(scenario)
     start = time.perf_counter()
-    run_closed_loop(
-        built.plant,
-        built.controller,
-        built.initial_state,
-        built.estimates,
-        scenario.simulation.duration,
-        built.control_period,
-        sensors=built.sensors,
-    )
+    built.run()
     wall = time.perf_counter() - start
     out["rtf_default"] = scenario.simulation.duration / wall
     out["default_wall_s"] = wall

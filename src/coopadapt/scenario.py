@@ -397,6 +397,23 @@ class Built:
     sensors: Sensors
     control_period: float
     load_pose: pin.SE3
+    load_change: tuple[float, RigidLoad] | None = None
+
+    def run(self, **options):
+        """Run the closed loop of this scenario (see :func:`coopadapt.sim.run_closed_loop`)."""
+        from coopadapt.sim import run_closed_loop
+
+        return run_closed_loop(
+            self.plant,
+            self.controller,
+            self.initial_state,
+            self.estimates,
+            self.scenario.simulation.duration,
+            self.control_period,
+            sensors=self.sensors,
+            load_change=self.load_change,
+            **options,
+        )
 
 
 def _robot(spec: RobotSpec, index: int) -> Robot:
@@ -564,15 +581,6 @@ def build(scenario: Scenario) -> Built:
         _costs(c, r, state.q[s], i)
         for i, (r, s) in enumerate(zip(robots, system.slices, strict=True))
     ]
-    controller = AdaptiveController(
-        system,
-        _trajectory(scenario.trajectory, load_pose),
-        gains,
-        Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
-        costs=costs,
-        internal_force=_squeeze(system, c.squeeze),
-        variant=c.variant,
-    )
     estimates = ControllerState(
         np.concatenate(
             [
@@ -596,6 +604,21 @@ def build(scenario: Scenario) -> Built:
     sensors = Sensors(
         plant, NoiseModel(**scenario.sensors.model_dump()), delay=faults.measurement_delay
     )
+    change = scenario.load.change
+    load_change = None
+    if change is not None:  # same geometry: the inertia scales with the mass
+        scale = change.mass / load.mass
+        load_change = (change.time, RigidLoad(change.mass, load.com, load.inertia_com * scale))
     return Built(
-        scenario, system, load, plant, controller, state, estimates, sensors, period, load_pose
+        scenario,
+        system,
+        load,
+        plant,
+        controller,
+        state,
+        estimates,
+        sensors,
+        period,
+        load_pose,
+        load_change,
     )

@@ -128,6 +128,24 @@ def _ramped_phase(t: float, omega: float, ramp: float) -> tuple[float, float, fl
     return omega * integral, omega * s, omega * ds / ramp
 
 
+def _planar_curve(start: pin.SE3, axes, curve, t: float, period: float, ramp: float):
+    """A fixed-orientation path ``p0 + B f(phi(t))`` in the plane of two world axes.
+
+    ``curve(phi)`` gives f, df/dphi and d2f/dphi2 (2-vectors); phi(t) is ramped in.
+    """
+    phi, dphi, ddphi = _ramped_phase(t, 2.0 * np.pi / period, ramp)
+    f, df, ddf = curve(phi)
+    basis = np.eye(3)[:, list(axes)]  # (3, 2)
+    vel = basis @ (df * dphi)
+    acc = basis @ (ddf * dphi**2 + df * ddphi)
+    return DesiredState(
+        start.translation + basis @ f,
+        start.rotation.copy(),
+        np.r_[vel, 0.0, 0.0, 0.0],
+        np.r_[acc, 0.0, 0.0, 0.0],
+    )
+
+
 @dataclass(frozen=True)
 class Circle:
     """A circle in the plane of two world axes, orientation fixed, speed ramped in smoothly.
@@ -144,18 +162,13 @@ class Circle:
 
     def sample(self, t: float) -> DesiredState:
         """Desired state at ``t``."""
-        phi, dphi, ddphi = _ramped_phase(t, 2.0 * np.pi / self.period, self.ramp)
-        u, v = np.eye(3)[self.axes[0]], np.eye(3)[self.axes[1]]
-        centre = self.start.translation - self.radius * u
-        rad = self.radius
-        pos = centre + rad * (np.cos(phi) * u + np.sin(phi) * v)
-        d_dir = -np.sin(phi) * u + np.cos(phi) * v
-        dd_dir = -np.cos(phi) * u - np.sin(phi) * v
-        vel = rad * dphi * d_dir
-        acc = rad * (ddphi * d_dir + dphi**2 * dd_dir)
-        return DesiredState(
-            pos, self.start.rotation.copy(), np.r_[vel, 0, 0, 0], np.r_[acc, 0, 0, 0]
-        )
+        r = self.radius
+
+        def curve(phi):
+            c, s = np.cos(phi), np.sin(phi)
+            return r * np.array([c - 1.0, s]), r * np.array([-s, c]), r * np.array([-c, -s])
+
+        return _planar_curve(self.start, self.axes, curve, t, self.period, self.ramp)
 
 
 @dataclass(frozen=True)
@@ -170,16 +183,14 @@ class FigureEight:
 
     def sample(self, t: float) -> DesiredState:
         """Desired state at ``t``."""
-        phi, dphi, ddphi = _ramped_phase(t, 2.0 * np.pi / self.period, self.ramp)
-        u, v = np.eye(3)[self.axes[0]], np.eye(3)[self.axes[1]]
         a = self.size
-        f = np.array([a * np.sin(phi), 0.5 * a * np.sin(2 * phi)])
-        df = np.array([a * np.cos(phi), a * np.cos(2 * phi)])
-        ddf = np.array([-a * np.sin(phi), -2.0 * a * np.sin(2 * phi)])
-        basis = np.stack([u, v], axis=1)  # (3, 2)
-        pos = self.start.translation + basis @ f
-        vel = basis @ (df * dphi)
-        acc = basis @ (ddf * dphi**2 + df * ddphi)
-        return DesiredState(
-            pos, self.start.rotation.copy(), np.r_[vel, 0, 0, 0], np.r_[acc, 0, 0, 0]
-        )
+
+        def curve(phi):
+            s1, s2 = np.sin(phi), np.sin(2.0 * phi)
+            return (
+                np.array([a * s1, 0.5 * a * s2]),
+                np.array([a * np.cos(phi), a * np.cos(2.0 * phi)]),
+                np.array([-a * s1, -2.0 * a * s2]),
+            )
+
+        return _planar_curve(self.start, self.axes, curve, t, self.period, self.ramp)
