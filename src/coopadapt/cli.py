@@ -115,6 +115,7 @@ def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet
     last = [0.0]
 
     def progress(t: float) -> None:
+        t = min(t, bar.total)  # the last period can overshoot the total by round-off
         bar.update(t - last[0])
         last[0] = t
 

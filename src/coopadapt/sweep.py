@@ -202,10 +202,10 @@ def run_case(case: dict, metrics: list[str], keep_dir: str | None = None) -> dic
     warnings.filterwarnings("ignore", category=RuntimeWarning)
     from coopadapt.api import simulate
 
-    row: dict[str, Any] = {
-        "case_id": case["id"],
-        **{f"param:{k}": v for k, v in case["values"].items()},
-    }
+    row: dict[str, Any] = {"case_id": case["id"]}
+    for key, value in case["values"].items():  # tables and lists as JSON text in the table
+        scalar = isinstance(value, int | float | str | bool)
+        row[f"param:{key}"] = value if scalar else json.dumps(value, sort_keys=True)
     start = time.perf_counter()
     try:
         result = simulate(case["scenario"], keep_dir, report=False)
@@ -275,7 +275,10 @@ def write_summary_plot(out_dir: Path, spec: dict) -> Path | None:
         part = part.sort_values(x)
         ok = part["status"] == "ok"
         line = ax.plot(
-            part[x][ok], part[metric][ok], "o-", label=f"{group} = {label}" if group else metric
+            part[x][ok],
+            part[metric][ok],
+            "o-",
+            label=f"{group.removeprefix('param:')} = {label}" if group else metric,
         )[0]
         bad = part[~ok]
         if not bad.empty:
