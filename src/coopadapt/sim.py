@@ -71,13 +71,10 @@ def lyapunov_terms(
     pose = plant.load_pose(state)
     m_load = system.task.select_square(plant.load.mass_matrix(pose.rotation))
     kinetic += 0.5 * rho_o @ m_load @ rho_o
-    rate_r, rate_o = controller.adaptation_gains
-    true_r = np.concatenate([r.parameters for r in system.robots])
-    err_r = estimates.robot_parameters - true_r
+    gamma_r, gamma_o = controller.adaptation_weights  # Gamma, zero where nothing adapts
+    err_r = estimates.robot_parameters - plant.robot_parameters
     err_o = estimates.load_parameters - plant.load.parameters
-    adapt_r, adapt_o = rate_r > 0, rate_o > 0
-    potential = 0.5 * np.sum(err_r[adapt_r] ** 2 / rate_r[adapt_r])
-    potential += 0.5 * np.sum(err_o[adapt_o] ** 2 / rate_o[adapt_o])
+    potential = 0.5 * (err_r @ (gamma_r * err_r) + err_o @ (gamma_o * err_o))
     k_r, k_o = controller.velocity_gains
     dissipation = float(rho_r @ (k_r * rho_r) + rho_o @ (k_o * rho_o))
     return float(kinetic + potential), dissipation
@@ -169,7 +166,7 @@ def run_closed_loop(
 def _sample_row(plant, controller, state, meas, out, estimates) -> dict[str, object]:
     system = plant.system
     task = system.task
-    desired = controller.trajectory.sample(state.t)
+    desired = out.desired
     return {
         "t": state.t,
         "q": meas.q.copy(),

@@ -31,7 +31,7 @@ from coopadapt.model.grasp import grasp_matrix_pinv, internal_force_projector
 from coopadapt.model.load import load_regressor
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant.sensors import Measurement
-from coopadapt.trajectory import Trajectory
+from coopadapt.trajectory import DesiredState, Trajectory
 
 __all__ = ["Gains", "ControllerState", "ControlOutput", "AdaptiveController", "VARIANTS"]
 
@@ -114,6 +114,7 @@ class ControlOutput(NamedTuple):
     reference_velocity_rate: np.ndarray  # vdot_r, (n,)
     load_reference_velocity: np.ndarray  # v_o, (m,)
     load_reference_velocity_rate: np.ndarray  # vdot_o, (m,)
+    desired: DesiredState  # the desired load motion at this sample
 
 
 @dataclass(frozen=True, eq=False)
@@ -188,6 +189,10 @@ class AdaptiveController:
         object.__setattr__(self, "_rate_r", rate_r if adapt else np.zeros(n_params))
         object.__setattr__(self, "_rate_o", rate_o if adapt else np.zeros(10))
         object.__setattr__(self, "_k_h", kh)
+        for name, rate in (("_gamma_r", self._rate_r), ("_gamma_o", self._rate_o)):
+            weight = np.zeros_like(rate)
+            weight[rate > 0] = 1.0 / rate[rate > 0]
+            object.__setattr__(self, name, weight)
         object.__setattr__(self, "_datas", system.create_data())
         param_slices, start = [], 0
         for r in system.robots:
@@ -214,6 +219,11 @@ class AdaptiveController:
     def adaptation_gains(self) -> tuple[np.ndarray, np.ndarray]:
         """(Gamma_r^-1, Gamma_o^-1) as diagonals, zero where nothing adapts."""
         return self._rate_r, self._rate_o
+
+    @property
+    def adaptation_weights(self) -> tuple[np.ndarray, np.ndarray]:
+        """(Gamma_r, Gamma_o) as diagonals: the inverse rates, zero where nothing adapts."""
+        return self._gamma_r, self._gamma_o
 
     @property
     def velocity_gains(self) -> tuple[np.ndarray, np.ndarray]:
@@ -345,4 +355,5 @@ class AdaptiveController:
             vdot_r,
             load_ref.velocity,
             load_ref.velocity_rate,
+            desired,
         )

@@ -129,6 +129,8 @@ class ConstrainedChain:
             raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
         if not full:
             return ddq[:n].copy(), None, None
+        self.last_load_pose = load_pose
+        self.last_body_twist = self._v[n:].copy()
         rotation = load_pose.rotation
         v_body = self._v[n : n + 3]
         w_body = self._v[n + 3 :]

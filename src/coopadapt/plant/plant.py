@@ -84,6 +84,8 @@ class Plant:
         self.backend = backend
         self._chain = ConstrainedChain(system, load) if backend == "pinocchio" else None
         self.faults = PlantFaults() if faults is None else faults
+        #: the true robot parameters, stacked (the robots are immutable)
+        self.robot_parameters = np.concatenate([r.parameters for r in system.robots])
 
     def set_load(self, load: RigidLoad) -> None:
         """Replace the load (a payload change); the grasps and the state stay as they are."""
@@ -133,6 +135,19 @@ class Plant:
         """
         tau = self.faults.applied_torque(np.asarray(tau, dtype=float))
         return self._solve(state.q, state.qdot, tau, self.faults.wrench(state.t))
+
+    def observe(self, state: PlantState, tau: np.ndarray):
+        """``(load pose, load twist, F_e)`` at a state under the commanded ``tau``.
+
+        What the sensors see, from one solve where the backend allows it.
+        """
+        wrenches = self.accelerations(state, tau).wrenches
+        if self._chain is not None:  # the solve has just computed the load's pose and twist
+            pose = self._chain.last_load_pose
+            rotation = pose.rotation
+            body = self._chain.last_body_twist
+            return pose, np.concatenate([rotation @ body[:3], rotation @ body[3:]]), wrenches
+        return self.load_pose(state), self.load_twist(state), wrenches
 
     def _solve(self, q, qdot, tau, wrench, full: bool = True) -> ClosedChainAccelerations:
         if self.faults.has_friction:

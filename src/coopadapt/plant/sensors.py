@@ -113,10 +113,7 @@ class Sensors:
         return dataclasses.replace(self._queue[0], t=state.t)
 
     def _sample(self, state: PlantState, tau: np.ndarray) -> Measurement:
-        plant = self.plant
-        pose = plant.load_pose(state)
-        twist = plant.load_twist(state)
-        wrenches = plant.accelerations(state, tau).wrenches
+        pose, twist, wrenches = self.plant.observe(state, tau)
         n = self.noise
         rotation = pose.rotation
         if n.load_pose_std > 0.0:
