@@ -79,3 +79,10 @@ def test_planar_grasp_matrix_is_the_spatial_one_restricted():
     proj = ca.internal_force_projector(planar, ca.grasp_matrix_pinv(planar))
     f_spatial[cols] = proj @ f_planar
     np.testing.assert_allclose(spatial @ f_spatial, 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_grasp_matrix_is_the_row_of_grasp_transforms(task):
+    offsets = _offsets(3, task, seed=5)
+    expected = np.hstack([ca.grasp_transform(r, task) for r in offsets])
+    np.testing.assert_array_equal(ca.grasp_matrix(offsets, task), expected)

@@ -41,7 +41,6 @@ __all__ = [
     "RobotReference",
     "load_reference",
     "robot_references",
-    "rotate_wrenches",
 ]
 
 
@@ -187,15 +186,3 @@ def robot_references(
     grad_p_rate = -(pinv_rate_z + pinv_jd_x[:, :, 2]) + proj_terms[:, :, 3]
     kh = null_space_gains[:, None]
     return RobotReference(v0 - kh * grad_p, vdot0 - kh * grad_p_rate, values, grad_p, jac)
-
-
-def rotate_wrenches(task: TaskSpace, rotation: np.ndarray, wrenches: np.ndarray) -> np.ndarray:
-    """Rotate stacked task-row wrenches (m k,) by R: each [f; eta] -> [R f; R eta]."""
-    m = task.dim
-    out = np.empty_like(wrenches)
-    for i in range(wrenches.size // m):
-        six = task.embed(wrenches[i * m : (i + 1) * m])
-        out[i * m : (i + 1) * m] = task.select(
-            np.concatenate([rotation @ six[:3], rotation @ six[3:]])
-        )
-    return out

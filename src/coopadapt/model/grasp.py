@@ -26,7 +26,6 @@ __all__ = [
     "grasp_matrix_from_offsets",
     "grasp_matrix_pinv",
     "internal_force_projector",
-    "split_wrenches",
 ]
 
 
@@ -45,7 +44,8 @@ def grasp_matrix(offsets_world: np.ndarray, task: TaskSpace = SPATIAL) -> np.nda
     offsets_world = np.asarray(offsets_world, dtype=float)
     if offsets_world.ndim != 2 or offsets_world.shape[1] != 3:
         raise ShapeError("grasp offsets", "(k, 3)", offsets_world.shape)
-    return np.hstack([grasp_transform(r, task) for r in offsets_world])  # (m, m k)
+    columns = np.array([6 * i + r for i in range(offsets_world.shape[0]) for r in task.rows])
+    return grasp_matrix_from_offsets(offsets_world, task, columns)  # (m, m k)
 
 
 def grasp_matrix_from_offsets(
@@ -101,8 +101,3 @@ def internal_force_projector(grasp: np.ndarray, grasp_pinv: np.ndarray) -> np.nd
     wrench does not move the load (Eqs. 16-17).
     """
     return np.eye(grasp.shape[1]) - grasp_pinv @ grasp
-
-
-def split_wrenches(stacked: np.ndarray, dim: int) -> np.ndarray:
-    """Reshape a stacked wrench vector (m k,) into one row per grasp, (k, m)."""
-    return np.asarray(stacked).reshape(-1, dim)
