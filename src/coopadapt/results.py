@@ -76,17 +76,10 @@ def _xyzquat(placement: pin.SE3) -> np.ndarray:
     return pin.SE3ToXYZQUAT(placement).copy()
 
 
-def _wrench6(task, stacked: np.ndarray) -> np.ndarray:
-    m = task.dim
-    return np.concatenate(
-        [task.embed(stacked[i * m : (i + 1) * m]) for i in range(stacked.size // m)]
-    )
-
-
 class TrajectoryWriter:
     """Appends recorded rows to ``trajectory.h5``, flushing every ``flush_every`` rows."""
 
-    def __init__(self, path: Path | None, built, flush_every: int = 100):
+    def __init__(self, path: Path | None, built, flush_every: int = 500):
         self.path = None if path is None else Path(path)
         self.built = built
         self.task = built.system.task
@@ -134,33 +127,32 @@ class TrajectoryWriter:
         if len(self._buffer) >= self.flush_every:
             self.flush()
 
-    def _row_arrays(self, row: dict) -> dict[str, np.ndarray]:
-        out = {}
-        for name in DATASETS:
-            if name not in row:
-                continue
-            value = np.asarray(row[name], dtype=float)
-            if name in ("F_e", "F_I", "F_I_des"):
-                value = _wrench6(self.task, value)
-            out[name] = value
-        return out
+    def _block(self, name: str) -> np.ndarray:
+        """One dataset's buffered rows as an array, wrenches embedded in 6 rows a grasp."""
+        block = np.asarray([row[name] for row in self._buffer], dtype=float)
+        if name in ("F_e", "F_I", "F_I_des") and not self.task.is_full:
+            k = block.shape[1] // self.task.dim
+            full = np.zeros((block.shape[0], k, 6))
+            full[:, :, list(self.task.rows)] = block.reshape(-1, k, self.task.dim)
+            block = full.reshape(block.shape[0], 6 * k)
+        return block
 
     def flush(self) -> None:
         """Write the buffered rows and flush the file to disk."""
         if not self._buffer:
             return
-        rows = [self._row_arrays(r) for r in self._buffer]
-        n_new = len(rows)
-        for name in rows[0]:
-            block = np.stack([r[name] for r in rows])
+        n_new = len(self._buffer)
+        for name in DATASETS:
+            if name not in self._buffer[0]:
+                continue
+            block = self._block(name)
             if name not in self._file:
                 self._file.create_dataset(
                     name,
                     data=block,
                     maxshape=(None, *block.shape[1:]),
                     chunks=(256, *block.shape[1:]),
-                    compression="gzip",
-                    compression_opts=1,
+                    compression="lzf",  # fast; gzip cost more than the simulation
                 )
             else:
                 ds = self._file[name]

@@ -88,6 +88,15 @@ class Waypoints:
             raise ParameterError("waypoint times", list(times), "strictly increasing")
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "poses", tuple(self.poses))
+        legs = []  # per leg: start, duration, translation, body rotation vector, its world axis
+        for (t0, t1), (a, b) in zip(
+            zip(times[:-1], times[1:], strict=True),
+            zip(self.poses[:-1], self.poses[1:], strict=True),
+            strict=True,
+        ):
+            theta = pin.log3(a.rotation.T @ b.rotation)
+            legs.append((t0, t1 - t0, a, b.translation - a.translation, theta, a.rotation @ theta))
+        object.__setattr__(self, "_legs", tuple(legs))
 
     def sample(self, t: float) -> DesiredState:
         """Position, rotation, twist and acceleration at ``t``."""
@@ -97,15 +106,10 @@ class Waypoints:
         if t >= times[-1]:
             return Hold(self.poses[-1]).sample(t)
         leg = int(np.searchsorted(times, t, side="right")) - 1
-        t0, t1 = times[leg], times[leg + 1]
-        a, b = self.poses[leg], self.poses[leg + 1]
-        duration = t1 - t0
+        t0, duration, a, dp, theta, axis_world = self._legs[leg]
         s, ds, dds = min_jerk((t - t0) / duration)
         ds, dds = ds / duration, dds / duration**2
-        dp = b.translation - a.translation
-        theta = pin.log3(a.rotation.T @ b.rotation)  # body-frame rotation vector of the leg
-        rotation = a.rotation @ pin.exp3(s * theta)
-        axis_world = a.rotation @ theta
+        rotation = a.rotation @ pin.exp3(s * theta)  # theta: the leg's body rotation vector
         return DesiredState(
             a.translation + s * dp,
             rotation,
