@@ -8,7 +8,8 @@ grad H`` (Eq. 33 with the paper's mu = -k_H < 0, Eq. 106), and its time derivati
 * :class:`JointLimitCost`: ``H = sum_i range_i^2 / (8 (u_i - q_i)(q_i - l_i))``, which is
   1/2 per joint at mid-range and grows without bound at a limit;
 * :class:`ManipulabilityCost`: ``H = -1/2 log det(J_e J_e^T)``, which grows without bound
-  at a singularity; analytic gradient from the derivatives of the Jacobian columns.
+  at a singularity; analytic gradient and Hessian-vector product from the derivatives of
+  the Jacobian columns (Lie brackets of the joint twists).
 
 Sums of costs are costs (:class:`CostSum`); each term keeps its own weight.
 """
@@ -125,8 +126,8 @@ class ManipulabilityCost(Cost):
     """``-weight/2 log det(J_e J_e^T)`` for the robot's grasp Jacobian (task rows).
 
     The gradient uses ``dH/dq_k = -weight tr(J^+ dJ/dq_k)`` with the derivative of each
-    world-frame Jacobian column ``xi_j`` by an earlier joint k: ``ad(xi_k) xi_j``. The
-    Hessian-vector product is a central difference of that analytic gradient along v.
+    world-frame Jacobian column ``xi_j`` by an earlier joint k: ``ad(xi_k) xi_j``; the
+    Hessian-vector product differentiates that once more along qdot (both analytic).
     """
 
     robot: Robot
@@ -154,32 +155,72 @@ class ManipulabilityCost(Cost):
             return np.inf
         return -0.5 * self.weight * logdet
 
-    def jacobian_derivatives(self, q) -> np.ndarray:
-        """dJ_e/dq_k for every k (task rows), shape (n, m, n): [k] is the derivative by q_k."""
+    def _derivatives(self, q, v=None):
+        """dJ_e/dq_k for every k (all six rows), (n, 6, n), and their rates along v.
+
+        World-frame (spatial) columns ``xi_j = (v0_j, w_j)``: for k a strict ancestor of
+        j, ``d xi_j / dq_k = ad(xi_k) xi_j``, else 0; along qdot = v,
+        ``xidot_j = ad(V_j) xi_j`` with V_j the spatial velocity of joint j's parent, and
+        ``d/dt ad(xi_k) xi_j = ad(xidot_k) xi_j + ad(xi_k) xidot_j``. The point-velocity
+        rows are ``v0_j + w_j x p`` with ``dp/dq_k`` the k-th of them and ``pdot = J v``.
+        """
         spatial, p = self._jacobians(q)
         n = spatial.shape[1]
-        v0, om = spatial[:3], spatial[3:]
-        lin = v0 + np.cross(om.T, p).T  # J_e linear rows: v0 + w x p
         model = self.robot.model
-        joint_of = []
-        for j in range(1, model.njoints):
-            joint_of += [j] * model.nvs[j]
-        out = np.zeros((n, 6, n))
+        joint_of = [j for j in range(1, model.njoints) for _ in range(model.nvs[j])]
+        ancestor = np.array(
+            [
+                [
+                    joint_of[k] in model.supports[joint_of[j]] and joint_of[k] != joint_of[j]
+                    for j in range(n)
+                ]
+                for k in range(n)
+            ]
+        )  # [k, j]: q_k moves joint j's axis
+
+        def ad(a, b):  # the Lie bracket of two spatial twists (v0, w)
+            return np.concatenate(
+                [np.cross(a[3:], b[:3]) + np.cross(a[:3], b[3:]), np.cross(a[3:], b[3:])]
+            )
+
+        xi = spatial.T  # (n, 6)
+        lin = spatial[:3] + np.cross(spatial[3:].T, p).T  # (3, n): v0 + w x p
+        d_xi = np.zeros((n, n, 6))  # [k, j]
         for k in range(n):
             for j in range(n):
-                jk, jj = joint_of[k], joint_of[j]
-                ancestor = jk in model.supports[jj] and jk != jj
-                if ancestor:  # d xi_j / dq_k = ad(xi_k) xi_j
-                    d_om = np.cross(om[:, k], om[:, j])
-                    d_v0 = np.cross(om[:, k], v0[:, j]) + np.cross(v0[:, k], om[:, j])
-                else:
-                    d_om = np.zeros(3)
-                    d_v0 = np.zeros(3)
-                # J_e linear column j = v0_j + w_j x p, and dp/dq_k = J_e linear column k
-                out[k, :3, j] = d_v0 + np.cross(d_om, p) + np.cross(om[:, j], lin[:, k])
-                out[k, 3:, j] = d_om
-        rows = list(self.robot.task.rows)
-        return out[:, rows, :]
+                if ancestor[k, j]:
+                    d_xi[k, j] = ad(xi[k], xi[j])
+        out = np.zeros((n, 6, n))
+        for k in range(n):
+            out[k, 3:, :] = d_xi[k, :, 3:].T
+            out[k, :3, :] = (
+                d_xi[k, :, :3] + np.cross(d_xi[k, :, 3:], p) + np.cross(xi[:, 3:], lin[:, k])
+            ).T
+        if v is None:
+            return out, None
+        xi_dot = np.array(
+            [
+                ad(sum((xi[i] * v[i] for i in range(n) if ancestor[i, j]), np.zeros(6)), xi[j])
+                for j in range(n)
+            ]
+        )  # (n, 6)
+        p_dot = lin @ v
+        lin_dot = (xi_dot[:, :3] + np.cross(xi_dot[:, 3:], p) + np.cross(xi[:, 3:], p_dot)).T
+        rate = np.zeros((n, 6, n))
+        for k in range(n):
+            for j in range(n):
+                if ancestor[k, j]:
+                    dd = ad(xi_dot[k], xi[j]) + ad(xi[k], xi_dot[j])
+                    rate[k, :3, j] = dd[:3] + np.cross(dd[3:], p) + np.cross(d_xi[k, j, 3:], p_dot)
+                    rate[k, 3:, j] = dd[3:]
+                rate[k, :3, j] += np.cross(xi_dot[j, 3:], lin[:, k]) + np.cross(
+                    xi[j, 3:], lin_dot[:, k]
+                )
+        return out, rate
+
+    def jacobian_derivatives(self, q) -> np.ndarray:
+        """dJ_e/dq_k for every k (task rows), shape (n, m, n): [k] is the derivative by q_k."""
+        return self._derivatives(q)[0][:, list(self.robot.task.rows), :]
 
     def gradient(self, q):
         """-weight tr(J^+ dJ/dq_k) for each k."""
@@ -188,13 +229,24 @@ class ManipulabilityCost(Cost):
         d_jac = self.jacobian_derivatives(q)
         return -self.weight * np.einsum("ij,kji->k", pinv, d_jac)
 
-    def hessian_times(self, q, v, step: float = 1e-6):
-        """Central difference of the analytic gradient along v."""
-        norm = np.linalg.norm(v)
-        if norm == 0.0:
-            return np.zeros_like(q)
-        h = step / norm
-        return (self.gradient(q + h * v) - self.gradient(q - h * v)) / (2.0 * h)
+    def hessian_times(self, q, v):
+        """Hess H v = d/dt grad H along qdot = v, analytic.
+
+        ``-weight [tr(d(J^+)/dt dJ/dq_k) + tr(J^+ d/dt dJ/dq_k)]`` with
+        ``d(J^+)/dt = -J^+ Jdot J^+ + P_J Jdot^T (J J^T)^-1``, ``Jdot = sum_k dJ/dq_k v_k``.
+        """
+        rows = list(self.robot.task.rows)
+        d_full, rate_full = self._derivatives(q, v)
+        d_jac, d_rate = d_full[:, rows, :], rate_full[:, rows, :]
+        jac = self.robot.grasp_jacobian(self._data, q)
+        gram_inv = np.linalg.inv(jac @ jac.T)
+        pinv = jac.T @ gram_inv
+        proj = np.eye(jac.shape[1]) - pinv @ jac
+        jac_dot = np.einsum("kmj,k->mj", d_jac, v)
+        pinv_dot = -pinv @ jac_dot @ pinv + proj @ jac_dot.T @ gram_inv
+        return -self.weight * (
+            np.einsum("ij,kji->k", pinv_dot, d_jac) + np.einsum("ij,kji->k", pinv, d_rate)
+        )
 
 
 @dataclass(frozen=True)
