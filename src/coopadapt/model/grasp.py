@@ -53,7 +53,8 @@ def grasp_matrix_from_offsets(
 ) -> np.ndarray:
     """G for (k, 3) offsets, built in one pass; ``task_columns`` picks the task columns.
 
-    The hot-path form of :func:`grasp_matrix` (no per-grasp matrices).
+    :func:`grasp_matrix` checks its input and calls this; the controller and the plant call
+    it directly with the task columns precomputed (no per-grasp matrices).
     """
     k = offsets_world.shape[0]
     full = np.zeros((6, 6 * k))  # (6, 6k)
