@@ -17,6 +17,7 @@ __all__ = [
     "UnknownFrameError",
     "MissingInertiaError",
     "ShapeError",
+    "as_vector",
     "ParameterError",
     "KinematicsError",
     "UnreachablePoseError",
@@ -109,6 +110,16 @@ class ShapeError(CoopAdaptError, ValueError):
         self.expected = expected
         self.got = tuple(got)
         super().__init__(f"{name} must have shape {expected}, got {self.got}")
+
+
+def as_vector(name: str, value, size: int):
+    """``value`` as a float vector of length ``size``, or a :class:`ShapeError` naming it."""
+    import numpy as np
+
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (size,):
+        raise ShapeError(name, (size,), arr.shape)
+    return arr
 
 
 class ParameterError(CoopAdaptError, ValueError):

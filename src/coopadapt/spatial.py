@@ -16,10 +16,8 @@ import pinocchio as pin
 __all__ = [
     "cross",
     "skew",
-    "rot_z",
     "se3",
     "quaternion_xyzw",
-    "orientation_error_world",
 ]
 
 
@@ -35,12 +33,6 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
-def rot_z(angle: float) -> np.ndarray:
-    """Rotation matrix about the world z axis by ``angle`` (rad)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def se3(position=(0.0, 0.0, 0.0), rotation: np.ndarray | None = None, rpy=None) -> pin.SE3:
     """Build a placement from a position (m) and a rotation matrix or roll-pitch-yaw (rad)."""
     if rotation is None:
@@ -52,12 +44,3 @@ def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of a rotation matrix, with w >= 0."""
     quat = pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs().copy()  # x, y, z, w
     return -quat if quat[3] < 0.0 else quat
-
-
-def orientation_error_world(rotation: np.ndarray, rotation_desired: np.ndarray) -> np.ndarray:
-    """Orientation error ``log(R R_d^T)`` (rad), an axis-angle vector in world axes.
-
-    Its time derivative is ``w - w_d`` to first order in the error, which is what the
-    reference signals need; it is zero exactly when ``R == R_d``.
-    """
-    return pin.log3(rotation @ rotation_desired.T)

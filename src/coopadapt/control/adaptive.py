@@ -27,7 +27,11 @@ from coopadapt.control.reference import load_reference, robot_references
 from coopadapt.control.robust import Robust, box_bounds, project_physical
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import ParameterError, ShapeError
-from coopadapt.model.grasp import grasp_matrix_pinv, internal_force_projector
+from coopadapt.model.grasp import (
+    grasp_matrix_from_offsets,
+    grasp_matrix_pinv,
+    internal_force_projector,
+)
 from coopadapt.model.load import load_regressor
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant.sensors import Measurement
@@ -274,7 +278,7 @@ class AdaptiveController:
         )
         twist6 = task.embed(meas.load_twist)
         offsets = system.grasp_offsets(rotation)  # (k, 3)
-        grasp = system.grasp_matrix(rotation)  # (m, m k)
+        grasp = grasp_matrix_from_offsets(offsets, task, system.task_columns)  # (m, m k)
         g_pinv = grasp_matrix_pinv(grasp)  # (m k, m)
         proj_int = internal_force_projector(grasp, g_pinv)  # (m k, m k)
 

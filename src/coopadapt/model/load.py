@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.errors import ParameterError, ShapeError
+from coopadapt.errors import ParameterError, ShapeError, as_vector
 from coopadapt.spatial import cross, skew
 
 __all__ = ["RigidLoad", "inertia_column_matrix"]
@@ -49,13 +49,6 @@ def inertia_column_matrix(a: np.ndarray) -> np.ndarray:
 def _symmetric_from_six(six: np.ndarray) -> np.ndarray:
     ixx, ixy, iyy, ixz, iyz, izz = six
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-
-
-def _as_vector(name: str, value, size: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (size,):
-        raise ShapeError(name, (size,), arr.shape)
-    return arr
 
 
 @dataclass(frozen=True)
@@ -80,7 +73,7 @@ class RigidLoad:
     def __post_init__(self):
         if not np.isfinite(self.mass) or self.mass <= 0.0:
             raise ParameterError("load mass", self.mass, "a positive number of kilograms")
-        com = _as_vector("load centre of mass", self.com, 3)
+        com = as_vector("load centre of mass", self.com, 3)
         inertia = np.asarray(self.inertia_com, dtype=float)
         if inertia.shape != (3, 3):
             raise ShapeError("load inertia", (3, 3), inertia.shape)
@@ -99,7 +92,7 @@ class RigidLoad:
     @classmethod
     def box(cls, mass: float, size, com=(0.0, 0.0, 0.0)) -> RigidLoad:
         """A uniform box of the given mass (kg) and edge lengths ``size`` (m, along x, y, z)."""
-        sx, sy, sz = _as_vector("box size", size, 3)
+        sx, sy, sz = as_vector("box size", size, 3)
         if min(sx, sy, sz) <= 0.0:
             raise ParameterError("box size", [sx, sy, sz], "three positive lengths in metres")
         inertia = mass / 12.0 * np.diag([sy**2 + sz**2, sx**2 + sz**2, sx**2 + sy**2])
@@ -123,7 +116,7 @@ class RigidLoad:
     @classmethod
     def from_parameters(cls, parameters) -> RigidLoad:
         """Rebuild a load from its 10 parameters; raises if they are not physical."""
-        parameters = _as_vector("load parameters", parameters, N_LOAD_PARAMETERS)
+        parameters = as_vector("load parameters", parameters, N_LOAD_PARAMETERS)
         mass = parameters[0]
         if mass <= 0.0:
             raise ParameterError("load mass", mass, "a positive number of kilograms")

@@ -30,9 +30,9 @@ from coopadapt.errors import (
     MissingInertiaError,
     ModelError,
     ParameterError,
-    ShapeError,
     UnknownFrameError,
     UrdfNotFoundError,
+    as_vector,
 )
 from coopadapt.model.task import SPATIAL, TaskSpace
 
@@ -41,13 +41,6 @@ __all__ = ["Robot", "DynamicsTerms", "PARAMETERS_PER_BODY", "GRASP_FRAME_NAME"]
 PARAMETERS_PER_BODY = 10
 GRASP_FRAME_NAME = "coopadapt_grasp"
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-def _check_vector(name: str, value, size: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (size,):
-        raise ShapeError(name, (size,), arr.shape)
-    return arr
 
 
 class DynamicsTerms(NamedTuple):
@@ -180,25 +173,19 @@ class Robot:
         )
         frame_id = model.addFrame(grasp, False)
         g = np.asarray(task.default_gravity if gravity is None else gravity, dtype=float)
-        model.gravity = pin.Motion(_check_vector("gravity", g, 3), np.zeros(3))
+        model.gravity = pin.Motion(as_vector("gravity", g, 3), np.zeros(3))
         return cls(
             name=name, model=model, grasp_frame_id=frame_id, grasp_frame=grasp_frame, task=task
         )
 
     def with_parameters(self, parameters: np.ndarray) -> Robot:
         """A copy of this robot whose bodies carry the given 10-per-body parameters."""
-        parameters = _check_vector("robot parameters", parameters, self.n_parameters)
+        parameters = as_vector("robot parameters", parameters, self.n_parameters)
         model = pin.Model(self.model)
         for body, chunk in enumerate(parameters.reshape(-1, PARAMETERS_PER_BODY), start=1):
             if chunk[0] <= 0.0:
                 raise ParameterError(f"mass of body {body} of {self.name!r}", chunk[0], "positive")
             model.inertias[body] = pin.Inertia.FromDynamicParameters(chunk)
-        return Robot(self.name, model, self.grasp_frame_id, self.grasp_frame, self.task)
-
-    def with_gravity(self, gravity: np.ndarray) -> Robot:
-        """A copy of this robot under another world gravity (m/s^2)."""
-        model = pin.Model(self.model)
-        model.gravity = pin.Motion(_check_vector("gravity", gravity, 3), np.zeros(3))
         return Robot(self.name, model, self.grasp_frame_id, self.grasp_frame, self.task)
 
     def create_data(self) -> pin.Data:

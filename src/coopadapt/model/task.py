@@ -50,11 +50,6 @@ class TaskSpace:
         """Whether the task contains angular rows."""
         return any(r >= 3 for r in self.rows)
 
-    @property
-    def angular_rows(self) -> tuple[int, ...]:
-        """Positions (within the task vector) of the angular rows."""
-        return tuple(i for i, r in enumerate(self.rows) if r >= 3)
-
     def __post_init__(self):
         object.__setattr__(self, "is_full", len(self.rows) == 6)
         object.__setattr__(self, "_index", np.array(self.rows))

@@ -53,32 +53,10 @@ class NoiseModel:
     seed: int = 0
 
     def __post_init__(self):
-        for name in (
-            "joint_position_std",
-            "joint_velocity_std",
-            "wrench_std",
-            "load_pose_std",
-            "load_twist_std",
-        ):
+        for name in (f.name for f in dataclasses.fields(self) if f.name.endswith("_std")):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ParameterError(f"sensor noise {name}", value, "a non-negative number")
-
-    @property
-    def is_exact(self) -> bool:
-        """Whether every channel is noise- and bias-free."""
-        return all(
-            getattr(self, f) == 0.0
-            for f in (
-                "joint_position_std",
-                "joint_velocity_std",
-                "joint_velocity_bias",
-                "wrench_std",
-                "wrench_bias",
-                "load_pose_std",
-                "load_twist_std",
-            )
-        )
 
 
 class Sensors:
