@@ -10,12 +10,14 @@ and parameters (which the controller never sees), and the dissipation integral o
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
 from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
+from coopadapt.kernels.lyapunov import lyapunov_value
 from coopadapt.model.load import RigidLoad
 from coopadapt.plant.plant import Plant, PlantState
 from coopadapt.plant.sensors import Sensors
@@ -30,21 +32,20 @@ DIVERGENCE_ERROR_LIMIT = 10.0  # m or rad: a task error beyond this is a diverge
 class SimulationLog:
     """Every recorded signal, one row per control sample; see ``SIGNALS`` for the names."""
 
-    signals: dict[str, list] = field(default_factory=dict)
+    rows: list[dict[str, object]] = field(default_factory=list)
     failure: str | None = None  # the diagnosis when the run stopped early
     final_state: PlantState | None = None
 
     def append(self, row: dict[str, object]) -> None:
         """Add one sample."""
-        for key, value in row.items():
-            self.signals.setdefault(key, []).append(value)
+        self.rows.append(row)
 
     def array(self, name: str) -> np.ndarray:
         """One signal as an array, samples first."""
-        return np.asarray(self.signals[name])
+        return np.asarray([row[name] for row in self.rows])
 
     def __len__(self) -> int:
-        return len(self.signals.get("t", ()))
+        return len(self.rows)
 
 
 def lyapunov_terms(
@@ -60,24 +61,24 @@ def lyapunov_terms(
     1/2 Pt_o^T Gamma_o Pt_o`` and ``rho_r^T K_r rho_r + rho_o^T K_o rho_o``, rho = w s.
     Parameters that do not adapt (zero rate) are left out of V.
     """
-    system = plant.system
-    w = out.weight
-    rho_r = w * out.joint_velocity_error
-    rho_o = w * out.load_velocity_error
-    kinetic = 0.0
-    datas = plant._datas
-    for robot, data, s in zip(system.robots, datas, system.slices, strict=True):
-        kinetic += 0.5 * rho_r[s] @ robot.mass_matrix(data, state.q[s]) @ rho_r[s]
-    pose = plant.load_pose(state)
-    m_load = system.task.select_square(plant.load.mass_matrix(pose.rotation))
-    kinetic += 0.5 * rho_o @ m_load @ rho_o
     gamma_r, gamma_o = controller.adaptation_weights  # Gamma, zero where nothing adapts
-    err_r = estimates.robot_parameters - plant.robot_parameters
-    err_o = estimates.load_parameters - plant.load.parameters
-    potential = 0.5 * (err_r @ (gamma_r * err_r) + err_o @ (gamma_o * err_o))
     k_r, k_o = controller.velocity_gains
-    dissipation = float(rho_r @ (k_r * rho_r) + rho_o @ (k_o * rho_o))
-    return float(kinetic + potential), dissipation
+    value, dissipation = lyapunov_value(
+        out.weight,
+        out.joint_velocity_error,
+        out.load_velocity_error,
+        plant.mass_matrix_upper(state),
+        plant.load_pose(state).rotation,
+        plant.load.body_mass_matrix,
+        controller.task_rows,
+        estimates.robot_parameters - plant.robot_parameters,
+        gamma_r,
+        estimates.load_parameters - plant.load.parameters,
+        gamma_o,
+        k_r,
+        k_o,
+    )
+    return float(value), float(dissipation)
 
 
 @np.errstate(over="ignore", invalid="ignore")  # a divergence is detected and reported
@@ -125,7 +126,7 @@ def run_closed_loop(
                 load_change = None
             meas = sensors.measure(state, tau_prev)
             out = controller.compute(meas, estimates)
-            if not np.all(np.isfinite(out.tau)):
+            if not math.isfinite(out.tau.sum()):
                 raise DivergenceError(state.t, "the controller's torques are non-finite")
             err = float(np.abs(out.error).max())
             if err > DIVERGENCE_ERROR_LIMIT:

@@ -7,6 +7,7 @@ smooth (C2), so ``xdd_d`` is bounded (assumption A3).
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 from typing import NamedTuple, Protocol
 
@@ -61,11 +62,13 @@ class Hold:
 
     pose: pin.SE3
 
+    def __post_init__(self):
+        object.__setattr__(self, "_position", self.pose.translation.copy())
+        object.__setattr__(self, "_rotation", self.pose.rotation.copy())
+
     def sample(self, t: float) -> DesiredState:
         """The held pose, at rest."""
-        return DesiredState(
-            self.pose.translation.copy(), self.pose.rotation.copy(), np.zeros(6), np.zeros(6)
-        )
+        return DesiredState(self._position.copy(), self._rotation.copy(), np.zeros(6), np.zeros(6))
 
 
 @dataclass(frozen=True)
@@ -88,33 +91,47 @@ class Waypoints:
             raise ParameterError("waypoint times", list(times), "strictly increasing")
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "poses", tuple(self.poses))
-        legs = []  # per leg: start, duration, translation, body rotation vector, its world axis
+        legs = []  # per leg: start, duration, start position and rotation, translation,
+        # body rotation vector, its world axis
         for (t0, t1), (a, b) in zip(
             zip(times[:-1], times[1:], strict=True),
             zip(self.poses[:-1], self.poses[1:], strict=True),
             strict=True,
         ):
             theta = pin.log3(a.rotation.T @ b.rotation)
-            legs.append((t0, t1 - t0, a, b.translation - a.translation, theta, a.rotation @ theta))
+            legs.append(
+                (
+                    t0,
+                    t1 - t0,
+                    a.translation.copy(),
+                    a.rotation.copy(),
+                    b.translation - a.translation,
+                    theta,
+                    a.rotation @ theta,
+                )
+            )
         object.__setattr__(self, "_legs", tuple(legs))
+        object.__setattr__(self, "_ends", (Hold(self.poses[0]), Hold(self.poses[-1])))
 
     def sample(self, t: float) -> DesiredState:
         """Position, rotation, twist and acceleration at ``t``."""
         times = self.times
         if t <= times[0] or len(times) == 1:
-            return Hold(self.poses[0]).sample(t)
+            return self._ends[0].sample(t)
         if t >= times[-1]:
-            return Hold(self.poses[-1]).sample(t)
-        leg = int(np.searchsorted(times, t, side="right")) - 1
-        t0, duration, a, dp, theta, axis_world = self._legs[leg]
+            return self._ends[1].sample(t)
+        leg = bisect.bisect_right(times, t) - 1
+        t0, duration, p0, r0, dp, theta, axis_world = self._legs[leg]
         s, ds, dds = min_jerk((t - t0) / duration)
         ds, dds = ds / duration, dds / duration**2
-        rotation = a.rotation @ pin.exp3(s * theta)  # theta: the leg's body rotation vector
+        twist = np.empty(6)
+        twist[:3] = dp
+        twist[3:] = axis_world
         return DesiredState(
-            a.translation + s * dp,
-            rotation,
-            np.concatenate([ds * dp, ds * axis_world]),
-            np.concatenate([dds * dp, dds * axis_world]),
+            p0 + s * dp,
+            r0 @ pin.exp3(s * theta),  # theta: the leg's body rotation vector
+            twist * ds,
+            twist * dds,
         )
 
 

@@ -21,18 +21,15 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from coopadapt.control.redundancy import Cost
-from coopadapt.control.reference import load_reference, robot_references
 from coopadapt.control.robust import Robust, box_bounds, project_physical
 from coopadapt.control.weighting import Weighting
-from coopadapt.errors import ParameterError, ShapeError
-from coopadapt.model.grasp import (
-    grasp_matrix_from_offsets,
-    grasp_matrix_pinv,
-    internal_force_projector,
-)
-from coopadapt.model.load import load_regressor
+from coopadapt.errors import ParameterError, ShapeError, SingularJacobianError
+from coopadapt.kernels.control import reference_layout, reference_signals, torques_and_rates
+from coopadapt.kernels.geometry import frame_jacobian_rates
+from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant.sensors import Measurement
 from coopadapt.trajectory import DesiredState, Trajectory
@@ -197,27 +194,36 @@ class AdaptiveController:
             weight = np.zeros_like(rate)
             weight[rate > 0] = 1.0 / rate[rate > 0]
             object.__setattr__(self, name, weight)
-        object.__setattr__(self, "_datas", system.create_data())
-        param_slices, start = [], 0
-        for r in system.robots:
-            param_slices.append(slice(start, start + r.n_parameters))
-            start += r.n_parameters
-        object.__setattr__(self, "_param_slices", tuple(param_slices))
-        # robots of equal size share one batched reference computation
-        groups: dict[int, list[int]] = {}
-        for i, r in enumerate(system.robots):
-            groups.setdefault(r.nv, []).append(i)
+        stacked = system.stacked_model()  # all robots in one Pinocchio model
+        object.__setattr__(self, "_stacked", stacked)
+        data = stacked.model.createData()
+        object.__setattr__(self, "_data", data)
+        # views into data that every Pinocchio pass refreshes
+        object.__setattr__(self, "_joint_jacobians", data.J)
+        object.__setattr__(self, "_joint_jacobian_rates", data.dJ)
+        object.__setattr__(self, "_grasps", np.empty((k, 4, 4)))
+        # desired internal wrenches in load axes, per grasp, embedded in 6-D: (k, 6)
+        f6 = np.stack([system.task.embed(f_id[i * m : (i + 1) * m]) for i in range(k)])
+        object.__setattr__(self, "_internal_force6", f6)
+        # the kernels' index arrays and scratch (the controller stays a pure function: every
+        # output is a fresh array)
+        n = system.nv
+        object.__setattr__(self, "_rows", np.array(system.task.rows, dtype=np.int64))
+        object.__setattr__(self, "_columns", np.asarray(system.task_columns, dtype=np.int64))
+        starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
+        object.__setattr__(self, "_starts", starts)
+        object.__setattr__(self, "_jac6", np.zeros((6, n)))
+        object.__setattr__(self, "_jacdot6", np.zeros((6, n)))
+        object.__setattr__(self, "_gradients", np.zeros(n))
+        object.__setattr__(self, "_hessian_qdot", np.zeros(n))
+        object.__setattr__(self, "_layout", reference_layout(m, n, k))
+        mk = m * k
+        cuts = np.cumsum([0, n, n_params, 10, mk, mk])
         object.__setattr__(
             self,
-            "_groups",
-            tuple(
-                (tuple(ids), np.concatenate([np.arange(system.nv)[system.slices[i]] for i in ids]))
-                for ids in groups.values()
-            ),
+            "_torque_layout",
+            tuple(slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)),
         )
-        # desired internal wrenches in load axes, per grasp, embedded in 6-D: (k, 2, 3)
-        f6 = np.stack([system.task.embed(f_id[i * m : (i + 1) * m]) for i in range(k)])
-        object.__setattr__(self, "_internal_force6", f6.reshape(k, 2, 3))
 
     @property
     def adaptation_gains(self) -> tuple[np.ndarray, np.ndarray]:
@@ -228,6 +234,11 @@ class AdaptiveController:
     def adaptation_weights(self) -> tuple[np.ndarray, np.ndarray]:
         """(Gamma_r, Gamma_o) as diagonals: the inverse rates, zero where nothing adapts."""
         return self._gamma_r, self._gamma_o
+
+    @property
+    def task_rows(self) -> np.ndarray:
+        """The task rows, as an index array."""
+        return self._rows
 
     @property
     def velocity_gains(self) -> tuple[np.ndarray, np.ndarray]:
@@ -265,99 +276,134 @@ class AdaptiveController:
         )
 
     def compute(self, meas: Measurement, state: ControllerState) -> ControlOutput:
-        """The torque and the estimate rates for one sample (pure in its arguments)."""
+        """The torque and the estimate rates for one sample (pure in its arguments).
+
+        Pinocchio gives the grasp Jacobians, their rates and the regressors; the arithmetic
+        of Eqs. (29)-(46) runs in the compiled kernels of :mod:`coopadapt.kernels.control`.
+
+        Raises
+        ------
+        SingularJacobianError
+            If a robot's grasp Jacobian or the grasp matrix loses rank (assumption A4).
+        """
         system = self.system
         task = system.task
-        m = task.dim
-        k = system.n_robots
         w, lam = self.weighting(meas.t)
         desired = self.trajectory.sample(meas.t)
         rotation = meas.load_rotation
-        load_ref = load_reference(
-            task, meas.load_position, rotation, meas.load_twist, desired, self.gains.gamma
-        )
         twist6 = task.embed(meas.load_twist)
-        offsets = system.grasp_offsets(rotation)  # (k, 3)
-        grasp = grasp_matrix_from_offsets(offsets, task, system.task_columns)  # (m, m k)
-        g_pinv = grasp_matrix_pinv(grasp)  # (m k, m)
-        proj_int = internal_force_projector(grasp, g_pinv)  # (m k, m k)
-
-        n = system.nv
-        v_r = np.empty(n)
-        vdot_r = np.empty(n)
-        costs = np.zeros(k)
-        null_grad = np.zeros(k)
-        jacobians: list = [None] * k
-        for ids, index in self._groups:
-            g = len(ids)
-            q_g = meas.q[index].reshape(g, -1)
-            qd_g = meas.qdot[index].reshape(g, -1)
-            ref = robot_references(
-                [system.robots[i] for i in ids],
-                [self._datas[i] for i in ids],
-                q_g,
-                qd_g,
-                offsets[list(ids)],
-                twist6[3:],
-                load_ref,
-                [self.costs[i] for i in ids],
-                self._k_h[list(ids)],
-            )
-            v_r[index] = ref.velocity.ravel()
-            vdot_r[index] = ref.velocity_rate.ravel()
-            costs[list(ids)] = ref.cost
-            null_grad[list(ids)] = np.linalg.norm(ref.projected_gradient, axis=1)
-            for j, i in enumerate(ids):
-                jacobians[i] = ref.jacobian[j]
-        s_r_all = meas.qdot - v_r
-        a_r = vdot_r - lam * s_r_all  # Eq. (41)
-        v_ff = meas.qdot if self.variant == "computed_torque" else v_r
-        tau = -self._k_r * s_r_all
-        rate_r = np.empty_like(state.robot_parameters)
-        w2 = w * w
-        for robot, data, sl, ps in zip(
-            system.robots, self._datas, system.slices, self._param_slices, strict=True
-        ):
-            y_r = robot.regressor(data, meas.q[sl], meas.qdot[sl], v_ff[sl], a_r[sl])
-            tau[sl] += y_r @ state.robot_parameters[ps]
-            rate_r[ps] = (y_r.T @ s_r_all[sl]) * (-w2)  # Eq. (45), times Gamma_r^-1 below
-        rate_r *= self._rate_r
-
-        s_o = meas.load_twist - load_ref.velocity
-        a_o = load_ref.velocity_rate - lam * s_o  # Eq. (42)
-        v_ff_o = meas.load_twist if self.variant == "computed_torque" else load_ref.velocity
-        y_o = task.select(
-            load_regressor(rotation, twist6, task.embed(v_ff_o), task.embed(a_o), system.gravity)
-        )  # (m, 10)
-        load_wrench = y_o @ state.load_parameters - self._k_o * s_o
-        f_world = (self._internal_force6 @ rotation.T).reshape(k, 6)  # [R f; R eta] per grasp
-        f_id = proj_int @ (f_world if task.is_full else f_world[:, list(task.rows)]).ravel()
-        f_i = proj_int @ meas.wrenches
-        tau_f = f_id + self._k_f * (f_id - f_i)  # Eq. (44)
-        wrench_cmd = g_pinv @ load_wrench + tau_f  # (m k,)
-        for i, (sl, jac) in enumerate(zip(system.slices, jacobians, strict=True)):
-            tau[sl] += jac.T @ wrench_cmd[i * m : (i + 1) * m]  # Eq. (43)
-        rate_o = self._rate_o * (y_o.T @ s_o) * (-w2)  # Eq. (46)
+        q, qdot = meas.q, meas.qdot
+        jac6, jacdot6 = self._jac6, self._jacdot6
+        grads, hess_v = self._gradients, self._hessian_qdot
+        costs = np.zeros(len(system.robots))
+        model, data = self._stacked.model, self._data
+        pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
+        grasps = self._grasps
+        for i, frame in enumerate(self._stacked.grasp_frame_ids):
+            grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
+        frame_jacobian_rates(
+            self._joint_jacobians,
+            self._joint_jacobian_rates,
+            self._stacked.supports,
+            self._starts,
+            grasps,
+            qdot,
+            jac6,
+            jacdot6,
+        )
+        for i, (sl, cost) in enumerate(zip(system.slices, self.costs, strict=True)):
+            if cost is not None:
+                costs[i] = cost.evaluate_into(
+                    q[sl], qdot[sl] if self._k_h[i] != 0.0 else None, grads[sl], hess_v[sl]
+                )
+        signals, singular = reference_signals(
+            self._rows,
+            task.has_rotation,
+            self.gains.gamma,
+            lam,
+            meas.load_position,
+            rotation,
+            twist6,
+            desired.position,
+            desired.rotation,
+            desired.twist,
+            desired.acceleration,
+            q,
+            qdot,
+            self._starts,
+            system.grasp_points,
+            jac6,
+            jacdot6,
+            grads,
+            hess_v,
+            self._k_h,
+            self.variant == "computed_torque",
+        )
+        if singular >= 0:
+            robot = system.robots[singular]
+            sl = system.slices[singular]
+            sigma = np.linalg.svd(task.select(jac6[:, sl]), compute_uv=False).min()
+            raise SingularJacobianError(robot.name, sigma, 0.0)
+        at = self._layout
+        s_r, s_o, half_sum, half_diff = (
+            signals[at["s_r"]], signals[at["s_o"]], signals[at["half_sum"]],
+            signals[at["half_difference"]],
+        )  # fmt: skip
+        a_r = signals[at["a_r"]]
+        y_plus, y_minus = polarised_regressor_terms(
+            model, self._stacked.weightless, data, q, half_sum, half_diff, a_r
+        )  # Y_r = y_plus - y_minus, block-diagonal (n, p)
+        torques, grasp_ok = torques_and_rates(
+            self._rows,
+            self._columns,
+            y_plus,
+            y_minus,
+            state.robot_parameters,
+            self._rate_r,
+            s_r,
+            self._k_r,
+            w,
+            rotation,
+            twist6,
+            signals[at["v_ff_o6"]],
+            signals[at["a_o6"]],
+            system.gravity,
+            state.load_parameters,
+            self._rate_o,
+            s_o,
+            self._k_o,
+            system.grasp_points,
+            self._internal_force6,
+            meas.wrenches,
+            self._k_f,
+            self._starts,
+            jac6,
+        )
+        if not grasp_ok:
+            raise SingularJacobianError("grasp matrix G", 0.0, 0.0)
+        cut = self._torque_layout
+        tau, rate_r, rate_o = torques[cut[0]], torques[cut[1]], torques[cut[2]]
+        f_i, f_id = torques[cut[3]], torques[cut[4]]
         if self.robust.active:
-            rate_r, rate_o = self._robust_rates(rate_r, rate_o, s_r_all, s_o, state)
+            rate_r, rate_o = self._robust_rates(rate_r, rate_o, s_r, s_o, state)
         return ControlOutput(
             tau,
             rate_r,
             rate_o,
-            load_ref.error,
-            load_ref.error_rate,
-            s_r_all,
+            signals[at["e"]],
+            signals[at["e_rate"]],
+            s_r,
             s_o,
             w,
             lam,
             costs,
-            null_grad,
+            signals[at["null_gradient"]],
             f_i,
             f_id,
-            v_r,
+            signals[at["v_r"]],
             a_r,
-            vdot_r,
-            load_ref.velocity,
-            load_ref.velocity_rate,
+            signals[at["vdot_r"]],
+            signals[at["v_o"]],
+            signals[at["vdot_o"]],
             desired,
         )

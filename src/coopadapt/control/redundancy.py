@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import ParameterError, ShapeError
+from coopadapt.kernels.control import quadratic_cost_into
 from coopadapt.model.robot import Robot
 
 __all__ = ["Cost", "QuadraticCost", "JointLimitCost", "ManipulabilityCost", "CostSum"]
@@ -41,6 +42,18 @@ class Cost:
     def hessian_times(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Hess H(q) v: the rate of the gradient along qdot = v, (n,)."""
         raise NotImplementedError
+
+    def evaluate_into(
+        self, q: np.ndarray, v: np.ndarray | None, gradient: np.ndarray, hessian_v: np.ndarray
+    ) -> float:
+        """H(q), writing grad H(q) into ``gradient`` and Hess H(q) v into ``hessian_v``.
+
+        What the controller needs each sample, in one call; ``hessian_v`` is zeroed when v is
+        None. Costs may override it to share work.
+        """
+        gradient[:] = self.gradient(q)
+        hessian_v[:] = 0.0 if v is None else self.hessian_times(q, v)
+        return self.value(q)
 
 
 @dataclass(frozen=True)
@@ -73,6 +86,10 @@ class QuadraticCost(Cost):
     def hessian_times(self, q, v):
         """M_h v."""
         return self.m_h @ v
+
+    def evaluate_into(self, q, v, gradient, hessian_v):
+        """H, grad H and Hess H v in one compiled call (see :meth:`Cost.evaluate_into`)."""
+        return quadratic_cost_into(self.m_h, self.q_c, q, v, gradient, hessian_v)
 
     def hessian(self, q):
         """M_h."""

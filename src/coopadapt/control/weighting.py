@@ -12,6 +12,7 @@ argument of Theorem 1 holds for any such w.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,12 +39,13 @@ class Weighting:
             raise ParameterError("weighting rate", self.rate, "a non-negative number (1/s)")
         if not (np.isfinite(self.w_max) and self.w_max >= 1.0):
             raise ParameterError("weighting w_max", self.w_max, "a number >= 1")
+        object.__setattr__(self, "_log_w_max", math.log(self.w_max))
 
     def __call__(self, t: float) -> tuple[float, float]:
         """``(w(t), lambda(t))``."""
         if self.kind == "constant":
             return 1.0, 0.0
         exponent = self.rate * t
-        if self.kind == "capped" and exponent >= np.log(self.w_max):
+        if self.kind == "capped" and exponent >= self._log_w_max:
             return self.w_max, 0.0
-        return float(np.exp(exponent)), self.rate
+        return math.exp(exponent), self.rate

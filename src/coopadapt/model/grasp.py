@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopadapt.errors import ParameterError, ShapeError
+from coopadapt.kernels.geometry import grasp_matrix6
 from coopadapt.model.task import SPATIAL, TaskSpace
 from coopadapt.spatial import skew
 
@@ -56,15 +57,7 @@ def grasp_matrix_from_offsets(
     :func:`grasp_matrix` checks its input and calls this; the controller and the plant call
     it directly with the task columns precomputed (no per-grasp matrices).
     """
-    k = offsets_world.shape[0]
-    full = np.zeros((6, 6 * k))  # (6, 6k)
-    for i, r in enumerate(offsets_world):
-        c = 6 * i
-        full[0, c] = full[1, c + 1] = full[2, c + 2] = 1.0
-        full[3, c + 3] = full[4, c + 4] = full[5, c + 5] = 1.0
-        full[3, c + 1], full[3, c + 2] = -r[2], r[1]
-        full[4, c + 0], full[4, c + 2] = r[2], -r[0]
-        full[5, c + 0], full[5, c + 1] = -r[1], r[0]
+    full = grasp_matrix6(np.asarray(offsets_world, dtype=float))  # (6, 6k)
     if task.is_full:
         return full
     return full[task.rows, :][:, task_columns]

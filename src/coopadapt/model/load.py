@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import ParameterError, ShapeError, as_vector
+from coopadapt.kernels.geometry import load_regressor6
 from coopadapt.spatial import cross, skew
 
 __all__ = ["RigidLoad", "inertia_column_matrix"]
@@ -137,6 +138,16 @@ class RigidLoad:
         inertia = rotation @ self._inertia_origin @ rotation.T  # I_p, (3, 3)
         return self.mass, first_moment, inertia
 
+    @property
+    def body_mass_matrix(self) -> np.ndarray:
+        """M in the load's own axes, ``M(I)`` (6, 6): ``M(R) = X M(I) X^T``, X = diag(R, R)."""
+        cached = self.__dict__.get("_body_mass")
+        if cached is None:
+            cached = self.mass_matrix(np.eye(3))
+            cached.flags.writeable = False
+            object.__setattr__(self, "_body_mass", cached)
+        return cached
+
     def mass_matrix(self, rotation: np.ndarray) -> np.ndarray:
         """M(R) of Eq. (7), symmetric positive definite, (6, 6)."""
         _, (hx, hy, hz), inertia = self._world_moments(rotation)
@@ -223,46 +234,13 @@ def load_regressor(
 ) -> np.ndarray:
     """Y_o of Eq. (18) for any load, (6, 10); see :meth:`RigidLoad.regressor`.
 
-    With h = R (m c) and I_p = R I_o R^T (``S(a) S(b) = b a^T - (a . b) I``):
-
-    * mass column: ``a_lin - g`` on the force rows;
-    * h columns: force ``[S(a_ang) + vr_ang w^T - (w . vr_ang) I] h``, moment
-      ``[S(g - a_lin) + v vr_ang^T - vr_lin w^T + (w . vr_lin - vr_ang . v) I] h``;
-    * inertia columns: ``I_p a_ang + S(w) I_p vr_ang``.
+    The formulas are in :func:`coopadapt.kernels.geometry.load_regressor6`, which this calls.
     """
-    vx, vy, vz, wx, wy, wz = twist.tolist()
-    rx, ry, rz, ux, uy, uz = velocity_ref.tolist()  # vr_lin = r, vr_ang = u
-    ax, ay, az, bx, by, bz = acceleration_ref.tolist()  # a_lin = a, a_ang = b
-    gx, gy, gz = gravity.tolist()
-    wu = wx * ux + wy * uy + wz * uz
-    dm = wx * rx + wy * ry + wz * rz - (ux * vx + uy * vy + uz * vz)
-    px, py, pz = gx - ax, gy - ay, gz - az
-    h_rows = np.array(
-        [
-            [ux * wx - wu, -bz + ux * wy, by + ux * wz],
-            [bz + uy * wx, uy * wy - wu, -bx + uy * wz],
-            [-by + uz * wx, bx + uz * wy, uz * wz - wu],
-            [vx * ux - rx * wx + dm, -pz + vx * uy - rx * wy, py + vx * uz - rx * wz],
-            [pz + vy * ux - ry * wx, vy * uy - ry * wy + dm, -px + vy * uz - ry * wz],
-            [-py + vz * ux - rz * wx, px + vz * uy - rz * wy, vz * uz - rz * wz + dm],
-        ]
-    )  # (6, 3), acting on h = R (m c)
-    (b0, b1, b2), (c0, c1, c2) = (np.array([[bx, by, bz], [ux, uy, uz]]) @ rotation).tolist()
-    columns = np.array(
-        [
-            [b0, b1, 0.0, b2, 0.0, 0.0],
-            [0.0, b0, b1, 0.0, b2, 0.0],
-            [0.0, 0.0, 0.0, b0, b1, b2],
-            [c0, c1, 0.0, c2, 0.0, 0.0],
-            [0.0, c0, c1, 0.0, c2, 0.0],
-            [0.0, 0.0, 0.0, c0, c1, c2],
-        ]
-    )  # [L(R^T a_ang); L(R^T vr_ang)], (6, 6)
-    left = np.empty((3, 6))
-    left[:, :3] = rotation
-    left[:, 3:] = skew(twist[3:]) @ rotation
-    y = np.zeros((6, N_LOAD_PARAMETERS))  # (6, 10)
-    y[:3, 0] = (-px, -py, -pz)
-    y[:, 1:4] = h_rows @ rotation
-    y[3:, 4:] = left @ columns
-    return y
+    f = np.asarray
+    return load_regressor6(
+        f(rotation, dtype=float),
+        f(twist, dtype=float),
+        f(velocity_ref, dtype=float),
+        f(acceleration_ref, dtype=float),
+        f(gravity, dtype=float),
+    )

@@ -36,7 +36,13 @@ from coopadapt.errors import (
 )
 from coopadapt.model.task import SPATIAL, TaskSpace
 
-__all__ = ["Robot", "DynamicsTerms", "PARAMETERS_PER_BODY", "GRASP_FRAME_NAME"]
+__all__ = [
+    "Robot",
+    "DynamicsTerms",
+    "polarised_regressor_terms",
+    "PARAMETERS_PER_BODY",
+    "GRASP_FRAME_NAME",
+]
 
 PARAMETERS_PER_BODY = 10
 GRASP_FRAME_NAME = "coopadapt_grasp"
@@ -81,6 +87,9 @@ class Robot:
 
     def __post_init__(self):
         object.__setattr__(self, "_lower", np.tril_indices(self.model.nv, -1))
+        weightless = pin.Model(self.model)  # the same robot without gravity, for Y_r
+        weightless.gravity = pin.Motion.Zero()
+        object.__setattr__(self, "_weightless", weightless)
 
     # -- construction -----------------------------------------------------------------------
     @classmethod
@@ -336,17 +345,58 @@ class Robot:
     ) -> np.ndarray:
         """Slotine-Li regressor Y_r of Eq. (17), (n, 10 n_bodies).
 
-        ``Y_r P = D(q) a + C(q, v) v_ref + G(q)``. Pinocchio's ``Y(q, v, a)`` gives
-        ``D a + C(q, v) v + G``; C(q, u) w is a symmetric bilinear form in (u, w) whose
-        diagonal is C(q, u) u, so by polarisation
-
-            Y_r = Y(q, 0, a) + [Y(q, v + v_ref, 0) - Y(q, v - v_ref, 0)] / 4.
+        ``Y_r P = D(q) a + C(q, v) v_ref + G(q)``; see :meth:`polarised_regressor`.
         """
-        zero = np.zeros(self.nv)
-        y_acc = pin.computeJointTorqueRegressor(self.model, data, q, zero, acceleration_ref).copy()
-        y_plus = pin.computeJointTorqueRegressor(self.model, data, q, v + velocity_ref, zero).copy()
-        y_minus = pin.computeJointTorqueRegressor(self.model, data, q, v - velocity_ref, zero)
-        return y_acc + 0.25 * (y_plus - y_minus)  # (n, 10 n_bodies)
+        out = np.empty((self.nv, self.n_parameters))
+        self.polarised_regressor(
+            data, q, 0.5 * (v + velocity_ref), 0.5 * (v - velocity_ref), acceleration_ref, out
+        )
+        return out
+
+    def polarised_regressor(
+        self,
+        data: pin.Data,
+        q: np.ndarray,
+        half_sum: np.ndarray,
+        half_difference: np.ndarray,
+        acceleration_ref: np.ndarray,
+        out: np.ndarray,
+    ) -> None:
+        """Write Y_r into ``out`` (n, 10 n_bodies) from ``(v +- v_ref) / 2``.
+
+        See :func:`polarised_regressor_terms`.
+        """
+        with_gravity, weightless = polarised_regressor_terms(
+            self.model, self._weightless, data, q, half_sum, half_difference, acceleration_ref
+        )
+        np.subtract(with_gravity, weightless, out=out)
+
+
+def polarised_regressor_terms(
+    model: pin.Model,
+    weightless: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    half_sum: np.ndarray,
+    half_difference: np.ndarray,
+    acceleration_ref: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The two Pinocchio regressors whose difference is Y_r (Eq. 17), as new arrays.
+
+    Pinocchio's ``Y(q, v, a)`` gives ``D a + C(q, v) v + G``. C(q, u) w is a symmetric
+    bilinear form in (u, w) (Christoffel form) whose diagonal is C(q, u) u, so with ``Y_0``
+    the same regressor without gravity (``weightless``: the model with zero gravity), by
+    polarisation
+
+        Y_r = Y(q, (v + v_ref) / 2, a) - Y_0(q, (v - v_ref) / 2, 0),
+
+    two Pinocchio passes. For several robots stacked in one model (independent subtrees),
+    both are block-diagonal: one pass serves all robots.
+    """
+    with_gravity = pin.computeJointTorqueRegressor(model, data, q, half_sum, acceleration_ref)
+    # pin returns a copy, so the second pass may reuse data
+    zero = np.zeros(model.nv)
+    return with_gravity, pin.computeJointTorqueRegressor(weightless, data, q, half_difference, zero)
 
 
 def _links_without_inertia(path: Path) -> dict[str, str]:

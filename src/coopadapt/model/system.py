@@ -26,7 +26,7 @@ from coopadapt.model.robot import Robot
 from coopadapt.model.task import TaskSpace
 from coopadapt.spatial import cross
 
-__all__ = ["CooperativeSystem", "pose_error_world", "solve_grasp_ik"]
+__all__ = ["CooperativeSystem", "StackedModel", "pose_error_world", "solve_grasp_ik"]
 
 CLOSURE_TOLERANCE = 1e-12  # m and rad
 SINGULAR_THRESHOLD = 1e-3  # smallest singular value of J_e below which A4 is taken to fail
@@ -96,6 +96,52 @@ def solve_grasp_ik(
 
 
 @dataclass(frozen=True, eq=False)
+class StackedModel:
+    """The robots of a system side by side in one Pinocchio model (joint order = stacked q).
+
+    Joint and frame names carry a prefix ``r<i>_`` so that they stay unique. ``weightless``
+    is the same model without gravity (for the polarised regressor, see
+    :meth:`coopadapt.model.robot.Robot.polarised_regressor`).
+    """
+
+    model: pin.Model
+    weightless: pin.Model
+    grasp_frame_ids: tuple[int, ...]
+    supports: np.ndarray  # (n,) bool: whether joint column c moves its robot's grasp frame
+
+    @classmethod
+    def of(cls, robots: Sequence[Robot]) -> StackedModel:
+        """Append the robots' models (each attached to the world) in order."""
+        model = _prefixed(robots[0].model, "r0_")
+        for i, robot in enumerate(robots[1:], start=1):
+            model = pin.appendModel(model, _prefixed(robot.model, f"r{i}_"), 0, pin.SE3.Identity())
+        model.gravity = robots[0].model.gravity
+        frames = tuple(
+            model.getFrameId(f"r{i}_" + r.model.frames[r.grasp_frame_id].name)
+            for i, r in enumerate(robots)
+        )
+        weightless = pin.Model(model)
+        weightless.gravity = pin.Motion.Zero()
+        supports = np.zeros(model.nv, dtype=bool)
+        for frame in frames:
+            for joint in model.supports[model.frames[frame].parentJoint][1:]:
+                start = model.idx_vs[joint]
+                supports[start : start + model.nvs[joint]] = True
+        return cls(model, weightless, frames, supports)
+
+
+def _prefixed(model: pin.Model, prefix: str) -> pin.Model:
+    out = pin.Model(model)
+    for joint in range(1, out.njoints):
+        out.names[joint] = prefix + out.names[joint]
+    for index in range(1, len(out.frames)):
+        frame = out.frames[index]
+        frame.name = prefix + frame.name
+        out.frames[index] = frame
+    return out
+
+
+@dataclass(frozen=True, eq=False)
 class CooperativeSystem:
     """k robots, where each grasps the load, and the shared task space.
 
@@ -134,7 +180,8 @@ class CooperativeSystem:
         # constants of the hot path
         object.__setattr__(self, "_gravity", robots[0].gravity)
         object.__setattr__(self, "transform_load_to_grasp0", grasps[0].inverse())
-        object.__setattr__(self, "_grasp_points", np.array([g.translation for g in grasps]).T)
+        #: the grasp points in load axes, (3, k) (m)
+        object.__setattr__(self, "grasp_points", np.array([g.translation for g in grasps]).T)
         rows = robots[0].task.rows
         columns = np.array([6 * i + r for i in range(len(robots)) for r in rows])
         object.__setattr__(self, "task_columns", columns)
@@ -152,6 +199,20 @@ class CooperativeSystem:
             for r, d, s in zip(robots, datas, probe.slices, strict=True)
         )
         return cls(robots, grasps)
+
+    # -- all robots as one model ----------------------------------------------------------
+    def stacked_model(self) -> StackedModel:
+        """All robots in one Pinocchio model, built once and cached (see :class:`StackedModel`).
+
+        Independent subtrees of one model give block-diagonal D, regressors and Jacobian
+        rows in a single Pinocchio pass for all robots, where a pass per robot would cost
+        the interpreter overhead k times.
+        """
+        cached = self.__dict__.get("_stacked")
+        if cached is None:
+            cached = StackedModel.of(self.robots)
+            object.__setattr__(self, "_stacked", cached)
+        return cached
 
     # -- sizes --------------------------------------------------------------------------
     @property
@@ -191,7 +252,7 @@ class CooperativeSystem:
 
     def grasp_offsets(self, load_rotation: np.ndarray) -> np.ndarray:
         """r_i: from the load frame origin to each grasp point, world axes (m), (k, 3)."""
-        return (load_rotation @ self._grasp_points).T
+        return (load_rotation @ self.grasp_points).T
 
     def grasp_matrix(self, load_rotation: np.ndarray) -> np.ndarray:
         """G of Eq. (8) at the given load orientation, (m, m k)."""
@@ -216,7 +277,7 @@ class CooperativeSystem:
             robot.grasp_frame_id,
             pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
         )
-        twist = self.load_twist_from_grasp(full @ qdot[s], load_rotation @ self._grasp_points[:, 0])
+        twist = self.load_twist_from_grasp(full @ qdot[s], load_rotation @ self.grasp_points[:, 0])
         return self.task.select(twist)
 
     def grasp_targets(self, load_pose: pin.SE3) -> list[pin.SE3]:

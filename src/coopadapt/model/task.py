@@ -45,13 +45,10 @@ class TaskSpace:
         """Task dimension m (6, 3 or 2)."""
         return len(self.rows)
 
-    @property
-    def has_rotation(self) -> bool:
-        """Whether the task contains angular rows."""
-        return any(r >= 3 for r in self.rows)
-
     def __post_init__(self):
         object.__setattr__(self, "is_full", len(self.rows) == 6)
+        #: whether the task contains angular rows
+        object.__setattr__(self, "has_rotation", any(r >= 3 for r in self.rows))
         object.__setattr__(self, "_index", np.array(self.rows))
         object.__setattr__(self, "_square", np.ix_(self.rows, self.rows))
 

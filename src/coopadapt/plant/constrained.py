@@ -1,11 +1,11 @@
-"""The closed chain as one Pinocchio model solved by ``constraintDynamics`` (the fast path).
+"""The closed chain as one Pinocchio model solved by ``constraintDynamics`` (the oracle).
 
-The robots (names prefixed so that ``appendModel`` accepts them) and a free-flyer joint
-carrying the load form one model; each grasp is a bilateral 6-D constraint between the
-robot's grasp frame (c1) and its placement on the load (c2), without Baumgarte correction,
-solved exactly (mu = 0). It gives the same qdd and F_e as the KKT solve of
-:mod:`coopadapt.plant.dynamics` (to ~1e-12, tested) some four times faster, for spatial tasks;
-planar tasks, whose out-of-plane constraint rows are redundant, use the KKT solve.
+The robots (:meth:`~coopadapt.model.system.CooperativeSystem.stacked_model`) and a
+free-flyer joint carrying the load form one model; each grasp is a bilateral 6-D constraint
+between the robot's grasp frame (c1) and its placement on the load (c2), without Baumgarte
+correction, solved exactly (mu = 0). It gives the same qdd and F_e as the KKT backend
+(:mod:`coopadapt.plant.kkt`, to ~1e-12, tested), for spatial tasks, independently of it;
+planar tasks, whose out-of-plane constraint rows are redundant, use the KKT backend only.
 
 Conventions (checked in ``tests/test_plant_oracle.py``): the free flyer's velocity is the
 load's body twist ``[R^T v_o; R^T w]``; ``contact_force`` is the wrench on robot i's hand by
@@ -28,38 +28,24 @@ __all__ = ["ConstrainedChain"]
 _LOCAL = pin.ReferenceFrame.LOCAL
 
 
-def _prefixed(model: pin.Model, prefix: str) -> pin.Model:
-    out = pin.Model(model)
-    for joint in range(1, out.njoints):
-        out.names[joint] = prefix + out.names[joint]
-    for index in range(1, len(out.frames)):
-        frame = out.frames[index]
-        frame.name = prefix + frame.name
-        out.frames[index] = frame
-    return out
-
-
 class ConstrainedChain:
     """``constraintDynamics`` of the robots and the load; state (q, qdot) of the robots only."""
 
     def __init__(self, system: CooperativeSystem, load: RigidLoad):
         if not system.task.is_full:
             raise ModelError("the constraintDynamics backend needs a spatial task; use 'kkt'")
-        model = _prefixed(system.robots[0].model, "r0_")
-        for i, robot in enumerate(system.robots[1:], start=1):
-            model = pin.appendModel(model, _prefixed(robot.model, f"r{i}_"), 0, pin.SE3.Identity())
+        stacked = system.stacked_model()
+        model = pin.Model(stacked.model)
         load_joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "load")
         model.appendBodyToJoint(
             load_joint, pin.Inertia(load.mass, load.com, load.inertia_com), pin.SE3.Identity()
         )
         model.gravity = pin.Motion(system.gravity, np.zeros(3))
         constraints = []
-        for i, (robot, grasp) in enumerate(
-            zip(system.robots, system.transform_grasp_to_load, strict=True)
+        for frame_id, grasp in zip(
+            stacked.grasp_frame_ids, system.transform_grasp_to_load, strict=True
         ):
-            hand = model.frames[
-                model.getFrameId(f"r{i}_" + robot.model.frames[robot.grasp_frame_id].name)
-            ]
+            hand = model.frames[frame_id]
             constraint = pin.RigidConstraintModel(
                 pin.ContactType.CONTACT_6D,
                 model,

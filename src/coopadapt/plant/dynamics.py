@@ -9,6 +9,8 @@ F_e (m k) applied by the robots on the load at their grasp points (world axes):
 
 with ``c_i = [w x (w x r_i); 0]`` (task rows): the acceleration of the grasp point from the
 rotation of r_i. The matrix is symmetric; it is regular when every J_e has full row rank.
+:func:`forward_dynamics` solves it with :func:`coopadapt.kernels.closed_chain.kkt_solve`
+(the Schur complement of the wrenches), the solve the plant's KKT backend runs.
 """
 
 from __future__ import annotations
@@ -16,9 +18,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg import lapack
 
 from coopadapt.errors import NonFiniteError, SingularJacobianError
+from coopadapt.kernels.closed_chain import kkt_solve
 from coopadapt.model.grasp import (
     grasp_matrix_from_offsets,
     grasp_matrix_pinv,
@@ -27,8 +29,6 @@ from coopadapt.model.grasp import (
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.spatial import cross
-
-_dgesv = lapack.dgesv  # LU solve without scipy.linalg.solve's checks (some 80 us a call)
 
 __all__ = [
     "ClosedChainTerms",
@@ -53,6 +53,7 @@ class ClosedChainTerms(NamedTuple):
     load_rotation: np.ndarray  # R, (3, 3)
     load_position: np.ndarray  # p, (3,)
     load_twist: np.ndarray  # xdot, task rows, (m,)
+    joint_starts: np.ndarray  # robot i's joints start at joint_starts[i], (k + 1,)
 
 
 class ClosedChainAccelerations(NamedTuple):
@@ -102,6 +103,7 @@ def closed_chain_terms(
         rotation,
         load_pose.translation.copy(),
         task.select(twist6),
+        np.array([0] + [s.stop for s in system.slices], dtype=np.int64),
     )
 
 
@@ -120,25 +122,27 @@ def forward_dynamics(
     SingularJacobianError
         If the KKT matrix is singular (a grasp Jacobian lost rank, assumption A4).
     """
-    n = terms.mass_matrix.shape[0]
     m = terms.load_mass_matrix.shape[0]
-    mk = terms.jacobian.shape[0]
-    kkt = np.zeros((n + m + mk, n + m + mk))
-    kkt[:n, :n] = terms.mass_matrix
-    kkt[n : n + m, n : n + m] = terms.load_mass_matrix
-    kkt[:n, n + m :] = terms.jacobian.T
-    kkt[n + m :, :n] = terms.jacobian
-    kkt[n : n + m, n + m :] = -terms.grasp_matrix
-    kkt[n + m :, n : n + m] = -terms.grasp_matrix.T
-    load_rhs = -terms.load_bias if load_wrench is None else load_wrench - terms.load_bias
-    rhs = np.concatenate([tau - terms.bias, load_rhs, terms.rotation_drift - terms.drift])
-    if not (np.isfinite(rhs).all() and np.isfinite(kkt).all()):
+    load_rhs = np.zeros(m) if load_wrench is None else np.asarray(load_wrench, dtype=float)
+    args = (
+        terms.mass_matrix,
+        terms.bias,
+        terms.jacobian,
+        terms.drift,
+        terms.load_mass_matrix,
+        terms.load_bias,
+        terms.grasp_matrix,
+        terms.rotation_drift,
+        np.asarray(tau, dtype=float),
+        load_rhs,
+    )
+    if not all(np.isfinite(a).all() for a in args):
         raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
-    _, _, sol, info = _dgesv(kkt, rhs)
-    if info != 0:
+    qdd, xdd, wrenches, ok = kkt_solve(terms.joint_starts, *args)
+    if not ok:
         sigma = np.linalg.svd(terms.jacobian, compute_uv=False).min()
         raise SingularJacobianError("closed chain", sigma, 0.0)
-    return ClosedChainAccelerations(sol[:n], sol[n : n + m], sol[n + m :])
+    return ClosedChainAccelerations(qdd, xdd, wrenches)
 
 
 def inverse_dynamics(

@@ -45,16 +45,12 @@ class PlantFaults:
         if wrench.shape != (6,):
             raise ParameterError("external wrench", wrench.tolist(), "six numbers [f; eta]")
         object.__setattr__(self, "external_wrench", wrench)
-
-    @property
-    def has_friction(self) -> bool:
-        """Whether any friction acts."""
-        return self.viscous_friction > 0.0 or self.coulomb_friction > 0.0
-
-    @property
-    def has_wrench(self) -> bool:
-        """Whether an external wrench acts on the load."""
-        return bool(np.any(self.external_wrench != 0.0))
+        #: whether any friction acts
+        object.__setattr__(
+            self, "has_friction", self.viscous_friction > 0.0 or self.coulomb_friction > 0.0
+        )
+        #: whether an external wrench acts on the load
+        object.__setattr__(self, "has_wrench", bool(np.any(wrench != 0.0)))
 
     def applied_torque(self, tau: np.ndarray) -> np.ndarray:
         """The torque the actuators deliver: the command clipped to the limits."""

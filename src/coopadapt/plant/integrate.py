@@ -12,11 +12,16 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+import pinocchio as pin
 
-from coopadapt.model.grasp import grasp_transform
-from coopadapt.model.system import CooperativeSystem, pose_error_world
+from coopadapt.errors import SingularJacobianError
+from coopadapt.kernels.closed_chain import grasp_errors, position_steps, velocity_steps
+from coopadapt.kernels.integrate import rk4_combine, rk4_stage
+from coopadapt.model.system import CooperativeSystem
 
-__all__ = ["rk4_step", "project_onto_grasps"]
+__all__ = ["rk4_step", "GraspProjector", "project_onto_grasps"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 Acceleration = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -24,59 +29,114 @@ Acceleration = Callable[[np.ndarray, np.ndarray], np.ndarray]
 def rk4_step(accel: Acceleration, q: np.ndarray, qdot: np.ndarray, h: float):
     """One classical RK4 step of ``qdd = accel(q, qdot)`` over ``h`` seconds."""
     k1v = accel(q, qdot)
-    k1q = qdot
-    k2q = qdot + 0.5 * h * k1v
-    k2v = accel(q + 0.5 * h * k1q, k2q)
-    k3q = qdot + 0.5 * h * k2v
-    k3v = accel(q + 0.5 * h * k2q, k3q)
-    k4q = qdot + h * k3v
-    k4v = accel(q + h * k3q, k4q)
-    q_next = q + (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-    qdot_next = qdot + (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    q2, k2q = rk4_stage(q, qdot, qdot, k1v, 0.5 * h)
+    k2v = accel(q2, k2q)
+    q3, k3q = rk4_stage(q, qdot, k2q, k2v, 0.5 * h)
+    k3v = accel(q3, k3q)
+    q4, k4q = rk4_stage(q, qdot, k3q, k3v, h)
+    k4v = accel(q4, k4q)
+    q_next, qdot_next = rk4_combine(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h)
     return q_next, qdot_next
+
+
+class GraspProjector:
+    """Moves robots 1..k-1 back onto the grasps of the load pose that robot 0 defines.
+
+    Position: Gauss-Newton steps ``dq = J^+ e`` until every task-row pose error is below
+    ``tolerance`` (m and rad). Velocity: ``qdot_i += J_i^+ (T_i^T xdot - J_ei qdot_i)`` with
+    xdot from robot 0. Both are minimum-norm corrections. The kinematics of all robots come
+    from one Pinocchio pass on the stacked model; the arithmetic is compiled
+    (:mod:`coopadapt.kernels.closed_chain`).
+    """
+
+    def __init__(self, system: CooperativeSystem, tolerance: float = 1e-13, max_iterations=5):
+        self.system = system
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        stacked = system.stacked_model()
+        self._model = stacked.model
+        self._data = stacked.model.createData()
+        self._frames = stacked.grasp_frame_ids
+        self._rows = np.array(system.task.rows, dtype=np.int64)
+        self._starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
+        self._jac6 = np.empty((6, system.nv))
+        self._grasps = np.empty((system.n_robots, 4, 4))
+        self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
+        self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
+        #: (q, residual) at the configuration :meth:`project` returned last
+        self.last_residual: tuple[bytes, float] | None = None
+
+    def _kinematics(self, q: np.ndarray) -> None:
+        """Grasp placements and world-aligned Jacobians of every robot at q."""
+        model, data = self._model, self._data
+        pin.computeJointJacobians(model, data, q)
+        for i, frame in enumerate(self._frames):
+            self._grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
+            if i == 0:  # each frame's Jacobian is zero outside its robot's columns
+                self._jac6[:] = pin.getFrameJacobian(model, data, frame, _LWA)
+            else:
+                self._jac6 += pin.getFrameJacobian(model, data, frame, _LWA)
+
+    def errors(self, q: np.ndarray) -> np.ndarray:
+        """Task-row grasp pose errors ``[p_target - p; log(R_target R^T)]``, (k, m)."""
+        self._kinematics(q)
+        return grasp_errors(self._rows, self._grasps, self._load_to_grasp0, self._grasp_to_load)
+
+    def residual(self, q: np.ndarray) -> float:
+        """Largest grasp pose error (m and rad, task rows).
+
+        The one :meth:`project` found, if q is the configuration it returned last.
+        """
+        last = self.last_residual
+        if last is not None and last[0] == q.tobytes():
+            return last[1]
+        return float(np.abs(self.errors(q)).max())
+
+    def project(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The projected (q, qdot), as new arrays.
+
+        Raises
+        ------
+        SingularJacobianError
+            If a grasp Jacobian has lost rank.
+        """
+        q = q.copy()
+        for _ in range(self.max_iterations):
+            errors = self.errors(q)
+            dq, moved, ok = position_steps(
+                self._rows, self._starts, self._jac6, errors, self.tolerance
+            )
+            if not ok:
+                raise SingularJacobianError("grasp projection", 0.0, 0.0)
+            if not moved.any():
+                self.last_residual = (q.tobytes(), float(np.abs(errors).max()))
+                break
+            q += dq
+        else:
+            self._kinematics(q)
+            self.last_residual = None
+        dqdot, ok = velocity_steps(
+            self._rows,
+            self._starts,
+            qdot,
+            self._jac6,
+            self._grasps[0],
+            self._load_to_grasp0,
+            self.system.grasp_points,
+            self.tolerance,
+        )
+        if not ok:
+            raise SingularJacobianError("grasp projection", 0.0, 0.0)
+        return q, qdot + dqdot
 
 
 def project_onto_grasps(
     system: CooperativeSystem,
-    datas,
     q: np.ndarray,
     qdot: np.ndarray,
     *,
     tolerance: float = 1e-13,
     max_iterations: int = 5,
 ):
-    """Move robots 1..k-1 onto the grasps of the load pose that robot 0 defines.
-
-    Position: Gauss-Newton steps ``dq = J^+ e`` until the task-row pose error is below
-    ``tolerance``. Velocity: ``qdot_i += J_i^+ (T_i^T xdot - J_ei qdot_i)`` with xdot from
-    robot 0. Both are minimum-norm corrections. Returns new arrays.
-    """
-    q = q.copy()
-    qdot = qdot.copy()
-    task = system.task
-    load_pose = system.load_pose(datas, q)
-    targets = system.grasp_targets(load_pose)
-    for robot, data, s, target in zip(
-        system.robots[1:], datas[1:], system.slices[1:], targets[1:], strict=True
-    ):
-        for _ in range(max_iterations):
-            err = task.select(pose_error_world(target, robot.grasp_pose(data, q[s])))
-            if np.abs(err).max() <= tolerance:
-                break
-            q[s] += _min_norm_step(robot.grasp_jacobian(data, q[s]), err)
-    rotation = load_pose.rotation
-    twist = system.load_twist(datas, q, qdot, rotation)
-    offsets = system.grasp_offsets(rotation)
-    for robot, data, s, r in zip(
-        system.robots[1:], datas[1:], system.slices[1:], offsets[1:], strict=True
-    ):
-        jac = robot.grasp_jacobian(data, q[s])
-        mismatch = grasp_transform(r, task).T @ twist - jac @ qdot[s]
-        if np.abs(mismatch).max() > tolerance:
-            qdot[s] += _min_norm_step(jac, mismatch)
-    return q, qdot
-
-
-def _min_norm_step(jac: np.ndarray, residual: np.ndarray) -> np.ndarray:
-    """``J^T (J J^T)^-1 r``: the smallest joint change that removes the residual."""
-    return jac.T @ np.linalg.solve(jac @ jac.T, residual)
+    """:meth:`GraspProjector.project` once (a plant keeps its projector; this builds one)."""
+    return GraspProjector(system, tolerance, max_iterations).project(q, qdot)

@@ -8,6 +8,7 @@ takes fixed RK4 steps.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,11 +22,11 @@ from coopadapt.plant.constrained import ConstrainedChain
 from coopadapt.plant.dynamics import (
     ClosedChainAccelerations,
     closed_chain_terms,
-    forward_dynamics,
     inverse_dynamics,
 )
 from coopadapt.plant.faults import PlantFaults
-from coopadapt.plant.integrate import project_onto_grasps, rk4_step
+from coopadapt.plant.integrate import GraspProjector, rk4_step
+from coopadapt.plant.kkt import KktChain
 
 __all__ = ["Plant", "PlantState", "BACKENDS"]
 
@@ -55,9 +56,9 @@ class Plant:
     project : bool
         Project onto the grasps after each step (on by default).
     backend : str
-        ``"kkt"`` (the KKT solve of :mod:`coopadapt.plant.dynamics`), ``"pinocchio"``
-        (``constraintDynamics``, :mod:`coopadapt.plant.constrained`, spatial tasks only) or
-        ``"auto"``: pinocchio for spatial tasks, kkt otherwise. Both give the same dynamics.
+        ``"kkt"`` (the compiled KKT solve of :mod:`coopadapt.plant.kkt`, every task space),
+        ``"pinocchio"`` (``constraintDynamics``, :mod:`coopadapt.plant.constrained`, spatial
+        tasks only) or ``"auto"`` (kkt, the faster). Both give the same dynamics (tested).
     """
 
     def __init__(
@@ -80,18 +81,27 @@ class Plant:
         self.project = project
         self._datas = system.create_data()
         if backend == "auto":
-            backend = "pinocchio" if system.task.is_full else "kkt"
+            backend = "kkt"
         self.backend = backend
-        self._chain = ConstrainedChain(system, load) if backend == "pinocchio" else None
+        self._chain = self._make_chain(load)
         self.faults = PlantFaults() if faults is None else faults
+        self._projector = GraspProjector(system)
+        self._stacked = system.stacked_model()
+        self._stacked_data = self._stacked.model.createData()
+        self._observed: tuple | None = None  # (state, pose, twist) of the last observe
+        self._residual: tuple[bytes, float] | None = None  # (q, residual) of the last check
         #: the true robot parameters, stacked (the robots are immutable)
         self.robot_parameters = np.concatenate([r.parameters for r in system.robots])
 
     def set_load(self, load: RigidLoad) -> None:
         """Replace the load (a payload change); the grasps and the state stay as they are."""
         self.load = load
-        if self._chain is not None:
-            self._chain = ConstrainedChain(self.system, load)
+        self._chain = self._make_chain(load)
+
+    def _make_chain(self, load: RigidLoad):
+        if self.backend == "pinocchio":
+            return ConstrainedChain(self.system, load)
+        return KktChain(self.system, load)
 
     # -- states ---------------------------------------------------------------------------
     def initial_state(
@@ -142,21 +152,23 @@ class Plant:
         What the sensors see, from one solve where the backend allows it.
         """
         wrenches = self.accelerations(state, tau).wrenches
-        if self._chain is not None:  # the solve has just computed the load's pose and twist
-            pose = self._chain.last_load_pose
+        chain = self._chain  # the solve has just computed the load's pose and twist
+        pose = chain.last_load_pose
+        if self.backend == "pinocchio":
             rotation = pose.rotation
-            body = self._chain.last_body_twist
-            return pose, np.concatenate([rotation @ body[:3], rotation @ body[3:]]), wrenches
-        return self.load_pose(state), self.load_twist(state), wrenches
+            body = chain.last_body_twist
+            twist = self.system.task.select(
+                np.concatenate([rotation @ body[:3], rotation @ body[3:]])
+            )
+        else:
+            twist = chain.last_load_twist
+        self._observed = (state, pose, twist)
+        return pose, twist, wrenches
 
     def _solve(self, q, qdot, tau, wrench, full: bool = True) -> ClosedChainAccelerations:
         if self.faults.has_friction:
             tau = tau + self.faults.friction_torque(qdot)
-        if self._chain is not None:
-            return ClosedChainAccelerations(*self._chain.solve(q, qdot, tau, wrench, full))
-        terms = closed_chain_terms(self.system, self.load, self._datas, q, qdot)
-        load_wrench = None if wrench is None else self.system.task.select(wrench)
-        return forward_dynamics(terms, tau, load_wrench)
+        return ClosedChainAccelerations(*self._chain.solve(q, qdot, tau, wrench, full))
 
     def holding_torques(
         self,
@@ -176,26 +188,46 @@ class Plant:
         tau = self.faults.applied_torque(np.asarray(tau, dtype=float))
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
 
-        def accel(q, qdot):
-            return self._solve(q, qdot, tau, wrench, full=False).qdd
+        solve = self._chain.solve
+        if self.faults.has_friction:
+
+            def accel(q, qdot):
+                return solve(q, qdot, tau + self.faults.friction_torque(qdot), wrench, False)[0]
+
+        else:
+
+            def accel(q, qdot):
+                return solve(q, qdot, tau, wrench, False)[0]
 
         try:
-            with np.errstate(over="ignore", invalid="ignore"):
-                q, qdot = rk4_step(accel, state.q, state.qdot, h)
+            q, qdot = rk4_step(accel, state.q, state.qdot, h)
         except NonFiniteError as err:
             raise DivergenceError(state.t + h, "the joint state became non-finite") from err
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
+        if not math.isfinite(q.sum() + qdot.sum()):  # a NaN or inf anywhere makes the sum so
             raise DivergenceError(state.t + h, "the joint state became non-finite")
         if self.project:
-            q, qdot = project_onto_grasps(self.system, self._datas, q, qdot)
+            q, qdot = self._project(q, qdot)
         return PlantState(state.t + h, q, qdot)
+
+    def _project(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The grasp projection, where a grasp error exceeds its tolerance.
+
+        With the KKT backend the check's Pinocchio pass serves the next solve at this state.
+        """
+        if self.backend == "kkt":
+            pose_error, mismatch = self._chain.closure(q, qdot)
+            tolerance = self._projector.tolerance
+            if pose_error <= tolerance and mismatch <= tolerance:
+                self._residual = (q.tobytes(), pose_error)
+                return q, qdot
+        return self._projector.project(q, qdot)
 
     def advance(self, state: PlantState, tau: np.ndarray, duration: float) -> PlantState:
         """Hold ``tau`` for ``duration`` seconds in equal steps of at most the plant step."""
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (self.system.nv,):
             raise ShapeError("joint torques", (self.system.nv,), tau.shape)
-        if not np.all(np.isfinite(tau)):
+        if not math.isfinite(tau.sum()):
             raise DivergenceError(state.t, "the commanded torques are non-finite")
         n_steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
         h = duration / n_steps
@@ -205,17 +237,29 @@ class Plant:
 
     # -- observables ----------------------------------------------------------------------
     def load_pose(self, state: PlantState) -> pin.SE3:
-        """World pose of the load frame."""
+        """World pose of the load frame (that of the last :meth:`observe` if at this state)."""
+        if self._observed is not None and self._observed[0] is state:
+            return self._observed[1]
         return self.system.load_pose(self._datas, state.q)
 
     def load_twist(self, state: PlantState) -> np.ndarray:
         """Load twist ``[v; w]`` of the load frame origin, world axes, task rows."""
+        if self._observed is not None and self._observed[0] is state:
+            return self._observed[2]
         rotation = self.load_pose(state).rotation
         return self.system.load_twist(self._datas, state.q, state.qdot, rotation)
 
+    def mass_matrix_upper(self, state: PlantState) -> np.ndarray:
+        """The robots' true block-diagonal D(q), upper triangle filled (n, n); read-only use."""
+        if self.backend == "kkt":  # the chain's pass at this state has D already
+            return self._chain.mass_matrix_upper(state.q, state.qdot)
+        return pin.crba(self._stacked.model, self._stacked_data, state.q)
+
     def grasp_residual(self, state: PlantState) -> float:
         """Largest grasp pose error (m and rad, task rows)."""
-        return self.system.closure_residual(self._datas, state.q)
+        if self._residual is not None and self._residual[0] == state.q.tobytes():
+            return self._residual[1]
+        return self._projector.residual(state.q)
 
     def energy(self, state: PlantState) -> float:
         """Total mechanical energy of robots and load (J)."""

@@ -1,0 +1,346 @@
+"""The closed chain's forward dynamics and grasp projection, compiled.
+
+The KKT system of :mod:`coopadapt.plant.dynamics` (unknowns qdd, xdd, F_e)
+
+    D qdd + J^T F = tau - h,    M xdd - G F = w_ext - b_o,    J qdd - G^T xdd = c - Jdot qdot
+
+is solved through the Schur complement of the wrenches: with ``r_r = tau - h``,
+``r_o = w_ext - b_o`` and ``r_c = c - Jdot qdot``,
+
+    (J D^-1 J^T + G^T M^-1 G) F = J D^-1 r_r - G^T M^-1 r_o - r_c,
+    qdd = D^-1 (r_r - J^T F),   xdd = M^-1 (G F + r_o).
+
+The Schur matrix is symmetric positive definite exactly when the stacked grasp Jacobian has
+full row rank (assumption A4), so a failed Cholesky factorisation is the singularity test.
+
+Array conventions as in :mod:`coopadapt.kernels.control`: robot i owns the joint columns
+``starts[i]:starts[i + 1]``; ``jac6`` (6, n) holds the world-aligned grasp Jacobians; ``rows``
+are the task rows and ``task_columns`` the task rows of every grasp in a 6k-vector.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from coopadapt.kernels.geometry import (
+    cross3,
+    grasp_matrix6,
+    load_regressor6,
+    matvec3,
+    restrict_rows,
+)
+from coopadapt.kernels.linalg import cholesky_solve, gram, matmul, matmul_tn, matvec, matvec_t
+from coopadapt.kernels.so3 import log3
+
+__all__ = [
+    "kkt_solve",
+    "closed_chain_accelerations",
+    "grasp_errors",
+    "position_steps",
+    "velocity_mismatches",
+    "velocity_steps",
+    "closure_check",
+]
+
+
+@njit(cache=True)
+def kkt_solve(starts, mass_matrix, bias, jacobian, drift, load_mass, load_bias, grasp,
+              rotation_drift, tau, load_wrench):  # fmt: skip
+    """``(qdd, xdd, F_e, ok)`` of the KKT system above (task rows; ``ok`` False if singular).
+
+    ``mass_matrix`` D (n, n) symmetric block-diagonal and ``jacobian`` the block-diagonal
+    J_e (m k, n), robot i's blocks at joints ``starts[i]:starts[i + 1]``; ``load_mass`` M
+    (m, m), ``grasp`` G (m, m k); ``load_wrench`` an external wrench on the load (m,). The
+    robots' part of the Schur matrix, ``J D^-1 J^T``, is block-diagonal and built per robot.
+    """
+    n = bias.size
+    mk = drift.size
+    m = load_bias.size
+    k = starts.size - 1
+    r_r = tau - bias
+    r_o = load_wrench - load_bias
+    schur = np.zeros((mk, mk))
+    rhs = np.empty(mk)
+    solved = np.empty((n, 1 + m))  # robot i's rows: D_i^-1 [r_i, J_i^T], (n_i, 1 + m)
+    for i in range(k):
+        a, b = starts[i], starts[i + 1]
+        rows_i = slice(i * m, (i + 1) * m)
+        jac_i = np.ascontiguousarray(jacobian[rows_i, a:b])  # (m, n_i)
+        rhs_i = np.empty((b - a, 1 + m))
+        rhs_i[:, 0] = r_r[a:b]
+        rhs_i[:, 1:] = jac_i.T
+        x_i, ok = cholesky_solve(np.ascontiguousarray(mass_matrix[a:b, a:b]), rhs_i)
+        if not ok:
+            return np.zeros(n), np.zeros(m), np.zeros(mk), False
+        solved[a:b] = x_i
+        jx = matmul(jac_i, x_i)  # [J D^-1 r, J D^-1 J^T], (m, 1 + m)
+        for r in range(m):
+            rhs[i * m + r] = jx[r, 0] - (rotation_drift[i * m + r] - drift[i * m + r])
+            for c in range(m):
+                schur[i * m + r, i * m + c] = jx[r, 1 + c]
+    rhs_m = np.empty((m, 1 + mk))  # M^-1 [r_o, G]
+    rhs_m[:, 0] = r_o
+    rhs_m[:, 1:] = grasp
+    m_inv, ok_m = cholesky_solve(load_mass, rhs_m)
+    if not ok_m:
+        return np.zeros(n), np.zeros(m), np.zeros(mk), False
+    gm = matmul_tn(grasp, m_inv)  # [G^T M^-1 r_o, G^T M^-1 G], (m k, 1 + m k)
+    for r in range(mk):
+        rhs[r] -= gm[r, 0]
+        for c in range(mk):
+            schur[r, c] += gm[r, 1 + c]
+    sol, ok = cholesky_solve(schur, rhs.reshape(mk, 1))
+    if not ok:
+        return np.zeros(n), np.zeros(m), np.zeros(mk), False
+    wrenches = sol[:, 0]
+    qdd = np.empty(n)
+    for i in range(k):
+        a, b = starts[i], starts[i + 1]
+        for j in range(a, b):
+            acc = solved[j, 0]
+            for c in range(m):
+                acc -= solved[j, 1 + c] * wrenches[i * m + c]
+            qdd[j] = acc
+    xdd = m_inv[:, 0] + matvec(np.ascontiguousarray(m_inv[:, 1:]), wrenches)
+    return qdd, xdd, wrenches, True
+
+
+@njit(cache=True)
+def load_state(grasp0, load_to_grasp0, grasp_points, grasp_twist0):
+    """Load pose and twist from robot 0's grasp: ``(p (3,), R (3, 3), twist (6,), r (k, 3))``.
+
+    ``grasp0`` and ``load_to_grasp0`` are 4x4 homogeneous placements (``X_load = X_grasp0
+    X_load_to_grasp0``); the load twist is ``T_0^-T`` of the grasp twist ``J_e0 qdot_0``;
+    ``r`` are the grasp offsets ``R p_i`` (world).
+    """
+    rotation = np.empty((3, 3))
+    position = np.empty(3)
+    for i in range(3):
+        position[i] = grasp0[i, 3]
+        for j in range(3):
+            rotation[i, j] = (
+                grasp0[i, 0] * load_to_grasp0[0, j]
+                + grasp0[i, 1] * load_to_grasp0[1, j]
+                + grasp0[i, 2] * load_to_grasp0[2, j]
+            )
+            position[i] += grasp0[i, j] * load_to_grasp0[j, 3]
+    k = grasp_points.shape[1]
+    offsets = np.empty((k, 3))
+    for i in range(k):
+        offsets[i] = matvec3(rotation, grasp_points[:, i])
+    w = grasp_twist0[3:]
+    twist = np.empty(6)
+    twist[:3] = grasp_twist0[:3] - cross3(w, offsets[0])
+    twist[3:] = w
+    return position, rotation, twist, offsets
+
+
+@njit(cache=True)
+def closed_chain_accelerations(
+    rows,
+    task_columns,
+    starts,
+    qdot,
+    mass_upper,
+    bias,
+    jac6,
+    drift6,
+    grasp0,
+    load_to_grasp0,
+    grasp_points,
+    load_mass_body,
+    load_parameters,
+    gravity,
+    tau,
+    load_wrench6,
+):
+    """The closed chain's accelerations and wrenches from Pinocchio's per-robot terms.
+
+    ``mass_upper``: the block-diagonal D with each block's upper triangle filled (as
+    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``drift6``: each robot's ``Jdot_e
+    qdot`` (6k,); ``load_mass_body``: the load's spatial inertia about its frame origin in
+    its own axes (6, 6), so ``M = X M_body X^T`` with ``X = diag(R, R)``; the load's bias
+    ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18); ``load_wrench6``: an external
+    wrench on the load (world axes, about its origin).
+
+    Returns one flat array ``[qdd (n), xdd (m), F_e (m k), p (3), R (9, row-major),
+    xdot (m)]`` (the last three: the load's pose and twist) and False if the chain is
+    singular or the accelerations are not finite.
+    """
+    n = bias.size
+    m = rows.size
+    k = starts.size - 1
+    mk = m * k
+    mass = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            mass[i, j] = mass_upper[i, j]
+            mass[j, i] = mass_upper[i, j]
+    a0, b0 = starts[0], starts[1]
+    grasp_twist0 = matvec(jac6[:, a0:b0], qdot[a0:b0])
+    position, rotation, twist6, offsets = load_state(
+        grasp0, load_to_grasp0, grasp_points, grasp_twist0
+    )
+    jacobian = np.zeros((mk, n))  # block-diagonal J_e, task rows
+    drift = np.empty(mk)
+    rotation_drift = np.zeros(mk)
+    w = twist6[3:]
+    for i in range(k):
+        a, b = starts[i], starts[i + 1]
+        jacobian[i * m : (i + 1) * m, a:b] = restrict_rows(jac6[:, a:b], rows)
+        c6 = np.zeros(6)  # the grasp point's acceleration from the rotation of r_i
+        c6[:3] = cross3(w, cross3(w, offsets[i]))
+        for j in range(m):
+            drift[i * m + j] = drift6[6 * i + rows[j]]
+            rotation_drift[i * m + j] = c6[rows[j]]
+    x = np.zeros((6, 6))  # diag(R, R)
+    x[:3, :3] = rotation
+    x[3:, 3:] = rotation
+    load_mass6 = matmul(matmul(x, load_mass_body), x.T)
+    load_bias6 = matvec(load_regressor6(rotation, twist6, twist6, np.zeros(6), gravity),
+                        load_parameters)  # fmt: skip
+    load_mass = np.empty((m, m))
+    load_bias = np.empty(m)
+    load_wrench = np.empty(m)
+    for i in range(m):
+        load_bias[i] = load_bias6[rows[i]]
+        load_wrench[i] = load_wrench6[rows[i]]
+        for j in range(m):
+            load_mass[i, j] = load_mass6[rows[i], rows[j]]
+    grasp = restrict_rows(grasp_matrix6(offsets), rows)[:, task_columns]  # G, (m, m k)
+    qdd, xdd, wrenches, ok = kkt_solve(
+        starts, mass, bias, jacobian, drift, load_mass, load_bias, grasp, rotation_drift, tau,
+        load_wrench,
+    )  # fmt: skip
+    if ok and not np.isfinite(qdd.sum()):
+        ok = False
+    out = np.empty(n + m + mk + 12 + m)
+    out[:n] = qdd
+    out[n : n + m] = xdd
+    out[n + m : n + m + mk] = wrenches
+    at = n + m + mk
+    out[at : at + 3] = position
+    out[at + 3 : at + 12] = rotation.ravel()
+    for j in range(m):
+        out[at + 12 + j] = twist6[rows[j]]
+    return out, ok
+
+
+@njit(cache=True)
+def grasp_errors(rows, grasps, load_to_grasp0, grasp_to_load):
+    """Task-row pose errors ``[p_target - p; log(R_target R^T)]`` of every grasp, (k, m).
+
+    ``grasps`` (k, 4, 4) are the grasp frames' world placements; robot 0's defines the load
+    (``X_load = X_grasp0 X_load_to_grasp0``) and grasp i's target is ``X_load
+    X_grasp_to_load[i]`` (k, 4, 4); the first row (robot 0's) is zero by construction.
+    """
+    k = grasps.shape[0]
+    m = rows.size
+    load = matmul(grasps[0], load_to_grasp0)
+    out = np.zeros((k, m))
+    for i in range(1, k):
+        target = matmul(load, grasp_to_load[i])
+        err = np.empty(6)
+        current = grasps[i]
+        rel = np.empty((3, 3))  # R_target R^T
+        for r in range(3):
+            err[r] = target[r, 3] - current[r, 3]
+            for c in range(3):
+                rel[r, c] = (
+                    target[r, 0] * current[c, 0]
+                    + target[r, 1] * current[c, 1]
+                    + target[r, 2] * current[c, 2]
+                )
+        err[3:] = log3(rel)[0]
+        for j in range(m):
+            out[i, j] = err[rows[j]]
+    return out
+
+
+@njit(cache=True)
+def _min_norm_step(jac, residual):
+    """``(J^T (J J^T)^-1 r, ok)``: the smallest joint change that removes the residual."""
+    m = residual.size
+    lam, ok = cholesky_solve(gram(jac), residual.reshape(m, 1))
+    return matvec_t(jac, lam[:, 0]), ok
+
+
+@njit(cache=True)
+def position_steps(rows, starts, jac6, errors, tolerance):
+    """Gauss-Newton steps ``dq_i = J_i^+ e_i`` where a grasp error exceeds the tolerance.
+
+    ``tolerance`` is in m and rad (task rows). Returns ``(dq (n,), moved (k,) bool, ok)``.
+    """
+    k = starts.size - 1
+    n = jac6.shape[1]
+    dq = np.zeros(n)
+    moved = np.zeros(k, dtype=np.bool_)
+    for i in range(1, k):
+        if np.abs(errors[i]).max() <= tolerance:
+            continue
+        a, b = starts[i], starts[i + 1]
+        step, ok = _min_norm_step(restrict_rows(jac6[:, a:b], rows), errors[i])
+        if not ok:
+            return dq, moved, False
+        dq[a:b] = step
+        moved[i] = True
+    return dq, moved, True
+
+
+@njit(cache=True)
+def velocity_mismatches(rows, starts, qdot, jac6, grasp0, load_to_grasp0, grasp_points):
+    """``T_i^T xdot - J_i qdot_i`` per robot (task rows, m/s and rad/s), (k, m).
+
+    xdot is the load twist that robot 0 gives, so row 0 is zero by construction.
+    """
+    k = starts.size - 1
+    m = rows.size
+    a0, b0 = starts[0], starts[1]
+    _, _, twist, offsets = load_state(
+        grasp0, load_to_grasp0, grasp_points, matvec(jac6[:, a0:b0], qdot[a0:b0])
+    )
+    w = twist[3:]
+    out = np.zeros((k, m))
+    grasp_twist = np.empty(6)  # T_i^T xdot: the grasp point's twist
+    for i in range(1, k):
+        a, b = starts[i], starts[i + 1]
+        grasp_twist[:3] = twist[:3] + cross3(w, offsets[i])
+        grasp_twist[3:] = w
+        moving = matvec(restrict_rows(jac6[:, a:b], rows), qdot[a:b])
+        for j in range(m):
+            out[i, j] = grasp_twist[rows[j]] - moving[j]
+    return out
+
+
+@njit(cache=True)
+def velocity_steps(rows, starts, qdot, jac6, grasp0, load_to_grasp0, grasp_points, tolerance):
+    """Minimum-norm velocity corrections ``J_i^+ (T_i^T xdot - J_i qdot_i)``, robots 1..k-1.
+
+    Only where a mismatch exceeds ``tolerance``. Returns ``(dqdot (n,), ok)``.
+    """
+    k = starts.size - 1
+    mismatch = velocity_mismatches(rows, starts, qdot, jac6, grasp0, load_to_grasp0, grasp_points)
+    dqdot = np.zeros(qdot.size)
+    for i in range(1, k):
+        if np.abs(mismatch[i]).max() > tolerance:
+            a, b = starts[i], starts[i + 1]
+            step, ok = _min_norm_step(restrict_rows(jac6[:, a:b], rows), mismatch[i])
+            if not ok:
+                return dqdot, False
+            dqdot[a:b] = step
+    return dqdot, True
+
+
+@njit(cache=True)
+def closure_check(rows, starts, qdot, jac6, grasps, load_to_grasp0, grasp_to_load, grasp_points):
+    """The largest grasp pose error (m, rad) and grasp velocity mismatch (m/s, rad/s).
+
+    The task-row errors that :func:`grasp_errors` and :func:`velocity_mismatches` give and
+    :func:`position_steps` and :func:`velocity_steps` correct.
+    """
+    pose_error = np.abs(grasp_errors(rows, grasps, load_to_grasp0, grasp_to_load)).max()
+    mismatch = velocity_mismatches(
+        rows, starts, qdot, jac6, grasps[0], load_to_grasp0, grasp_points
+    )
+    return pose_error, np.abs(mismatch).max()

@@ -1,0 +1,29 @@
+"""The vector arithmetic of a classical Runge-Kutta step, compiled (one call per stage)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["rk4_stage", "rk4_combine"]
+
+
+@njit(cache=True)
+def rk4_stage(q, qdot, kq, kv, c):
+    """``[q + c kq, qdot + c kv]``, (2, n): the point where a stage is evaluated."""
+    out = np.empty((2, q.size))
+    for i in range(q.size):
+        out[0, i] = q[i] + c * kq[i]
+        out[1, i] = qdot[i] + c * kv[i]
+    return out
+
+
+@njit(cache=True)
+def rk4_combine(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h):
+    """The RK4 update ``x + h/6 (k1 + 2 k2 + 2 k3 + k4)`` of (q, qdot), with k1q = qdot, (2, n)."""
+    out = np.empty((2, q.size))
+    h6 = h / 6.0
+    for i in range(q.size):
+        out[0, i] = q[i] + h6 * (qdot[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
+        out[1, i] = qdot[i] + h6 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
+    return out

@@ -1,0 +1,146 @@
+"""Small dense linear algebra for the kernels: products by loops, Cholesky that reports failure.
+
+A failed factorisation returns ``False`` instead of raising, so the caller can name what
+lost rank (which robot's Jacobian, which grasp) in its own error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "cholesky_solve",
+    "matmul",
+    "matmul_tn",
+    "gram",
+    "matvec",
+    "matvec_t",
+    "quadratic_form_upper",
+]
+
+
+@njit(cache=True)
+def cholesky_solve(a, b):
+    """``(X, ok)`` with ``A X = B`` for a symmetric positive-definite A (m, m), B (m, c).
+
+    ``ok`` is False (and X undefined) when a pivot is not positive, that is when A is
+    singular or indefinite to within round-off.
+    """
+    m = a.shape[0]
+    c = b.shape[1]
+    low = np.zeros((m, m))
+    for j in range(m):
+        d = a[j, j]
+        for p in range(j):
+            d -= low[j, p] * low[j, p]
+        if not d > 1e-300:  # also catches NaN
+            return np.empty((m, c)), False
+        d = np.sqrt(d)
+        low[j, j] = d
+        for i in range(j + 1, m):
+            s = a[i, j]
+            for p in range(j):
+                s -= low[i, p] * low[j, p]
+            low[i, j] = s / d
+    x = np.empty((m, c))
+    for i in range(m):  # forward: L y = b, all columns at once
+        for col in range(c):
+            x[i, col] = b[i, col]
+        for p in range(i):
+            f = low[i, p]
+            for col in range(c):
+                x[i, col] -= f * x[p, col]
+        inv = 1.0 / low[i, i]
+        for col in range(c):
+            x[i, col] *= inv
+    for i in range(m - 1, -1, -1):  # back: L^T x = y
+        for p in range(i + 1, m):
+            f = low[p, i]
+            for col in range(c):
+                x[i, col] -= f * x[p, col]
+        inv = 1.0 / low[i, i]
+        for col in range(c):
+            x[i, col] *= inv
+    return x, True
+
+
+@njit(cache=True)
+def matmul(a, b):
+    """``A B`` by loops (BLAS calls cost more than the arithmetic at these sizes)."""
+    p, q = a.shape
+    r = b.shape[1]
+    out = np.zeros((p, r))
+    for i in range(p):
+        for t in range(q):
+            x = a[i, t]
+            for j in range(r):
+                out[i, j] += x * b[t, j]
+    return out
+
+
+@njit(cache=True)
+def matmul_tn(a, b):
+    """``A^T B`` by loops."""
+    q, p = a.shape
+    r = b.shape[1]
+    out = np.zeros((p, r))
+    for t in range(q):
+        for i in range(p):
+            x = a[t, i]
+            for j in range(r):
+                out[i, j] += x * b[t, j]
+    return out
+
+
+@njit(cache=True)
+def gram(a):
+    """``A A^T`` by loops."""
+    p, q = a.shape
+    out = np.empty((p, p))
+    for i in range(p):
+        for j in range(i, p):
+            s = 0.0
+            for t in range(q):
+                s += a[i, t] * a[j, t]
+            out[i, j] = s
+            out[j, i] = s
+    return out
+
+
+@njit(cache=True)
+def matvec(a, x):
+    """``A x`` by loops."""
+    p, q = a.shape
+    out = np.zeros(p)
+    for i in range(p):
+        s = 0.0
+        for t in range(q):
+            s += a[i, t] * x[t]
+        out[i] = s
+    return out
+
+
+@njit(cache=True)
+def matvec_t(a, x):
+    """``A^T x`` by loops."""
+    q, p = a.shape
+    out = np.zeros(p)
+    for t in range(q):
+        xt = x[t]
+        for i in range(p):
+            out[i] += a[t, i] * xt
+    return out
+
+
+@njit(cache=True)
+def quadratic_form_upper(a, x):
+    """``x^T A x`` for a symmetric A of which only the upper triangle is read."""
+    n = x.size
+    out = 0.0
+    for i in range(n):
+        row = 0.0
+        for j in range(i + 1, n):
+            row += a[i, j] * x[j]
+        out += x[i] * (a[i, i] * x[i] + 2.0 * row)
+    return out

@@ -1,0 +1,145 @@
+"""The KKT backend: one Pinocchio pass for all robots, then one compiled closed-chain solve.
+
+Each evaluation calls ``computeAllTerms`` once on the robots' stacked model (block-diagonal
+D, C qdot + G, the joint Jacobians and the zero-acceleration kinematics), reads each grasp's
+drift ``Jdot_e qdot`` and placement, and hands them to
+:func:`coopadapt.kernels.closed_chain.closed_chain_accelerations`, which builds the grasp
+Jacobians and the load's terms and solves the KKT system of :mod:`coopadapt.plant.dynamics`
+by its Schur complement. It works for every task space and gives what ``forward_dynamics``
+gives (tested to round-off), as does the ``constraintDynamics`` backend
+(:mod:`coopadapt.plant.constrained`) it is checked against. Consecutive calls at one state
+(the grasp check, the sensors, RK4's first stage) share one Pinocchio pass.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from coopadapt.errors import NonFiniteError, SingularJacobianError
+from coopadapt.kernels.closed_chain import closed_chain_accelerations, closure_check
+from coopadapt.kernels.geometry import frame_jacobians
+from coopadapt.model.load import RigidLoad
+from coopadapt.model.system import CooperativeSystem
+
+__all__ = ["KktChain"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class KktChain:
+    """The closed chain of a system holding a load, solved by the compiled KKT kernel."""
+
+    def __init__(self, system: CooperativeSystem, load: RigidLoad):
+        self.system = system
+        self.load = load
+        n, k, m = system.nv, system.n_robots, system.task.dim
+        stacked = system.stacked_model()
+        self._model = stacked.model
+        self._data = stacked.model.createData()
+        self._frames = stacked.grasp_frame_ids
+        self._supports = stacked.supports
+        # views into data that every Pinocchio pass refreshes
+        self._joint_jacobians = self._data.J
+        self._mass_upper = self._data.M
+        self._bias = self._data.nle
+        self._rows = np.array(system.task.rows, dtype=np.int64)
+        self._columns = np.asarray(system.task_columns, dtype=np.int64)
+        self._starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
+        self._jac6 = np.empty((6, n))
+        self._drift6 = np.empty(6 * k)
+        self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
+        self._load_mass_body = load.body_mass_matrix
+        self._load_parameters = load.parameters
+        self._no_wrench = np.zeros(6)
+        self._key = b""  # the (q, qdot) of the terms in data, as bytes
+        self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
+        self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
+        self._cuts = np.cumsum([0, n, m, m * k, 3, 9, m])
+        #: the load's pose and twist (task rows) at the last solve
+        self.last_load_pose: pin.SE3 | None = None
+        self.last_load_twist: np.ndarray | None = None
+
+    def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
+        """One Pinocchio pass on the stacked model: D, C qdot + G, J_e and Jdot_e qdot."""
+        model, data = self._model, self._data
+        pin.computeAllTerms(model, data, q, qdot)
+        drift6, grasps = self._drift6, self._grasps
+        for i, frame in enumerate(self._frames):
+            drift6[6 * i : 6 * i + 6] = pin.getFrameClassicalAcceleration(
+                model, data, frame, _LWA
+            ).vector
+            grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
+        frame_jacobians(self._joint_jacobians, self._supports, self._starts, grasps, self._jac6)
+
+    def _ensure_terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
+        key = q.tobytes() + qdot.tobytes()
+        if key != self._key:  # the grasp check, the sensors and RK4's first stage share a state
+            self._terms(q, qdot)
+            self._key = key
+
+    def mass_matrix_upper(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """The robots' block-diagonal D at q, upper triangle filled.
+
+        A view into the scratch data, valid until the next pass at another state.
+        """
+        self._ensure_terms(q, qdot)
+        return self._mass_upper
+
+    def closure(self, q: np.ndarray, qdot: np.ndarray) -> tuple[float, float]:
+        """The largest grasp pose error (m, rad) and velocity mismatch (m/s, rad/s) at a state.
+
+        Its Pinocchio pass is kept for the solves at the same state that follow.
+        """
+        self._ensure_terms(q, qdot)
+        return closure_check(
+            self._rows,
+            self._starts,
+            qdot,
+            self._jac6,
+            self._grasps,
+            self._load_to_grasp0,
+            self._grasp_to_load,
+            self.system.grasp_points,
+        )
+
+    def solve(
+        self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, load_wrench=None, full: bool = True
+    ):
+        """``(qdd, load_acceleration, wrenches)``; with ``full=False`` only qdd (the RK4 stages).
+
+        ``load_wrench``: an external wrench on the load (6,), world axes, about its origin.
+        """
+        system = self.system
+        self._ensure_terms(q, qdot)
+        out, ok = closed_chain_accelerations(
+            self._rows,
+            self._columns,
+            self._starts,
+            qdot,
+            self._mass_upper,
+            self._bias,
+            self._jac6,
+            self._drift6,
+            self._grasps[0],
+            self._load_to_grasp0,
+            system.grasp_points,
+            self._load_mass_body,
+            self._load_parameters,
+            system.gravity,
+            tau,
+            self._no_wrench if load_wrench is None else load_wrench,
+        )
+        if not ok:
+            if not (np.isfinite(out).all() and np.isfinite(self._jac6).all()):
+                raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
+            jac = self._jac6[list(system.task.rows)]
+            sigma = min(np.linalg.svd(jac[:, s], compute_uv=False).min() for s in system.slices)
+            raise SingularJacobianError("closed chain", sigma, 0.0)
+        c = self._cuts
+        qdd = out[c[0] : c[1]]
+        if not full:
+            return qdd, None, None
+        self.last_load_pose = pin.SE3(out[c[4] : c[5]].reshape(3, 3), out[c[3] : c[4]])
+        self.last_load_twist = out[c[5] : c[6]]
+        return qdd, out[c[1] : c[2]], out[c[2] : c[3]]
