@@ -6,7 +6,9 @@ Everything is measured in the same process, side by side, so the ratios mean som
 * ``floor_us``: the Pinocchio calls that one controller step needs, timed alone: the floor
   that the Python overhead sits on;
 * ``plant_step_us``: one RK4 plant step with the projection onto the grasps;
-* ``rtf_default``: simulated seconds per wall second of the default scenario, report excluded;
+* ``rtf_default``: simulated seconds per wall second of the default scenario, report excluded,
+  and ``default_us_per_period``: where each control period's time goes (sensors,
+  controller, record, plant);
 * ``controller_step_us_by_k``: k = 2, 3, 4, 8 Pandas around one load, and
   ``plant_step_us_by_k`` for the same systems;
 * ``controller_step_us_by_joints``: two planar arms of 3 to 8 links;
@@ -111,20 +113,21 @@ def _controller_step(system, q, pose, load, n: int) -> tuple[dict, dict]:
 
 
 def _floor_us(system, q, n: int) -> float:
-    """The Pinocchio calls of one controller step, timed alone (us)."""
-    datas = system.create_data()
-    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    """The Pinocchio calls of one controller step, timed alone (us).
+
+    One pass on the robots' stacked model each: joint Jacobians and their rates, the grasp
+    placements, and the two regressors of the polarised Y_r.
+    """
+    stacked = system.stacked_model()
+    model, data = stacked.model, stacked.model.createData()
     v = np.full(system.nv, 0.1)
 
     def calls():
-        for robot, data, s in zip(system.robots, datas, system.slices, strict=True):
-            model, fid = robot.model, robot.grasp_frame_id
-            pin.computeJointJacobiansTimeVariation(model, data, q[s], v[s])
-            pin.updateFramePlacement(model, data, fid)
-            pin.getFrameJacobian(model, data, fid, lwa)
-            pin.getFrameJacobianTimeVariation(model, data, fid, lwa)
-            for _ in range(3):  # the polarised regressor
-                pin.computeJointTorqueRegressor(model, data, q[s], v[s], v[s])
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        for frame in stacked.grasp_frame_ids:
+            pin.updateFramePlacement(model, data, frame)
+        pin.computeJointTorqueRegressor(model, data, q, v, v)
+        pin.computeJointTorqueRegressor(stacked.weightless, data, q, v, v)
 
     return float(np.median(_time_calls(calls, n)) * 1e6)
 
@@ -198,12 +201,17 @@ def run_benchmarks(quick: bool = False) -> dict:
             update={"simulation": scenario.simulation.model_copy(update={"duration": 1.0})}
         )
     built = build(scenario)
+    timings: dict[str, float] = {}
     start = time.perf_counter()
-    built.run()
+    built.run(timings=timings)
     wall = time.perf_counter() - start
     out["rtf_default"] = scenario.simulation.duration / wall
     out["default_wall_s"] = wall
     out["default_duration_s"] = scenario.simulation.duration
+    periods = round(scenario.simulation.duration * scenario.simulation.control_rate) + 1
+    out["default_us_per_period"] = {
+        part: seconds / periods * 1e6 for part, seconds in timings.items()
+    } | {"total": wall / periods * 1e6}
     by_k, plant_by_k = {}, {}
     for k in (2, 3, 4, 8):
         sys_k, q_k, pose_k = _pandas_around_load(k)
@@ -270,6 +278,8 @@ def format_table(result: dict) -> str:
         f"plant step (RK4, 2 ms)         p50 {p['p50']:8.1f} us  p99 {p['p99']:8.1f} us",
         f"default scenario               {result['default_duration_s']:.1f} s simulated in "
         f"{result['default_wall_s']:.2f} s: real-time factor {result['rtf_default']:.2f}",
+        "  per control period (us)      "
+        + "  ".join(f"{k} {v:.0f}" for k, v in result["default_us_per_period"].items()),
         "controller step by k (us)      "
         + "  ".join(f"k={k}: {v:.0f}" for k, v in result["controller_step_us_by_k"].items())
         + f"   (k=8 / k=2 = {result['controller_k8_over_k2']:.2f})",

@@ -11,6 +11,7 @@ and parameters (which the controller never sees), and the dissipation integral o
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -96,6 +97,7 @@ def run_closed_loop(
     progress=None,
     on_sample=None,
     load_change: tuple[float, RigidLoad] | None = None,
+    timings: dict[str, float] | None = None,
 ) -> SimulationLog:
     """Run the closed loop for ``duration`` seconds at ``control_period`` (s).
 
@@ -103,7 +105,10 @@ def run_closed_loop(
     Jacobian) stops the run; the samples so far are kept and ``log.failure`` says why.
     ``progress``, if given, is called with the simulated time after each period;
     ``on_sample`` with each recorded row (a dict), as it is recorded. ``load_change``
-    ``(time, load)`` swaps the plant's load at that time (a payload change).
+    ``(time, load)`` swaps the plant's load at that time (a payload change). ``timings``, if
+    given, receives the wall seconds spent in each part of the loop: ``sensors``,
+    ``controller``, ``record`` (checks, V and the row) and ``plant`` (the plant and the
+    estimate update).
     """
     if not control_period > 0.0:
         raise ParameterError("control period", control_period, "a positive number of seconds")
@@ -119,13 +124,20 @@ def run_closed_loop(
     dissipated = 0.0
     last_rate = None
     v0 = None
+    clock = time.perf_counter
+    spent = [0.0, 0.0, 0.0, 0.0]  # sensors, controller, record, plant (s)
     try:
         for step in range(steps + 1):
             if load_change is not None and state.t >= load_change[0] - 1e-12:
                 plant.set_load(load_change[1])
                 load_change = None
+            t0 = clock()
             meas = sensors.measure(state, tau_prev)
+            t1 = clock()
             out = controller.compute(meas, estimates)
+            t2 = clock()
+            spent[0] += t1 - t0
+            spent[1] += t2 - t1
             if not math.isfinite(out.tau.sum()):
                 raise DivergenceError(state.t, "the controller's torques are non-finite")
             err = float(np.abs(out.error).max())
@@ -144,6 +156,8 @@ def run_closed_loop(
             log.append(row)
             if on_sample is not None:
                 on_sample(row)
+            t3 = clock()
+            spent[2] += t3 - t2
             if step == steps:
                 break
             state = plant.advance(state, out.tau, control_period)
@@ -154,6 +168,7 @@ def run_closed_loop(
                 )
             )
             tau_prev = out.tau
+            spent[3] += clock() - t3
             if progress is not None:
                 progress(state.t)
     except NonFiniteError:
@@ -161,6 +176,8 @@ def run_closed_loop(
     except CoopAdaptError as err:
         log.failure = str(err)
     log.final_state = state
+    if timings is not None:
+        timings.update(zip(("sensors", "controller", "record", "plant"), spent, strict=True))
     return log
 
 

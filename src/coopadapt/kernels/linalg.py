@@ -24,17 +24,22 @@ __all__ = [
 def cholesky_solve(a, b):
     """``(X, ok)`` with ``A X = B`` for a symmetric positive-definite A (m, m), B (m, c).
 
-    ``ok`` is False (and X undefined) when a pivot is not positive, that is when A is
-    singular or indefinite to within round-off.
+    ``ok`` is False (and X undefined) when a pivot is below ``1e-13`` times the largest
+    diagonal entry, that is when A is singular or indefinite to within round-off (a
+    condition number beyond about 1e13), or not finite.
     """
     m = a.shape[0]
     c = b.shape[1]
+    scale = 0.0
+    for j in range(m):
+        scale = max(scale, abs(a[j, j]))
+    floor = 1e-13 * scale
     low = np.zeros((m, m))
     for j in range(m):
         d = a[j, j]
         for p in range(j):
             d -= low[j, p] * low[j, p]
-        if not d > 1e-300:  # also catches NaN
+        if not d > floor:  # also catches NaN
             return np.empty((m, c)), False
         d = np.sqrt(d)
         low[j, j] = d

@@ -1,0 +1,217 @@
+"""The compiled kernels against Pinocchio and against the plain formulas they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from coopadapt.control import AdaptiveController, ControllerState, QuadraticCost
+from coopadapt.errors import SingularJacobianError
+from coopadapt.kernels.geometry import frame_jacobian_rates, frame_jacobians
+from coopadapt.kernels.linalg import cholesky_solve, quadratic_form_upper
+from coopadapt.kernels.so3 import exp3, jlog3, log3
+from coopadapt.model.robot import polarised_regressor_terms
+from coopadapt.plant import Plant, Sensors
+from coopadapt.trajectory import Hold
+from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+SYSTEMS = [
+    pytest.param(two_pandas, id="pandas"),
+    pytest.param(two_planar_arms, id="planar-3R"),
+    pytest.param(two_ppp_robots, id="ppp"),
+]
+
+
+def _rotation_vectors():
+    rng = np.random.default_rng(3)
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    angles = [0.0, 1e-12, 1e-8, 1e-5, 1e-3, 0.3, 1.0, 2.0, 3.0, np.pi - 1e-6, np.pi - 1e-9, np.pi]
+    vectors = [axis * a for a in angles]
+    vectors += [np.eye(3)[i] * np.pi for i in range(3)]
+    return vectors
+
+
+@pytest.mark.parametrize("vector", _rotation_vectors(), ids=lambda v: f"{np.linalg.norm(v):.3g}")
+def test_so3_kernels_match_pinocchio_including_near_pi(vector):
+    rotation = pin.exp3(vector)
+    np.testing.assert_allclose(exp3(vector), rotation, atol=1e-15)
+    log, theta = log3(rotation)
+    np.testing.assert_allclose(log, pin.log3(rotation), atol=1e-12)
+    np.testing.assert_allclose(jlog3(log, theta), pin.Jlog3(rotation), atol=1e-10)
+
+
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_stacked_frame_jacobians_and_rates_match_pinocchio_per_robot(make):
+    system, q, _ = make()
+    rng = np.random.default_rng(0)
+    q = q + 0.1 * rng.normal(size=q.size)
+    qdot = rng.normal(size=q.size)
+    stacked = system.stacked_model()
+    data = stacked.model.createData()
+    pin.computeJointJacobiansTimeVariation(stacked.model, data, q, qdot)
+    grasps = np.array(
+        [
+            pin.updateFramePlacement(stacked.model, data, f).homogeneous
+            for f in stacked.grasp_frame_ids
+        ]
+    )
+    starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
+    jac, rate = np.empty((6, q.size)), np.empty((6, q.size))
+    frame_jacobian_rates(data.J, data.dJ, stacked.supports, starts, grasps, qdot, jac, rate)
+    jac_only = np.empty((6, q.size))
+    frame_jacobians(data.J, stacked.supports, starts, grasps, jac_only)
+    np.testing.assert_array_equal(jac_only, jac)
+    for robot, s in zip(system.robots, system.slices, strict=True):  # each robot on its own
+        own = robot.create_data()
+        pin.computeJointJacobiansTimeVariation(robot.model, own, q[s], qdot[s])
+        pin.updateFramePlacement(robot.model, own, robot.grasp_frame_id)
+        expected = pin.getFrameJacobian(robot.model, own, robot.grasp_frame_id, LWA)
+        expected_rate = pin.getFrameJacobianTimeVariation(
+            robot.model, own, robot.grasp_frame_id, LWA
+        )
+        np.testing.assert_allclose(jac[:, s], expected, atol=1e-13)
+        np.testing.assert_allclose(rate[:, s], expected_rate, atol=1e-12)
+
+
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_stacked_regressor_is_the_block_diagonal_of_each_robots_regressor(make):
+    system, q, _ = make()
+    rng = np.random.default_rng(1)
+    v, v_ref, a_ref = rng.normal(size=(3, q.size))
+    stacked = system.stacked_model()
+    plus, minus = polarised_regressor_terms(
+        stacked.model,
+        stacked.weightless,
+        stacked.model.createData(),
+        q,
+        0.5 * (v + v_ref),
+        0.5 * (v - v_ref),
+        a_ref,
+    )
+    y = plus - minus
+    expected = np.zeros_like(y)
+    col = 0
+    for robot, s in zip(system.robots, system.slices, strict=True):
+        block = robot.regressor(robot.create_data(), q[s], v[s], v_ref[s], a_ref[s])
+        expected[s, col : col + robot.n_parameters] = block
+        col += robot.n_parameters
+    np.testing.assert_allclose(y, expected, atol=1e-12 * np.abs(expected).max())
+
+
+def test_cholesky_solve_solves_and_reports_a_singular_matrix():
+    rng = np.random.default_rng(2)
+    a = rng.normal(size=(6, 8))
+    spd = a @ a.T
+    b = rng.normal(size=(6, 3))
+    x, ok = cholesky_solve(spd, b)
+    assert ok
+    np.testing.assert_allclose(spd @ x, b, atol=1e-10)
+    rank_deficient = a[:, :4] @ a[:, :4].T  # rank 4 of 6
+    assert not cholesky_solve(rank_deficient, b)[1]
+    assert not cholesky_solve(np.full((6, 6), np.nan), b)[1]
+    assert not cholesky_solve(-spd, b)[1]
+
+
+def test_quadratic_form_upper_reads_only_the_upper_triangle():
+    rng = np.random.default_rng(4)
+    a = rng.normal(size=(7, 7))
+    sym = a + a.T
+    x = rng.normal(size=7)
+    garbage = np.triu(sym) + np.tril(rng.normal(size=(7, 7)), -1)
+    assert quadratic_form_upper(garbage, x) == pytest.approx(x @ sym @ x, rel=1e-13)
+
+
+def test_quadratic_cost_in_one_call_matches_value_gradient_and_hessian():
+    rng = np.random.default_rng(5)
+    a = rng.normal(size=(7, 7))
+    cost = QuadraticCost(rng.normal(size=7), a @ a.T + np.eye(7), weight=2.0)
+    q, v = rng.normal(size=(2, 7))
+    grad, hess_v = np.empty(7), np.empty(7)
+    value = cost.evaluate_into(q, v, grad, hess_v)
+    assert value == pytest.approx(cost.value(q), rel=1e-14)
+    np.testing.assert_allclose(grad, cost.gradient(q), rtol=1e-14)
+    np.testing.assert_allclose(hess_v, cost.hessian_times(q, v), rtol=1e-14)
+    cost.evaluate_into(q, None, grad, hess_v)
+    assert not hess_v.any()
+
+
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_projector_residual_matches_the_independent_closure_residual(make):
+    system, q, load_pose = make()
+    plant = Plant(system, box_load(), step=2e-3)
+    state = plant.initial_state(load_pose, q)
+    rng = np.random.default_rng(6)
+    for _ in range(3):
+        moved = state.q + 1e-3 * rng.normal(size=q.size)  # grasps opened a little
+        expected = system.closure_residual(system.create_data(), moved)
+        assert plant._projector.residual(moved) == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_skipping_the_projection_within_tolerance_changes_no_state(make):
+    """The KKT plant checks the grasps and projects only above the tolerance; a plant that
+    projects every step (the projector leaves states within tolerance alone) agrees bit
+    for bit."""
+    system, q, load_pose = make()
+    checked = Plant(system, box_load(), step=2e-3)
+    always = Plant(system, box_load(), step=2e-3)
+    always._project = always._projector.project  # project unconditionally
+    state_a = checked.initial_state(load_pose, q)
+    state_b = always.initial_state(load_pose, q)
+    rng = np.random.default_rng(7)
+    for _ in range(40):
+        tau = checked.holding_torques(state_a, np.zeros(system.task.dim * 2))
+        tau = tau + rng.normal(size=tau.size)
+        state_a = checked.step(state_a, tau, 2e-3)
+        state_b = always.step(state_b, tau, 2e-3)
+        np.testing.assert_array_equal(state_a.q, state_b.q)
+        np.testing.assert_array_equal(state_a.qdot, state_b.qdot)
+    assert checked.grasp_residual(state_a) < 1e-12
+
+
+def test_controller_names_the_robot_whose_jacobian_lost_rank():
+    system, q, load_pose = two_planar_arms()
+    plant = Plant(system, box_load(), step=2e-3)
+    state = plant.initial_state(load_pose, q)
+    meas = Sensors(plant).measure(state, np.zeros(system.nv))
+    stretched = meas.q.copy()
+    stretched[system.slices[1]] = 0.0  # all links along x: the task row vx is lost
+    controller = AdaptiveController(system, Hold(load_pose), costs=None)
+    estimates = ControllerState(
+        np.concatenate([r.parameters for r in system.robots]), box_load().parameters
+    )
+    bad = type(meas)(
+        meas.t,
+        stretched,
+        meas.qdot,
+        meas.load_position,
+        meas.load_rotation,
+        meas.load_twist,
+        meas.wrenches,
+    )
+    with pytest.raises(SingularJacobianError, match="right"):
+        controller.compute(bad, estimates)
+    assert np.isfinite(controller.compute(meas, estimates).tau).all()
+
+
+def test_cost_with_hessian_off_when_null_space_gain_is_zero():
+    system, q, load_pose = two_pandas()
+    costs = [QuadraticCost(q[s]) for s in system.slices]
+    controller = AdaptiveController(system, Hold(load_pose), costs=costs, variant="no_null_space")
+    plant = Plant(system, box_load(), step=2e-3)
+    state = plant.initial_state(load_pose, q)
+    meas = Sensors(plant).measure(state, np.zeros(system.nv))
+    estimates = ControllerState(
+        np.concatenate([r.parameters for r in system.robots]), box_load().parameters
+    )
+    out = controller.compute(meas, estimates)
+    # without null-space motion v_r is the minimum-norm solution: it lies in the row space
+    for robot, s in zip(system.robots, system.slices, strict=True):
+        jac = robot.grasp_jacobian(robot.create_data(), meas.q[s])
+        residual = out.reference_velocity[s] - np.linalg.pinv(jac) @ (
+            jac @ out.reference_velocity[s]
+        )
+        assert np.abs(residual).max() < 1e-12
