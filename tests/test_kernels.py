@@ -10,7 +10,7 @@ from coopadapt.control import AdaptiveController, ControllerState, QuadraticCost
 from coopadapt.errors import SingularJacobianError
 from coopadapt.kernels.geometry import frame_jacobian_rates, frame_jacobians
 from coopadapt.kernels.linalg import cholesky_solve, quadratic_form_upper
-from coopadapt.kernels.so3 import exp3, jlog3, log3
+from coopadapt.kernels.so3 import exp3, jlog3, log3, pose_xyzquat
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.plant import Plant, Sensors
 from coopadapt.trajectory import Hold
@@ -215,3 +215,16 @@ def test_cost_with_hessian_off_when_null_space_gain_is_zero():
             jac @ out.reference_velocity[s]
         )
         assert np.abs(residual).max() < 1e-12
+
+
+@pytest.mark.parametrize("vector", _rotation_vectors(), ids=lambda v: f"{np.linalg.norm(v):.3g}")
+def test_pose_quaternion_matches_pinocchio_with_w_non_negative(vector):
+    rotation = pin.exp3(vector)
+    quat = pin.Quaternion(rotation).coeffs().copy()
+    quat = -quat if quat[3] < 0.0 else quat
+    pose = pose_xyzquat(np.array([1.0, 2.0, 3.0]), rotation)
+    np.testing.assert_array_equal(pose[:3], [1.0, 2.0, 3.0])
+    if abs(quat[3]) < 1e-9:  # a half turn: q and -q are the same rotation
+        assert min(np.abs(pose[3:] - quat).max(), np.abs(pose[3:] + quat).max()) < 1e-12
+    else:
+        np.testing.assert_allclose(pose[3:], quat, atol=1e-12)

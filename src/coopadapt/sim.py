@@ -19,10 +19,10 @@ import numpy as np
 from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
 from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
 from coopadapt.kernels.lyapunov import lyapunov_value
+from coopadapt.kernels.so3 import pose_xyzquat
 from coopadapt.model.load import RigidLoad
 from coopadapt.plant.plant import Plant, PlantState
 from coopadapt.plant.sensors import Sensors
-from coopadapt.spatial import quaternion_xyzw
 
 __all__ = ["SimulationLog", "run_closed_loop", "lyapunov_terms"]
 
@@ -191,8 +191,8 @@ def _sample_row(plant, controller, state, meas, out, estimates) -> dict[str, obj
         "qd": meas.qdot.copy(),
         "tau": out.tau,
         "tau_applied": plant.faults.applied_torque(out.tau),
-        "x": np.concatenate([meas.load_position, quaternion_xyzw(meas.load_rotation)]),
-        "x_des": np.concatenate([desired.position, quaternion_xyzw(desired.rotation)]),
+        "x": pose_xyzquat(meas.load_position, meas.load_rotation),
+        "x_des": pose_xyzquat(desired.position, desired.rotation),
         "xd": task.embed(meas.load_twist),
         "xd_des": desired.twist.copy(),
         "e": out.error,

@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from coopadapt.kernels.so3 import pose_xyzquat
+
 __all__ = [
     "cross",
     "skew",
@@ -42,5 +44,4 @@ def se3(position=(0.0, 0.0, 0.0), rotation: np.ndarray | None = None, rpy=None) 
 
 def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of a rotation matrix, with w >= 0."""
-    quat = pin.Quaternion(np.asarray(rotation, dtype=float)).coeffs().copy()  # x, y, z, w
-    return -quat if quat[3] < 0.0 else quat
+    return pose_xyzquat(np.zeros(3), np.asarray(rotation, dtype=float))[3:]

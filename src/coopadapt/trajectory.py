@@ -13,8 +13,10 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from coopadapt.errors import ParameterError
+from coopadapt.kernels.so3 import exp3
 
 __all__ = [
     "DesiredState",
@@ -44,6 +46,7 @@ class Trajectory(Protocol):
         ...
 
 
+@njit(cache=True)
 def min_jerk(tau: float) -> tuple[float, float, float]:
     """The quintic 10 s^3 - 15 s^4 + 6 s^5 and its first two derivatives, clamped to [0, 1]."""
     if tau <= 0.0:
@@ -54,6 +57,21 @@ def min_jerk(tau: float) -> tuple[float, float, float]:
     ds = 30.0 * tau**2 * (1.0 - tau) ** 2
     dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
     return s, ds, dds
+
+
+@njit(cache=True)
+def _leg_sample(t, t0, duration, p0, r0, dp, theta, axis_world):
+    """One minimum-jerk leg at t: ``[p (3), R (9, row-major), twist (6), acceleration (6)]``."""
+    s, ds, dds = min_jerk((t - t0) / duration)
+    ds, dds = ds / duration, dds / duration**2
+    out = np.empty(24)
+    out[:3] = p0 + s * dp
+    out[3:12] = (r0 @ exp3(s * theta)).ravel()  # theta: the leg's body rotation vector
+    out[12:15] = ds * dp
+    out[15:18] = ds * axis_world
+    out[18:21] = dds * dp
+    out[21:24] = dds * axis_world
+    return out
 
 
 @dataclass(frozen=True)
@@ -104,7 +122,7 @@ class Waypoints:
                     t0,
                     t1 - t0,
                     a.translation.copy(),
-                    a.rotation.copy(),
+                    np.ascontiguousarray(a.rotation),
                     b.translation - a.translation,
                     theta,
                     a.rotation @ theta,
@@ -121,18 +139,8 @@ class Waypoints:
         if t >= times[-1]:
             return self._ends[1].sample(t)
         leg = bisect.bisect_right(times, t) - 1
-        t0, duration, p0, r0, dp, theta, axis_world = self._legs[leg]
-        s, ds, dds = min_jerk((t - t0) / duration)
-        ds, dds = ds / duration, dds / duration**2
-        twist = np.empty(6)
-        twist[:3] = dp
-        twist[3:] = axis_world
-        return DesiredState(
-            p0 + s * dp,
-            r0 @ pin.exp3(s * theta),  # theta: the leg's body rotation vector
-            twist * ds,
-            twist * dds,
-        )
+        out = _leg_sample(t, *self._legs[leg])
+        return DesiredState(out[:3], out[3:12].reshape(3, 3), out[12:18], out[18:24])
 
 
 def _ramped_phase(t: float, omega: float, ramp: float) -> tuple[float, float, float]:

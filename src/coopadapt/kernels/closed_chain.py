@@ -145,7 +145,7 @@ def closed_chain_accelerations(
     mass_upper,
     bias,
     jac6,
-    drift6,
+    jacdot6,
     grasp0,
     load_to_grasp0,
     grasp_points,
@@ -158,11 +158,12 @@ def closed_chain_accelerations(
     """The closed chain's accelerations and wrenches from Pinocchio's per-robot terms.
 
     ``mass_upper``: the block-diagonal D with each block's upper triangle filled (as
-    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``drift6``: each robot's ``Jdot_e
-    qdot`` (6k,); ``load_mass_body``: the load's spatial inertia about its frame origin in
-    its own axes (6, 6), so ``M = X M_body X^T`` with ``X = diag(R, R)``; the load's bias
-    ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18); ``load_wrench6``: an external
-    wrench on the load (world axes, about its origin).
+    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``jac6`` and ``jacdot6``: the grasp
+    Jacobians and their rates (6, n), so each robot's drift is ``Jdot_e qdot``;
+    ``load_mass_body``: the load's spatial inertia about its frame origin in its own axes
+    (6, 6), so ``M = X M_body X^T`` with ``X = diag(R, R)``; the load's bias ``N xdot + G_l
+    = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18); ``load_wrench6``: an external wrench on the load
+    (world axes, about its origin).
 
     Returns one flat array ``[qdd (n), xdd (m), F_e (m k), p (3), R (9, row-major),
     xdot (m)]`` (the last three: the load's pose and twist) and False if the chain is
@@ -189,10 +190,11 @@ def closed_chain_accelerations(
     for i in range(k):
         a, b = starts[i], starts[i + 1]
         jacobian[i * m : (i + 1) * m, a:b] = restrict_rows(jac6[:, a:b], rows)
+        drift6 = matvec(jacdot6[:, a:b], qdot[a:b])  # Jdot_e qdot, (6,)
         c6 = np.zeros(6)  # the grasp point's acceleration from the rotation of r_i
         c6[:3] = cross3(w, cross3(w, offsets[i]))
         for j in range(m):
-            drift[i * m + j] = drift6[6 * i + rows[j]]
+            drift[i * m + j] = drift6[rows[j]]
             rotation_drift[i * m + j] = c6[rows[j]]
     x = np.zeros((6, 6))  # diag(R, R)
     x[:3, :3] = rotation

@@ -1,4 +1,4 @@
-"""SO(3) exponential, logarithm and the logarithm's Jacobian, compiled for use in kernels.
+"""SO(3) exponential, logarithm, the logarithm's Jacobian and quaternions, compiled.
 
 They follow Pinocchio's ``exp3``, ``log3`` and ``Jlog3`` branch for branch (small angles by
 Taylor series, angles near pi by the axis of the largest diagonal entry), and are tested
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["exp3", "log3", "jlog3"]
+__all__ = ["exp3", "log3", "jlog3", "pose_xyzquat"]
 
 _EPS = np.finfo(np.float64).eps
 _PREC2 = _EPS ** (1.0 / 3.0)  # Pinocchio's TaylorSeriesExpansion precision<2>
@@ -130,4 +130,43 @@ def jlog3(log, theta):
     out[1, 2] -= h[0]
     out[2, 0] -= h[1]
     out[2, 1] += h[0]
+    return out
+
+
+@njit(cache=True)
+def pose_xyzquat(position, rotation):
+    """``[p; x, y, z, w]`` (7,): a position and the unit quaternion of a rotation, w >= 0.
+
+    Shepperd's method: the branch on the largest of the trace and the diagonal keeps the
+    square root away from zero (as Eigen's, which Pinocchio uses).
+    """
+    r = rotation
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    quat = np.empty(4)
+    if trace >= max(r[0, 0], r[1, 1], r[2, 2]):
+        s = 2.0 * np.sqrt(max(1.0 + trace, 0.0))
+        quat[0], quat[1], quat[2] = (
+            (r[2, 1] - r[1, 2]) / s,
+            (r[0, 2] - r[2, 0]) / s,
+            (r[1, 0] - r[0, 1]) / s,
+        )
+        quat[3] = 0.25 * s
+    elif r[0, 0] >= r[1, 1] and r[0, 0] >= r[2, 2]:
+        s = 2.0 * np.sqrt(max(1.0 + r[0, 0] - r[1, 1] - r[2, 2], 0.0))
+        quat[0], quat[1] = 0.25 * s, (r[0, 1] + r[1, 0]) / s
+        quat[2], quat[3] = (r[0, 2] + r[2, 0]) / s, (r[2, 1] - r[1, 2]) / s
+    elif r[1, 1] >= r[2, 2]:
+        s = 2.0 * np.sqrt(max(1.0 + r[1, 1] - r[0, 0] - r[2, 2], 0.0))
+        quat[0], quat[1] = (r[0, 1] + r[1, 0]) / s, 0.25 * s
+        quat[2], quat[3] = (r[1, 2] + r[2, 1]) / s, (r[0, 2] - r[2, 0]) / s
+    else:
+        s = 2.0 * np.sqrt(max(1.0 + r[2, 2] - r[0, 0] - r[1, 1], 0.0))
+        quat[0], quat[1] = (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s
+        quat[2], quat[3] = 0.25 * s, (r[1, 0] - r[0, 1]) / s
+    quat /= np.sqrt(np.sum(quat * quat))
+    if quat[3] < 0.0:
+        quat = -quat
+    out = np.empty(7)
+    out[:3] = position
+    out[3:] = quat
     return out

@@ -1,14 +1,15 @@
 """The KKT backend: one Pinocchio pass for all robots, then one compiled closed-chain solve.
 
-Each evaluation calls ``computeAllTerms`` once on the robots' stacked model (block-diagonal
-D, C qdot + G, the joint Jacobians and the zero-acceleration kinematics), reads each grasp's
-drift ``Jdot_e qdot`` and placement, and hands them to
+Each evaluation runs CRBA, the nonlinear effects and the joint Jacobians with their rates
+once on the robots' stacked model (block-diagonal D, C qdot + G), reads each grasp frame's
+placement, and hands them to
 :func:`coopadapt.kernels.closed_chain.closed_chain_accelerations`, which builds the grasp
-Jacobians and the load's terms and solves the KKT system of :mod:`coopadapt.plant.dynamics`
-by its Schur complement. It works for every task space and gives what ``forward_dynamics``
-gives (tested to round-off), as does the ``constraintDynamics`` backend
-(:mod:`coopadapt.plant.constrained`) it is checked against. Consecutive calls at one state
-(the grasp check, the sensors, RK4's first stage) share one Pinocchio pass.
+Jacobians, their drift ``Jdot_e qdot`` and the load's terms and solves the KKT system of
+:mod:`coopadapt.plant.dynamics` by its Schur complement. It works for every task space and
+gives what ``forward_dynamics`` gives (tested to round-off), as does the
+``constraintDynamics`` backend (:mod:`coopadapt.plant.constrained`) it is checked against.
+Consecutive calls at one state (the grasp check, the sensors, RK4's first stage) share one
+Pinocchio pass.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError, SingularJacobianError
 from coopadapt.kernels.closed_chain import closed_chain_accelerations, closure_check
-from coopadapt.kernels.geometry import frame_jacobians
+from coopadapt.kernels.geometry import frame_jacobian_rates
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.system import CooperativeSystem
 
@@ -41,13 +42,14 @@ class KktChain:
         self._supports = stacked.supports
         # views into data that every Pinocchio pass refreshes
         self._joint_jacobians = self._data.J
+        self._joint_jacobian_rates = self._data.dJ
         self._mass_upper = self._data.M
         self._bias = self._data.nle
         self._rows = np.array(system.task.rows, dtype=np.int64)
         self._columns = np.asarray(system.task_columns, dtype=np.int64)
         self._starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
         self._jac6 = np.empty((6, n))
-        self._drift6 = np.empty(6 * k)
+        self._jacdot6 = np.empty((6, n))
         self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
         self._load_mass_body = load.body_mass_matrix
         self._load_parameters = load.parameters
@@ -61,16 +63,24 @@ class KktChain:
         self.last_load_twist: np.ndarray | None = None
 
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        """One Pinocchio pass on the stacked model: D, C qdot + G, J_e and Jdot_e qdot."""
+        """Pinocchio on the stacked model: D, C qdot + G, the grasp placements, J_e, Jdot_e."""
         model, data = self._model, self._data
-        pin.computeAllTerms(model, data, q, qdot)
-        drift6, grasps = self._drift6, self._grasps
+        pin.crba(model, data, q)  # D, upper triangle
+        pin.nonLinearEffects(model, data, q, qdot)  # C qdot + G
+        pin.computeJointJacobiansTimeVariation(model, data, q, qdot)  # J and its rate
+        grasps = self._grasps
         for i, frame in enumerate(self._frames):
-            drift6[6 * i : 6 * i + 6] = pin.getFrameClassicalAcceleration(
-                model, data, frame, _LWA
-            ).vector
             grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
-        frame_jacobians(self._joint_jacobians, self._supports, self._starts, grasps, self._jac6)
+        frame_jacobian_rates(
+            self._joint_jacobians,
+            self._joint_jacobian_rates,
+            self._supports,
+            self._starts,
+            grasps,
+            qdot,
+            self._jac6,
+            self._jacdot6,
+        )
 
     def _ensure_terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         key = q.tobytes() + qdot.tobytes()
@@ -120,7 +130,7 @@ class KktChain:
             self._mass_upper,
             self._bias,
             self._jac6,
-            self._drift6,
+            self._jacdot6,
             self._grasps[0],
             self._load_to_grasp0,
             system.grasp_points,
