@@ -18,6 +18,7 @@ import numpy as np
 
 from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
 from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
+from coopadapt.kernels.linalg import max_abs
 from coopadapt.kernels.lyapunov import lyapunov_value
 from coopadapt.kernels.so3 import pose_xyzquat
 from coopadapt.model.load import RigidLoad
@@ -69,7 +70,7 @@ def lyapunov_terms(
         out.joint_velocity_error,
         out.load_velocity_error,
         plant.mass_matrix_upper(state),
-        plant.load_pose(state).rotation,
+        plant.load_rotation(state),
         plant.load.body_mass_matrix,
         controller.task_rows,
         estimates.robot_parameters - plant.robot_parameters,
@@ -138,9 +139,9 @@ def run_closed_loop(
             t2 = clock()
             spent[0] += t1 - t0
             spent[1] += t2 - t1
-            if not math.isfinite(out.tau.sum()):
+            if not math.isfinite(max_abs(out.tau)):
                 raise DivergenceError(state.t, "the controller's torques are non-finite")
-            err = float(np.abs(out.error).max())
+            err = max_abs(out.error)
             if err > DIVERGENCE_ERROR_LIMIT:
                 raise DivergenceError(state.t, f"the load error reached {err:.3g} m or rad")
             row = _sample_row(plant, controller, state, meas, out, estimates)

@@ -17,6 +17,7 @@ __all__ = [
     "matvec",
     "matvec_t",
     "quadratic_form_upper",
+    "max_abs",
 ]
 
 
@@ -148,4 +149,16 @@ def quadratic_form_upper(a, x):
         for j in range(i + 1, n):
             row += a[i, j] * x[j]
         out += x[i] * (a[i, i] * x[i] + 2.0 * row)
+    return out
+
+
+@njit(cache=True)
+def max_abs(x):
+    """``max |x_i|`` of an array of any shape, or inf if any entry is not finite (NaN too)."""
+    out = 0.0
+    for value in x.flat:
+        a = abs(value)
+        if not a <= 1.7976931348623157e308:  # inf or NaN
+            return np.inf
+        out = max(out, a)
     return out

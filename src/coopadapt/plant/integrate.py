@@ -27,7 +27,7 @@ Acceleration = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 def rk4_step(accel: Acceleration, q: np.ndarray, qdot: np.ndarray, h: float):
-    """One classical RK4 step of ``qdd = accel(q, qdot)`` over ``h`` seconds."""
+    """One classical RK4 step of ``qdd = accel(q, qdot)`` over ``h`` seconds: ``[q; qdot]``."""
     k1v = accel(q, qdot)
     q2, k2q = rk4_stage(q, qdot, qdot, k1v, 0.5 * h)
     k2v = accel(q2, k2q)
@@ -35,8 +35,7 @@ def rk4_step(accel: Acceleration, q: np.ndarray, qdot: np.ndarray, h: float):
     k3v = accel(q3, k3q)
     q4, k4q = rk4_stage(q, qdot, k3q, k3v, h)
     k4v = accel(q4, k4q)
-    q_next, qdot_next = rk4_combine(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h)
-    return q_next, qdot_next
+    return rk4_combine(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h)  # (2, n): q, qdot
 
 
 class GraspProjector:

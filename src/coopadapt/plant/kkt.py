@@ -58,8 +58,9 @@ class KktChain:
         self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
         self._cuts = np.cumsum([0, n, m, m * k, 3, 9, m])
-        #: the load's pose and twist (task rows) at the last solve
-        self.last_load_pose: pin.SE3 | None = None
+        #: the load's position, rotation and twist (task rows) at the last full solve
+        self.last_load_position: np.ndarray | None = None
+        self.last_load_rotation: np.ndarray | None = None
         self.last_load_twist: np.ndarray | None = None
 
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
@@ -150,6 +151,7 @@ class KktChain:
         qdd = out[c[0] : c[1]]
         if not full:
             return qdd, None, None
-        self.last_load_pose = pin.SE3(out[c[4] : c[5]].reshape(3, 3), out[c[3] : c[4]])
+        self.last_load_position = out[c[3] : c[4]]
+        self.last_load_rotation = out[c[4] : c[5]].reshape(3, 3)
         self.last_load_twist = out[c[5] : c[6]]
         return qdd, out[c[1] : c[2]], out[c[2] : c[3]]

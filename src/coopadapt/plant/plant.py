@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import DivergenceError, NonFiniteError, ParameterError, ShapeError
+from coopadapt.kernels.linalg import max_abs
 from coopadapt.model.grasp import grasp_transform
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.system import CooperativeSystem
@@ -88,7 +89,7 @@ class Plant:
         self._projector = GraspProjector(system)
         self._stacked = system.stacked_model()
         self._stacked_data = self._stacked.model.createData()
-        self._observed: tuple | None = None  # (state, pose, twist) of the last observe
+        self._observed: tuple | None = None  # (state, p, R, twist) of the last observe
         self._residual: tuple[bytes, float] | None = None  # (q, residual) of the last check
         #: the true robot parameters, stacked (the robots are immutable)
         self.robot_parameters = np.concatenate([r.parameters for r in system.robots])
@@ -151,19 +152,28 @@ class Plant:
 
         What the sensors see, from one solve where the backend allows it.
         """
+        position, rotation, twist, wrenches = self.observe_arrays(state, tau)
+        return pin.SE3(rotation, position), twist, wrenches
+
+    def observe_arrays(self, state: PlantState, tau: np.ndarray):
+        """:meth:`observe` with the pose as ``(position (3,), rotation (3, 3))`` arrays.
+
+        Returns ``(position, rotation, twist, F_e)``; the arrays are fresh.
+        """
         wrenches = self.accelerations(state, tau).wrenches
         chain = self._chain  # the solve has just computed the load's pose and twist
-        pose = chain.last_load_pose
         if self.backend == "pinocchio":
-            rotation = pose.rotation
+            pose = chain.last_load_pose
+            position, rotation = pose.translation.copy(), pose.rotation.copy()
             body = chain.last_body_twist
             twist = self.system.task.select(
                 np.concatenate([rotation @ body[:3], rotation @ body[3:]])
             )
         else:
+            position, rotation = chain.last_load_position, chain.last_load_rotation
             twist = chain.last_load_twist
-        self._observed = (state, pose, twist)
-        return pose, twist, wrenches
+        self._observed = (state, position, rotation, twist)
+        return position, rotation, twist, wrenches
 
     def _solve(self, q, qdot, tau, wrench, full: bool = True) -> ClosedChainAccelerations:
         if self.faults.has_friction:
@@ -200,11 +210,12 @@ class Plant:
                 return solve(q, qdot, tau, wrench, False)[0]
 
         try:
-            q, qdot = rk4_step(accel, state.q, state.qdot, h)
+            end = rk4_step(accel, state.q, state.qdot, h)  # (2, n)
         except NonFiniteError as err:
             raise DivergenceError(state.t + h, "the joint state became non-finite") from err
-        if not math.isfinite(q.sum() + qdot.sum()):  # a NaN or inf anywhere makes the sum so
+        if not math.isfinite(max_abs(end)):
             raise DivergenceError(state.t + h, "the joint state became non-finite")
+        q, qdot = end
         if self.project:
             q, qdot = self._project(q, qdot)
         return PlantState(state.t + h, q, qdot)
@@ -227,7 +238,7 @@ class Plant:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (self.system.nv,):
             raise ShapeError("joint torques", (self.system.nv,), tau.shape)
-        if not math.isfinite(tau.sum()):
+        if not math.isfinite(max_abs(tau)):
             raise DivergenceError(state.t, "the commanded torques are non-finite")
         n_steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
         h = duration / n_steps
@@ -239,13 +250,19 @@ class Plant:
     def load_pose(self, state: PlantState) -> pin.SE3:
         """World pose of the load frame (that of the last :meth:`observe` if at this state)."""
         if self._observed is not None and self._observed[0] is state:
-            return self._observed[1]
+            return pin.SE3(self._observed[2], self._observed[1])
         return self.system.load_pose(self._datas, state.q)
+
+    def load_rotation(self, state: PlantState) -> np.ndarray:
+        """The load frame's orientation (3, 3), as :meth:`load_pose` gives it."""
+        if self._observed is not None and self._observed[0] is state:
+            return self._observed[2]
+        return self.load_pose(state).rotation
 
     def load_twist(self, state: PlantState) -> np.ndarray:
         """Load twist ``[v; w]`` of the load frame origin, world axes, task rows."""
         if self._observed is not None and self._observed[0] is state:
-            return self._observed[2]
+            return self._observed[3]
         rotation = self.load_pose(state).rotation
         return self.system.load_twist(self._datas, state.q, state.qdot, rotation)
 

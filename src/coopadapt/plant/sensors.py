@@ -91,16 +91,15 @@ class Sensors:
         return dataclasses.replace(self._queue[0], t=state.t)
 
     def _sample(self, state: PlantState, tau: np.ndarray) -> Measurement:
-        pose, twist, wrenches = self.plant.observe(state, tau)
+        position, rotation, twist, wrenches = self.plant.observe_arrays(state, tau)
         n = self.noise
-        rotation = pose.rotation
         if n.load_pose_std > 0.0:
             rotation = rotation @ pin.exp3(n.load_pose_std * self._rng.standard_normal(3))
         return Measurement(
             t=state.t,
             q=self._noisy(state.q, n.joint_position_std),
             qdot=self._noisy(state.qdot, n.joint_velocity_std, n.joint_velocity_bias),
-            load_position=self._noisy(pose.translation.copy(), n.load_pose_std),
+            load_position=self._noisy(position, n.load_pose_std),
             load_rotation=rotation,
             load_twist=self._noisy(twist, n.load_twist_std),
             wrenches=self._noisy(wrenches, n.wrench_std, n.wrench_bias),
