@@ -16,6 +16,7 @@ import pinocchio as pin
 from numba import njit
 
 from coopadapt.errors import ParameterError
+from coopadapt.kernels.linalg import matmul
 from coopadapt.kernels.so3 import exp3
 
 __all__ = [
@@ -66,7 +67,7 @@ def _leg_sample(t, t0, duration, p0, r0, dp, theta, axis_world):
     ds, dds = ds / duration, dds / duration**2
     out = np.empty(24)
     out[:3] = p0 + s * dp
-    out[3:12] = (r0 @ exp3(s * theta)).ravel()  # theta: the leg's body rotation vector
+    out[3:12] = matmul(r0, exp3(s * theta)).ravel()  # theta: the leg's body rotation vector
     out[12:15] = ds * dp
     out[15:18] = ds * axis_world
     out[18:21] = dds * dp

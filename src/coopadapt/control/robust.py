@@ -41,11 +41,10 @@ class Robust:
         for name in ("box_margin", "sigma", "dead_zone"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0.0):
                 raise ParameterError(name, getattr(self, name), "a non-negative number")
-
-    @property
-    def active(self) -> bool:
-        """Whether any remedy is on."""
-        return self.projection != "none" or self.sigma > 0.0 or self.dead_zone > 0.0
+        #: whether any remedy is on
+        object.__setattr__(
+            self, "active", self.projection != "none" or self.sigma > 0.0 or self.dead_zone > 0.0
+        )
 
 
 def box_bounds(reference: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:

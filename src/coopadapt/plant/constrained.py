@@ -75,11 +75,18 @@ class ConstrainedChain:
         self._grasp0_to_load = system.transform_grasp_to_load[0]
 
     def solve(
-        self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, load_wrench=None, full: bool = True
+        self,
+        q: np.ndarray,
+        qdot: np.ndarray,
+        tau: np.ndarray,
+        load_wrench=None,
+        full: bool = True,
+        fresh: bool = False,
     ):
         """``(qdd, load_acceleration, wrenches)``, as ``forward_dynamics`` gives them.
 
         With ``full=False`` only qdd is computed (the others are None): the RK4 stages.
+        ``fresh`` is accepted for the KKT backend's interface; every call is a full pass.
         """
         n = self._n
         robot = self._robot0

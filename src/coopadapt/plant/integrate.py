@@ -26,9 +26,18 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 Acceleration = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
-def rk4_step(accel: Acceleration, q: np.ndarray, qdot: np.ndarray, h: float):
-    """One classical RK4 step of ``qdd = accel(q, qdot)`` over ``h`` seconds: ``[q; qdot]``."""
-    k1v = accel(q, qdot)
+def rk4_step(
+    accel: Acceleration,
+    q: np.ndarray,
+    qdot: np.ndarray,
+    h: float,
+    first: np.ndarray | None = None,
+):
+    """One classical RK4 step of ``qdd = accel(q, qdot)`` over ``h`` seconds: ``[q; qdot]``.
+
+    ``first``: the acceleration at (q, qdot), when the caller has it already.
+    """
+    k1v = accel(q, qdot) if first is None else first
     q2, k2q = rk4_stage(q, qdot, qdot, k1v, 0.5 * h)
     k2v = accel(q2, k2q)
     q3, k3q = rk4_stage(q, qdot, k2q, k2v, 0.5 * h)

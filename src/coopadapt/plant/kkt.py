@@ -115,14 +115,26 @@ class KktChain:
         )
 
     def solve(
-        self, q: np.ndarray, qdot: np.ndarray, tau: np.ndarray, load_wrench=None, full: bool = True
+        self,
+        q: np.ndarray,
+        qdot: np.ndarray,
+        tau: np.ndarray,
+        load_wrench=None,
+        full: bool = True,
+        fresh: bool = False,
     ):
         """``(qdd, load_acceleration, wrenches)``; with ``full=False`` only qdd (the RK4 stages).
 
         ``load_wrench``: an external wrench on the load (6,), world axes, about its origin.
+        ``fresh``: the state is known to be new (RK4's inner stages), so the check for a
+        shared Pinocchio pass is skipped.
         """
         system = self.system
-        self._ensure_terms(q, qdot)
+        if fresh:
+            self._terms(q, qdot)
+            self._key = b""
+        else:
+            self._ensure_terms(q, qdot)
         out, ok = closed_chain_accelerations(
             self._rows,
             self._columns,

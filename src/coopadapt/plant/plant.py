@@ -199,18 +199,15 @@ class Plant:
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
 
         solve = self._chain.solve
-        if self.faults.has_friction:
+        friction = self.faults.friction_torque if self.faults.has_friction else None
 
-            def accel(q, qdot):
-                return solve(q, qdot, tau + self.faults.friction_torque(qdot), wrench, False)[0]
-
-        else:
-
-            def accel(q, qdot):
-                return solve(q, qdot, tau, wrench, False)[0]
+        def accel(q, qdot, fresh=True):  # the inner stages are at new states
+            applied = tau if friction is None else tau + friction(qdot)
+            return solve(q, qdot, applied, wrench, False, fresh)[0]
 
         try:
-            end = rk4_step(accel, state.q, state.qdot, h)  # (2, n)
+            first = accel(state.q, state.qdot, fresh=False)  # may share the check's pass
+            end = rk4_step(accel, state.q, state.qdot, h, first)  # (2, n)
         except NonFiniteError as err:
             raise DivergenceError(state.t + h, "the joint state became non-finite") from err
         if not math.isfinite(max_abs(end)):
