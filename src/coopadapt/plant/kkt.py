@@ -57,7 +57,9 @@ class KktChain:
         self._key = b""  # the (q, qdot) of the terms in data, as bytes
         self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
-        self._cuts = np.cumsum([0, n, m, m * k, 3, 9, m])
+        cuts = np.cumsum([0, n, m, m * k, 3, 9, m]).tolist()
+        # where qdd, xdd, F_e, p, R and xdot lie in the kernel's flat output
+        self._cuts = tuple(slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True))
         #: the load's position, rotation and twist (task rows) at the last full solve
         self.last_load_position: np.ndarray | None = None
         self.last_load_rotation: np.ndarray | None = None
@@ -159,11 +161,11 @@ class KktChain:
             jac = self._jac6[list(system.task.rows)]
             sigma = min(np.linalg.svd(jac[:, s], compute_uv=False).min() for s in system.slices)
             raise SingularJacobianError("closed chain", sigma, 0.0)
-        c = self._cuts
-        qdd = out[c[0] : c[1]]
+        cut_qdd, cut_xdd, cut_wrenches, cut_p, cut_r, cut_twist = self._cuts
+        qdd = out[cut_qdd]
         if not full:
             return qdd, None, None
-        self.last_load_position = out[c[3] : c[4]]
-        self.last_load_rotation = out[c[4] : c[5]].reshape(3, 3)
-        self.last_load_twist = out[c[5] : c[6]]
-        return qdd, out[c[1] : c[2]], out[c[2] : c[3]]
+        self.last_load_position = out[cut_p]
+        self.last_load_rotation = out[cut_r].reshape(3, 3)
+        self.last_load_twist = out[cut_twist]
+        return qdd, out[cut_xdd], out[cut_wrenches]
