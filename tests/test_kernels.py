@@ -228,3 +228,12 @@ def test_pose_quaternion_matches_pinocchio_with_w_non_negative(vector):
         assert min(np.abs(pose[3:] - quat).max(), np.abs(pose[3:] + quat).max()) < 1e-12
     else:
         np.testing.assert_allclose(pose[3:], quat, atol=1e-12)
+
+
+def test_compiled_cache_is_found_once_a_kernel_has_run():
+    from coopadapt.kernels import compiled_cache_present
+
+    system, q, load_pose = two_planar_arms()
+    plant = Plant(system, box_load(), step=2e-3)
+    plant.step(plant.initial_state(load_pose, q), np.zeros(system.nv), 2e-3)
+    assert compiled_cache_present() is True

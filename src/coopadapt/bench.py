@@ -5,7 +5,8 @@ Everything is measured in the same process, side by side, so the ratios mean som
 * ``controller_step_us``: one controller step (p50, p99, p999 over many states of a run);
 * ``floor_us``: the Pinocchio calls that one controller step needs, timed alone: the floor
   that the Python overhead sits on;
-* ``plant_step_us``: one RK4 plant step with the projection onto the grasps;
+* ``plant_step_us``: one RK4 plant step with the grasp check (and projection where needed),
+  from states and torques of a run;
 * ``rtf_default``: simulated seconds per wall second of the default scenario, report excluded,
   and ``default_us_per_period``: where each control period's time goes (sensors,
   controller, record, plant);
@@ -106,9 +107,19 @@ def _controller_step(system, q, pose, load, n: int) -> tuple[dict, dict]:
         start = time.perf_counter()
         controller.compute(m, estimates)
         samples.append(time.perf_counter() - start)
-    plant_samples = _time_calls(
-        lambda: plant.step(state, np.zeros(system.nv), 2e-3), max(50, n // 20)
-    )
+    # the plant from the run's own states and torques (each step starts at a new state, so
+    # its first stage cannot share the grasp check's Pinocchio pass as it does in a run)
+    states = [
+        type(state)(float(t), q_i, qd_i)
+        for t, q_i, qd_i in zip(log.array("t"), qs, qds, strict=True)
+    ]
+    taus = log.array("tau")
+    plant_samples = []
+    for j in range(max(50, n // 20)):
+        i = j % (len(states) - 1)
+        start = time.perf_counter()
+        plant.step(states[i], taus[i], 2e-3)
+        plant_samples.append(time.perf_counter() - start)
     return _percentiles(samples), _percentiles(plant_samples)
 
 

@@ -45,6 +45,18 @@ def robots() -> None:
         click.echo(f"{name:<{width}}  {text}")
 
 
+def _note_first_compile(quiet: bool) -> None:
+    """Say so when the numeric kernels are about to be compiled (once per installation)."""
+    from coopadapt.kernels import compiled_cache_present
+
+    if not quiet and not compiled_cache_present():
+        click.echo(
+            "coopadapt: compiling its numeric kernels (first run after installing: about a "
+            "minute on 2 cores; cached afterwards)",
+            err=True,
+        )
+
+
 def _scenario_path(file: str | None) -> Path:
     from coopadapt.scenario import DEFAULT_SCENARIO
 
@@ -106,6 +118,7 @@ def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet
     path = _scenario_path(file)
     scenario = load_scenario(path)
     out_dir = Path(out) if out else Path("runs") / (path.stem if file else "default")
+    _note_first_compile(quiet)
     bar = tqdm(
         total=scenario.simulation.duration,
         unit="s sim",
@@ -195,6 +208,7 @@ def sweep(
     from coopadapt.sweep import load_sweep, run_sweep
 
     spec = load_sweep(file)
+    _note_first_compile(quiet)
     bar = tqdm(unit="case", disable=quiet)
 
     def progress(done: int, total: int) -> None:
@@ -242,6 +256,7 @@ def bench(out: str | None, quick: bool, sweep_file: str | None) -> None:
     """Time the controller, the plant and the default run on this machine."""
     from coopadapt.bench import format_table, run_benchmarks, sweep_scaling, write_json
 
+    _note_first_compile(False)
     result = run_benchmarks(quick=quick)
     if sweep_file:
         result["sweep"] = sweep_scaling(sweep_file)
