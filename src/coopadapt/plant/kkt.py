@@ -64,6 +64,20 @@ class KktChain:
         self.last_load_position: np.ndarray | None = None
         self.last_load_rotation: np.ndarray | None = None
         self.last_load_twist: np.ndarray | None = None
+        # the kernel's arguments around qdot and tau (arrays filled in place by each pass)
+        self._head = (self._rows, self._columns, self._starts)
+        self._middle = (
+            self._mass_upper,
+            self._bias,
+            self._jac6,
+            self._jacdot6,
+            self._grasps[0],
+            self._load_to_grasp0,
+            system.grasp_points,
+            self._load_mass_body,
+            self._load_parameters,
+            system.gravity,
+        )
 
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         """Pinocchio on the stacked model: D, C qdot + G, the grasp placements, J_e, Jdot_e."""
@@ -138,20 +152,9 @@ class KktChain:
         else:
             self._ensure_terms(q, qdot)
         out, ok = closed_chain_accelerations(
-            self._rows,
-            self._columns,
-            self._starts,
+            *self._head,
             qdot,
-            self._mass_upper,
-            self._bias,
-            self._jac6,
-            self._jacdot6,
-            self._grasps[0],
-            self._load_to_grasp0,
-            system.grasp_points,
-            self._load_mass_body,
-            self._load_parameters,
-            system.gravity,
+            *self._middle,
             tau,
             self._no_wrench if load_wrench is None else load_wrench,
         )

@@ -9,7 +9,7 @@ takes fixed RK4 steps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -34,8 +34,7 @@ __all__ = ["Plant", "PlantState", "BACKENDS"]
 BACKENDS = ("auto", "kkt", "pinocchio")
 
 
-@dataclass(frozen=True)
-class PlantState:
+class PlantState(NamedTuple):
     """Time (s), joint positions q (rad or m) and velocities qdot of all robots, stacked."""
 
     t: float

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 from collections import deque
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -22,9 +23,8 @@ from coopadapt.plant.plant import Plant, PlantState
 __all__ = ["Measurement", "NoiseModel", "Sensors"]
 
 
-@dataclass(frozen=True)
-class Measurement:
-    """One sample of every sensor, at time ``t`` (s)."""
+class Measurement(NamedTuple):
+    """One sample of every sensor, at time ``t`` (s); immutable (a named tuple)."""
 
     t: float
     q: np.ndarray  # (n,), rad or m
@@ -88,7 +88,7 @@ class Sensors:
         self._queue.append(fresh)
         while len(self._queue) > self.delay + 1:
             self._queue.popleft()
-        return dataclasses.replace(self._queue[0], t=state.t)
+        return self._queue[0]._replace(t=state.t)
 
     def _sample(self, state: PlantState, tau: np.ndarray) -> Measurement:
         position, rotation, twist, wrenches = self.plant.observe_arrays(state, tau)
