@@ -25,6 +25,8 @@ from numba import njit
 
 from coopadapt.kernels.geometry import (
     cross3,
+    frame_jacobian_rates,
+    frame_jacobians,
     grasp_matrix6,
     load_regressor6,
     matvec3,
@@ -141,12 +143,13 @@ def closed_chain_accelerations(
     rows,
     task_columns,
     starts,
+    supports,
     qdot,
     mass_upper,
     bias,
-    jac6,
-    jacdot6,
-    grasp0,
+    joint_jacobians,
+    joint_jacobian_rates,
+    grasps,
     load_to_grasp0,
     grasp_points,
     load_mass_body,
@@ -158,8 +161,11 @@ def closed_chain_accelerations(
     """The closed chain's accelerations and wrenches from Pinocchio's per-robot terms.
 
     ``mass_upper``: the block-diagonal D with each block's upper triangle filled (as
-    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``jac6`` and ``jacdot6``: the grasp
-    Jacobians and their rates (6, n), so each robot's drift is ``Jdot_e qdot``;
+    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``joint_jacobians`` and
+    ``joint_jacobian_rates``: Pinocchio's ``data.J`` and ``data.dJ``, ``supports`` and
+    ``grasps`` (k, 4, 4) the grasp placements, from which
+    :func:`~coopadapt.kernels.geometry.frame_jacobian_rates` gives the grasp Jacobians and
+    their rates, so each robot's drift is ``Jdot_e qdot``;
     ``load_mass_body``: the load's spatial inertia about its frame origin in its own axes
     (6, 6), so ``M = X M_body X^T`` with ``X = diag(R, R)``; the load's bias ``N xdot + G_l
     = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18); ``load_wrench6``: an external wrench on the load
@@ -178,10 +184,15 @@ def closed_chain_accelerations(
         for j in range(i, n):
             mass[i, j] = mass_upper[i, j]
             mass[j, i] = mass_upper[i, j]
+    jac6 = np.empty((6, n))
+    jacdot6 = np.empty((6, n))
+    frame_jacobian_rates(
+        joint_jacobians, joint_jacobian_rates, supports, starts, grasps, qdot, jac6, jacdot6
+    )
     a0, b0 = starts[0], starts[1]
     grasp_twist0 = matvec(jac6[:, a0:b0], qdot[a0:b0])
     position, rotation, twist6, offsets = load_state(
-        grasp0, load_to_grasp0, grasp_points, grasp_twist0
+        grasps[0], load_to_grasp0, grasp_points, grasp_twist0
     )
     jacobian = np.zeros((mk, n))  # block-diagonal J_e, task rows
     drift = np.empty(mk)
@@ -335,12 +346,25 @@ def velocity_steps(rows, starts, qdot, jac6, grasp0, load_to_grasp0, grasp_point
 
 
 @njit(cache=True)
-def closure_check(rows, starts, qdot, jac6, grasps, load_to_grasp0, grasp_to_load, grasp_points):
+def closure_check(
+    rows,
+    starts,
+    supports,
+    qdot,
+    joint_jacobians,
+    grasps,
+    load_to_grasp0,
+    grasp_to_load,
+    grasp_points,
+):
     """The largest grasp pose error (m, rad) and grasp velocity mismatch (m/s, rad/s).
 
     The task-row errors that :func:`grasp_errors` and :func:`velocity_mismatches` give and
-    :func:`position_steps` and :func:`velocity_steps` correct.
+    :func:`position_steps` and :func:`velocity_steps` correct; the Jacobians come from
+    Pinocchio's ``data.J`` as in :func:`closed_chain_accelerations`.
     """
+    jac6 = np.empty((6, qdot.size))
+    frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
     pose_error = np.abs(grasp_errors(rows, grasps, load_to_grasp0, grasp_to_load)).max()
     mismatch = velocity_mismatches(
         rows, starts, qdot, jac6, grasps[0], load_to_grasp0, grasp_points

@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError, SingularJacobianError
 from coopadapt.kernels.closed_chain import closed_chain_accelerations, closure_check
-from coopadapt.kernels.geometry import frame_jacobian_rates
+from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.system import CooperativeSystem
 
@@ -48,8 +48,6 @@ class KktChain:
         self._rows = np.array(system.task.rows, dtype=np.int64)
         self._columns = np.asarray(system.task_columns, dtype=np.int64)
         self._starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
-        self._jac6 = np.empty((6, n))
-        self._jacdot6 = np.empty((6, n))
         self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
         self._load_mass_body = load.body_mass_matrix
         self._load_parameters = load.parameters
@@ -65,13 +63,13 @@ class KktChain:
         self.last_load_rotation: np.ndarray | None = None
         self.last_load_twist: np.ndarray | None = None
         # the kernel's arguments around qdot and tau (arrays filled in place by each pass)
-        self._head = (self._rows, self._columns, self._starts)
+        self._head = (self._rows, self._columns, self._starts, self._supports)
         self._middle = (
             self._mass_upper,
             self._bias,
-            self._jac6,
-            self._jacdot6,
-            self._grasps[0],
+            self._joint_jacobians,
+            self._joint_jacobian_rates,
+            self._grasps,
             self._load_to_grasp0,
             system.grasp_points,
             self._load_mass_body,
@@ -88,16 +86,6 @@ class KktChain:
         grasps = self._grasps
         for i, frame in enumerate(self._frames):
             grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
-        frame_jacobian_rates(
-            self._joint_jacobians,
-            self._joint_jacobian_rates,
-            self._supports,
-            self._starts,
-            grasps,
-            qdot,
-            self._jac6,
-            self._jacdot6,
-        )
 
     def _ensure_terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         key = q.tobytes() + qdot.tobytes()
@@ -122,8 +110,9 @@ class KktChain:
         return closure_check(
             self._rows,
             self._starts,
+            self._supports,
             qdot,
-            self._jac6,
+            self._joint_jacobians,
             self._grasps,
             self._load_to_grasp0,
             self._grasp_to_load,
@@ -159,9 +148,11 @@ class KktChain:
             self._no_wrench if load_wrench is None else load_wrench,
         )
         if not ok:
-            if not (np.isfinite(out).all() and np.isfinite(self._jac6).all()):
+            jac6 = np.empty((6, system.nv))
+            frame_jacobians(self._joint_jacobians, self._supports, self._starts, self._grasps, jac6)
+            if not (np.isfinite(out).all() and np.isfinite(jac6).all()):
                 raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
-            jac = self._jac6[list(system.task.rows)]
+            jac = jac6[list(system.task.rows)]
             sigma = min(np.linalg.svd(jac[:, s], compute_uv=False).min() for s in system.slices)
             raise SingularJacobianError("closed chain", sigma, 0.0)
         cut_qdd, cut_xdd, cut_wrenches, cut_p, cut_r, cut_twist = self._cuts
