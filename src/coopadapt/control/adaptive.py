@@ -28,7 +28,7 @@ from coopadapt.control.robust import Robust, box_bounds, project_physical
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import ParameterError, ShapeError, SingularJacobianError
 from coopadapt.kernels.control import reference_layout, reference_signals, torques_and_rates
-from coopadapt.kernels.geometry import frame_jacobian_rates
+from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant.sensors import Measurement
@@ -212,8 +212,6 @@ class AdaptiveController:
         object.__setattr__(self, "_columns", np.asarray(system.task_columns, dtype=np.int64))
         starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
         object.__setattr__(self, "_starts", starts)
-        object.__setattr__(self, "_jac6", np.zeros((6, n)))
-        object.__setattr__(self, "_jacdot6", np.zeros((6, n)))
         object.__setattr__(self, "_gradients", np.zeros(n))
         object.__setattr__(self, "_hessian_qdot", np.zeros(n))
         object.__setattr__(self, "_layout", reference_layout(m, n, k))
@@ -293,7 +291,6 @@ class AdaptiveController:
         rotation = meas.load_rotation
         twist6 = task.embed(meas.load_twist)
         q, qdot = meas.q, meas.qdot
-        jac6, jacdot6 = self._jac6, self._jacdot6
         grads, hess_v = self._gradients, self._hessian_qdot
         costs = np.zeros(len(system.robots))
         model, data = self._stacked.model, self._data
@@ -301,16 +298,6 @@ class AdaptiveController:
         grasps = self._grasps
         for i, frame in enumerate(self._stacked.grasp_frame_ids):
             grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
-        frame_jacobian_rates(
-            self._joint_jacobians,
-            self._joint_jacobian_rates,
-            self._stacked.supports,
-            self._starts,
-            grasps,
-            qdot,
-            jac6,
-            jacdot6,
-        )
         for i, (sl, cost) in enumerate(zip(system.slices, self.costs, strict=True)):
             if cost is not None:
                 costs[i] = cost.evaluate_into(
@@ -332,8 +319,10 @@ class AdaptiveController:
             qdot,
             self._starts,
             system.grasp_points,
-            jac6,
-            jacdot6,
+            self._stacked.supports,
+            self._joint_jacobians,
+            self._joint_jacobian_rates,
+            grasps,
             grads,
             hess_v,
             self._k_h,
@@ -342,6 +331,10 @@ class AdaptiveController:
         if singular >= 0:
             robot = system.robots[singular]
             sl = system.slices[singular]
+            jac6 = np.empty((6, system.nv))
+            frame_jacobians(
+                self._joint_jacobians, self._stacked.supports, self._starts, grasps, jac6
+            )
             sigma = np.linalg.svd(task.select(jac6[:, sl]), compute_uv=False).min()
             raise SingularJacobianError(robot.name, sigma, 0.0)
         at = self._layout
@@ -377,7 +370,9 @@ class AdaptiveController:
             meas.wrenches,
             self._k_f,
             self._starts,
-            jac6,
+            self._stacked.supports,
+            self._joint_jacobians,
+            grasps,
         )
         if not grasp_ok:
             raise SingularJacobianError("grasp matrix G", 0.0, 0.0)

@@ -7,7 +7,8 @@ torque (Eqs. 43-44) and the update laws (Eqs. 45-46). The formulas are derived i
 :mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`.
 
 Array conventions: robot i owns the joint columns ``starts[i]:starts[i + 1]`` of the stacked
-vectors and of ``jac6`` / ``jacdot6`` (6, n), the world-aligned grasp Jacobians and their
+vectors and of the world-aligned grasp Jacobians ``jac6`` and their rates ``jacdot6`` (6, n),
+built in the kernels from Pinocchio's ``data.J`` and ``data.dJ``, and their
 time derivatives, all six rows; ``rows`` are the task rows (m of them).
 """
 
@@ -18,6 +19,8 @@ from numba import njit
 
 from coopadapt.kernels.geometry import (
     cross3,
+    frame_jacobian_rates,
+    frame_jacobians,
     grasp_matrix6,
     load_regressor6,
     matvec3,
@@ -96,8 +99,10 @@ def reference_signals(
     qdot,
     starts,
     grasp_points,
-    jac6,
-    jacdot6,
+    supports,
+    joint_jacobians,
+    joint_jacobian_rates,
+    grasps,
     gradients,
     hessian_qdot,
     null_space_gains,
@@ -115,6 +120,8 @@ def reference_signals(
     difference ``(qdot +- v_ff) / 2`` at which the polarised regressor is evaluated.
 
     ``grasp_points`` are the grasp points in load axes, (3, k), so that ``r_i = R p_i``;
+    ``supports``, ``joint_jacobians``, ``joint_jacobian_rates`` and ``grasps`` give the grasp
+    Jacobians and their rates (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`);
     ``gradients`` and ``hessian_qdot`` are grad H and Hess H qdot, stacked.
 
     Returns one flat array (its layout: :func:`reference_layout`; one array because each
@@ -124,6 +131,11 @@ def reference_signals(
     m = rows.size
     k = starts.size - 1
     n = q.size
+    jac6 = np.empty((6, n))
+    jacdot6 = np.empty((6, n))
+    frame_jacobian_rates(
+        joint_jacobians, joint_jacobian_rates, supports, starts, grasps, qdot, jac6, jacdot6
+    )
     e6, edot6, v_o6, vdot_o6 = _load_reference6(
         position,
         rotation,
@@ -276,18 +288,22 @@ def torques_and_rates(
     wrenches,
     k_f,
     starts,
-    jac6,
+    supports,
+    joint_jacobians,
+    grasps,
 ):
     """Torques (Eqs. 43-44) and estimate rates (Eqs. 45-46) of one control sample.
 
     ``Y_r = regressor_plus - regressor_minus`` is the block-diagonal regressor (n, p) of all
-    robots (:func:`coopadapt.model.robot.polarised_regressor_terms`); ``grasp_points`` as in
-    :func:`reference_signals`; ``internal_force_load``
+    robots (:func:`coopadapt.model.robot.polarised_regressor_terms`); ``grasp_points`` and
+    the grasp Jacobians' inputs as in :func:`reference_signals`; ``internal_force_load``
     the desired internal wrenches per grasp in load axes, (k, 6); ``wrenches`` the measured
     F_e (m k,). Returns one flat array ``[tau, rate_r, rate_o, F_I, F_Id]`` with
     ``F_I = (I - G^+ G) F_e`` and ``F_Id`` the desired wrenches in world axes projected the
     same way, and False when ``G G^T`` is singular.
     """
+    jac6 = np.empty((6, joint_jacobians.shape[1]))
+    frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
     m = rows.size
     k = starts.size - 1
     w2 = weight * weight
