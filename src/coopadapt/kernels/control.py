@@ -29,11 +29,17 @@ from coopadapt.kernels.geometry import (
 from coopadapt.kernels.linalg import cholesky_solve, gram, matmul, matmul_tn, matvec, matvec_t
 from coopadapt.kernels.so3 import jlog3, log3
 
-__all__ = ["reference_signals", "reference_layout", "torques_and_rates", "quadratic_cost_into"]
+__all__ = [
+    "load_reference6",
+    "reference_signals",
+    "reference_layout",
+    "torques_and_rates",
+    "quadratic_cost_into",
+]
 
 
 @njit(cache=True)
-def _load_reference6(
+def load_reference6(
     position,
     rotation,
     twist6,
@@ -44,7 +50,12 @@ def _load_reference6(
     has_rotation,
     gamma,
 ):
-    """e, edot, v_o and vdot_o in 6-D: see :func:`coopadapt.control.reference.load_reference`."""
+    """e, edot, v_o and vdot_o in 6-D (Eqs. 29, 34 and the rate of v_o), world axes.
+
+    See :mod:`coopadapt.control.reference` for the formulas; without rotation rows only the
+    position is controlled (the orientation terms are zero and ``v_o``'s angular part is
+    ``w_d``).
+    """
     rotation_error = np.empty((3, 3))  # R_e = R R_d^T
     for i in range(3):
         for j in range(3):
@@ -136,7 +147,7 @@ def reference_signals(
     frame_jacobian_rates(
         joint_jacobians, joint_jacobian_rates, supports, starts, grasps, qdot, jac6, jacdot6
     )
-    e6, edot6, v_o6, vdot_o6 = _load_reference6(
+    e6, edot6, v_o6, vdot_o6 = load_reference6(
         position,
         rotation,
         twist6,
