@@ -7,7 +7,8 @@ Everything is measured in the same process, side by side, so the ratios mean som
   that the Python overhead sits on;
 * ``plant_step_us``: one RK4 plant step with the grasp check (and projection where needed),
   from states and torques of a run;
-* ``rtf_default``: simulated seconds per wall second of the default scenario, report excluded,
+* ``rtf_default``: simulated seconds per wall second of the default scenario, report excluded
+  (the median of three runs, all in ``rtf_default_runs``),
   and ``default_us_per_period``: where each control period's time goes (sensors,
   controller, record, plant);
 * ``controller_step_us_by_k``: k = 2, 3, 4, 8 Pandas around one load, and
@@ -200,6 +201,7 @@ def run_benchmarks(quick: bool = False) -> dict:
             "python": __import__("sys").version.split()[0],
             "pinocchio": pin.__version__,
             "numpy": np.__version__,
+            "numba": __import__("numba").__version__,
         }
     }
     system, q, pose = _pandas_around_load(2)
@@ -211,12 +213,17 @@ def run_benchmarks(quick: bool = False) -> dict:
         scenario = scenario.model_copy(
             update={"simulation": scenario.simulation.model_copy(update={"duration": 1.0})}
         )
-    built = build(scenario)
-    timings: dict[str, float] = {}
-    start = time.perf_counter()
-    built.run(timings=timings)
-    wall = time.perf_counter() - start
+    runs = []  # (wall, timings) of repeated runs: this machine's timings vary by some 10 %
+    for _ in range(1 if quick else 3):
+        built = build(scenario)
+        timings: dict[str, float] = {}
+        start = time.perf_counter()
+        built.run(timings=timings)
+        runs.append((time.perf_counter() - start, timings))
+    runs.sort(key=lambda run: run[0])
+    wall, timings = runs[len(runs) // 2]  # the median run
     out["rtf_default"] = scenario.simulation.duration / wall
+    out["rtf_default_runs"] = [scenario.simulation.duration / w for w, _ in runs]
     out["default_wall_s"] = wall
     out["default_duration_s"] = scenario.simulation.duration
     periods = round(scenario.simulation.duration * scenario.simulation.control_rate) + 1
@@ -288,7 +295,9 @@ def format_table(result: dict) -> str:
         f"(controller / floor = {result['overhead_ratio']:.1f})",
         f"plant step (RK4, 2 ms)         p50 {p['p50']:8.1f} us  p99 {p['p99']:8.1f} us",
         f"default scenario               {result['default_duration_s']:.1f} s simulated in "
-        f"{result['default_wall_s']:.2f} s: real-time factor {result['rtf_default']:.2f}",
+        f"{result['default_wall_s']:.2f} s: real-time factor {result['rtf_default']:.2f} (median; "
+        + ", ".join(f"{r:.2f}" for r in result["rtf_default_runs"])
+        + ")",
         "  per control period (us)      "
         + "  ".join(f"{k} {v:.0f}" for k, v in result["default_us_per_period"].items()),
         "controller step by k (us)      "
