@@ -90,6 +90,7 @@ class TrajectoryWriter:
         else:
             self._file = h5py.File(self.path, "w")
         self._rows = 0
+        self._datasets: dict = {}
         self._write_attributes()
 
     def _write_attributes(self):
@@ -146,8 +147,9 @@ class TrajectoryWriter:
             if name not in self._buffer[0]:
                 continue
             block = self._block(name)
-            if name not in self._file:
-                self._file.create_dataset(
+            ds = self._datasets.get(name)  # h5py's lookup by name costs about 1 ms
+            if ds is None:
+                self._datasets[name] = self._file.create_dataset(
                     name,
                     data=block,
                     maxshape=(None, *block.shape[1:]),
@@ -155,7 +157,6 @@ class TrajectoryWriter:
                     compression="lzf",  # fast; gzip cost more than the simulation
                 )
             else:
-                ds = self._file[name]
                 ds.resize(self._rows + n_new, axis=0)
                 ds[self._rows :] = block
         self._rows += n_new

@@ -399,6 +399,23 @@ class Built:
     load_pose: pin.SE3
     load_change: tuple[float, RigidLoad] | None = None
 
+    def warm_up(self) -> None:
+        """Load the compiled kernels (from Numba's cache, or compile them) before a timed run.
+
+        One controller evaluation and one plant step at the initial state, results
+        discarded; the scenario's own sensors (their noise and delay) are not touched, and a
+        failure here is left for the run itself to report.
+        """
+        from coopadapt.errors import CoopAdaptError
+
+        try:
+            tau = np.zeros(self.system.nv)
+            meas = Sensors(self.plant).measure(self.initial_state, tau)
+            out = self.controller.compute(meas, self.estimates)
+            self.plant.step(self.initial_state, out.tau, self.plant.step_size)
+        except CoopAdaptError:
+            pass
+
     def run(self, **options):
         """Run the closed loop of this scenario (see :func:`coopadapt.sim.run_closed_loop`)."""
         from coopadapt.sim import run_closed_loop
