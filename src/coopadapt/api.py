@@ -41,8 +41,8 @@ def simulate(
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "scenario.toml").write_text(tomli_w.dumps(scenario.resolved()))
-    writer = TrajectoryWriter(None if out_dir is None else out_dir / "trajectory.h5", built)
     built.warm_up()  # the one-time loading of the compiled kernels stays out of the timing
+    writer = TrajectoryWriter(None if out_dir is None else out_dir / "trajectory.h5", built)
     start = time.perf_counter()
     try:
         log = built.run(progress=progress, on_sample=writer.append)

@@ -284,3 +284,8 @@ def main() -> None:
         sys.exit(EXIT_INPUT_ERROR)
     except click.exceptions.Exit as err:
         sys.exit(err.exit_code)
+    except SystemError as err:  # Ctrl-C inside a compiled kernel's call surfaces as this
+        if not isinstance(err.__cause__, KeyboardInterrupt):
+            raise
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)

@@ -172,6 +172,10 @@ def run_closed_loop(
             spent[3] += clock() - t3
             if progress is not None:
                 progress(state.t)
+    except SystemError as err:  # Ctrl-C inside a compiled kernel's call surfaces as this
+        if isinstance(err.__cause__, KeyboardInterrupt):
+            raise KeyboardInterrupt from err
+        raise
     except NonFiniteError:
         log.failure = str(DivergenceError(state.t, "the closed-chain state became non-finite"))
     except CoopAdaptError as err:

@@ -13,13 +13,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.kernels.so3 import pose_xyzquat
-
 __all__ = [
     "cross",
     "skew",
     "se3",
-    "quaternion_xyzw",
 ]
 
 
@@ -40,8 +37,3 @@ def se3(position=(0.0, 0.0, 0.0), rotation: np.ndarray | None = None, rpy=None) 
     if rotation is None:
         rotation = pin.rpy.rpyToMatrix(*rpy) if rpy is not None else np.eye(3)
     return pin.SE3(np.asarray(rotation, dtype=float), np.asarray(position, dtype=float))
-
-
-def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
-    """Unit quaternion (x, y, z, w) of a rotation matrix, with w >= 0."""
-    return pose_xyzquat(np.zeros(3), np.asarray(rotation, dtype=float))[3:]

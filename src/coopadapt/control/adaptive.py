@@ -26,11 +26,11 @@ import pinocchio as pin
 from coopadapt.control.redundancy import Cost
 from coopadapt.control.robust import Robust, box_bounds, project_physical
 from coopadapt.control.weighting import Weighting
-from coopadapt.errors import ParameterError, ShapeError, SingularJacobianError
+from coopadapt.errors import NonFiniteError, ParameterError, ShapeError, SingularJacobianError
 from coopadapt.kernels.control import reference_layout, reference_signals, torques_and_rates
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.model.robot import polarised_regressor_terms
-from coopadapt.model.system import CooperativeSystem
+from coopadapt.model.system import SINGULAR_THRESHOLD, CooperativeSystem
 from coopadapt.plant.sensors import Measurement
 from coopadapt.trajectory import DesiredState, Trajectory
 
@@ -336,7 +336,7 @@ class AdaptiveController:
                 self._joint_jacobians, self._stacked.supports, self._starts, grasps, jac6
             )
             sigma = np.linalg.svd(task.select(jac6[:, sl]), compute_uv=False).min()
-            raise SingularJacobianError(robot.name, sigma, 0.0)
+            raise SingularJacobianError(robot.name, sigma, SINGULAR_THRESHOLD)
         at = self._layout
         s_r, s_o, half_sum, half_diff = (
             signals[at["s_r"]], signals[at["s_o"]], signals[at["half_sum"]],
@@ -374,8 +374,8 @@ class AdaptiveController:
             self._joint_jacobians,
             grasps,
         )
-        if not grasp_ok:
-            raise SingularJacobianError("grasp matrix G", 0.0, 0.0)
+        if not grasp_ok:  # G G^T is positive definite for any finite grasp offsets
+            raise NonFiniteError("the grasp matrix met non-finite numbers")
         cut = self._torque_layout
         tau, rate_r, rate_o = torques[cut[0]], torques[cut[1]], torques[cut[2]]
         f_i, f_id = torques[cut[3]], torques[cut[4]]

@@ -15,7 +15,6 @@ __all__ = [
     "load_regressor6",
     "grasp_matrix6",
     "restrict_rows",
-    "restrict_square",
     "frame_jacobians",
     "frame_jacobian_rates",
 ]
@@ -142,16 +141,6 @@ def restrict_rows(matrix, rows):
     for i in range(rows.size):
         for j in range(matrix.shape[1]):
             out[i, j] = matrix[rows[i], j]
-    return out
-
-
-@njit(cache=True)
-def restrict_square(matrix, rows, columns):
-    """The block of a matrix at ``rows`` and ``columns``, as a new array."""
-    out = np.empty((rows.size, columns.size))
-    for i in range(rows.size):
-        for j in range(columns.size):
-            out[i, j] = matrix[rows[i], columns[j]]
     return out
 
 

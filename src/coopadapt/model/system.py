@@ -26,7 +26,13 @@ from coopadapt.model.robot import Robot
 from coopadapt.model.task import TaskSpace
 from coopadapt.spatial import cross
 
-__all__ = ["CooperativeSystem", "StackedModel", "pose_error_world", "solve_grasp_ik"]
+__all__ = [
+    "CooperativeSystem",
+    "StackedModel",
+    "pose_error_world",
+    "solve_grasp_ik",
+    "singular_jacobian_error",
+]
 
 CLOSURE_TOLERANCE = 1e-12  # m and rad
 SINGULAR_THRESHOLD = 1e-3  # smallest singular value of J_e below which A4 is taken to fail
@@ -37,6 +43,17 @@ def pose_error_world(target: pin.SE3, current: pin.SE3) -> np.ndarray:
     return np.concatenate(
         [target.translation - current.translation, pin.log3(target.rotation @ current.rotation.T)]
     )
+
+
+def singular_jacobian_error(system: CooperativeSystem, jac6: np.ndarray) -> SingularJacobianError:
+    """The error naming the robot whose grasp Jacobian (task rows) is closest to singular.
+
+    ``jac6`` holds every robot's world-aligned grasp Jacobian, six rows, its own columns.
+    """
+    rows = list(system.task.rows)
+    sigmas = [np.linalg.svd(jac6[rows][:, s], compute_uv=False).min() for s in system.slices]
+    worst = int(np.argmin(sigmas))
+    return SingularJacobianError(system.robots[worst].name, sigmas[worst], SINGULAR_THRESHOLD)
 
 
 def solve_grasp_ik(

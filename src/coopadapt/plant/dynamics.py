@@ -27,7 +27,7 @@ from coopadapt.model.grasp import (
     internal_force_projector,
 )
 from coopadapt.model.load import RigidLoad
-from coopadapt.model.system import CooperativeSystem
+from coopadapt.model.system import SINGULAR_THRESHOLD, CooperativeSystem
 from coopadapt.spatial import cross
 
 __all__ = [
@@ -141,7 +141,7 @@ def forward_dynamics(
     qdd, xdd, wrenches, ok = kkt_solve(terms.joint_starts, *args)
     if not ok:
         sigma = np.linalg.svd(terms.jacobian, compute_uv=False).min()
-        raise SingularJacobianError("closed chain", sigma, 0.0)
+        raise SingularJacobianError("closed chain", sigma, SINGULAR_THRESHOLD)
     return ClosedChainAccelerations(qdd, xdd, wrenches)
 
 

@@ -14,12 +14,11 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.errors import SingularJacobianError
 from coopadapt.kernels.closed_chain import grasp_errors, position_steps, velocity_steps
 from coopadapt.kernels.integrate import rk4_combine, rk4_stage
-from coopadapt.model.system import CooperativeSystem
+from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
 
-__all__ = ["rk4_step", "GraspProjector", "project_onto_grasps"]
+__all__ = ["rk4_step", "GraspProjector"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -115,7 +114,7 @@ class GraspProjector:
                 self._rows, self._starts, self._jac6, errors, self.tolerance
             )
             if not ok:
-                raise SingularJacobianError("grasp projection", 0.0, 0.0)
+                raise singular_jacobian_error(self.system, self._jac6)
             if not moved.any():
                 self.last_residual = (q.tobytes(), float(np.abs(errors).max()))
                 break
@@ -134,17 +133,5 @@ class GraspProjector:
             self.tolerance,
         )
         if not ok:
-            raise SingularJacobianError("grasp projection", 0.0, 0.0)
+            raise singular_jacobian_error(self.system, self._jac6)
         return q, qdot + dqdot
-
-
-def project_onto_grasps(
-    system: CooperativeSystem,
-    q: np.ndarray,
-    qdot: np.ndarray,
-    *,
-    tolerance: float = 1e-13,
-    max_iterations: int = 5,
-):
-    """:meth:`GraspProjector.project` once (a plant keeps its projector; this builds one)."""
-    return GraspProjector(system, tolerance, max_iterations).project(q, qdot)

@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.errors import NonFiniteError, SingularJacobianError
+from coopadapt.errors import NonFiniteError
 from coopadapt.kernels.closed_chain import closed_chain_accelerations, closure_check
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.model.load import RigidLoad
-from coopadapt.model.system import CooperativeSystem
+from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
 
 __all__ = ["KktChain"]
 
@@ -152,9 +152,7 @@ class KktChain:
             frame_jacobians(self._joint_jacobians, self._supports, self._starts, self._grasps, jac6)
             if not (np.isfinite(out).all() and np.isfinite(jac6).all()):
                 raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
-            jac = jac6[list(system.task.rows)]
-            sigma = min(np.linalg.svd(jac[:, s], compute_uv=False).min() for s in system.slices)
-            raise SingularJacobianError("closed chain", sigma, 0.0)
+            raise singular_jacobian_error(system, jac6)
         cut_qdd, cut_xdd, cut_wrenches, cut_p, cut_r, cut_twist = self._cuts
         qdd = out[cut_qdd]
         if not full:
