@@ -237,3 +237,24 @@ def test_compiled_cache_is_found_once_a_kernel_has_run():
     plant = Plant(system, box_load(), step=2e-3)
     plant.step(plant.initial_state(load_pose, q), np.zeros(system.nv), 2e-3)
     assert compiled_cache_present() is True
+
+
+def test_wrongly_sized_inputs_are_refused_before_the_kernels_see_them():
+    from coopadapt.control import Weighting
+    from coopadapt.errors import ShapeError
+
+    system, q, load_pose = two_pandas()
+    plant = Plant(system, box_load(), step=2e-3)
+    state = plant.initial_state(load_pose, q)
+    meas = Sensors(plant).measure(state, np.zeros(system.nv))
+    controller = AdaptiveController(system, Hold(load_pose))
+    robots = np.concatenate([r.parameters for r in system.robots])
+    with pytest.raises(ShapeError, match="load parameter estimates"):
+        controller.compute(meas, ControllerState(robots, np.ones(9)))
+    with pytest.raises(ShapeError, match="robot parameter estimates"):
+        controller.compute(meas, ControllerState(robots[:-10], box_load().parameters))
+    with pytest.raises(ShapeError, match="q_c of robot"):
+        AdaptiveController(system, Hold(load_pose), costs=[QuadraticCost(np.zeros(5)), None])
+    with pytest.raises(ShapeError, match="joint torques"):
+        plant.step(state, np.zeros(system.nv - 1), 2e-3)
+    assert Weighting("exponential", 1.0)(800.0)[0] == np.inf  # no OverflowError

@@ -37,11 +37,11 @@ def simulate(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     built = build(scenario)
+    built.warm_up()  # loads the compiled kernels, before anything is written or timed
     out_dir = None if out is None else Path(out)
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / "scenario.toml").write_text(tomli_w.dumps(scenario.resolved()))
-    built.warm_up()  # the one-time loading of the compiled kernels stays out of the timing
     writer = TrajectoryWriter(None if out_dir is None else out_dir / "trajectory.h5", built)
     start = time.perf_counter()
     try:

@@ -126,8 +126,10 @@ def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet
         bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]",
     )
     last = [0.0]
+    started = [False]  # whether the closed loop (and its trajectory.h5) has begun
 
     def progress(t: float) -> None:
+        started[0] = True
         t = min(t, bar.total)  # the last period can overshoot the total by round-off
         bar.update(t - last[0])
         last[0] = t
@@ -142,9 +144,11 @@ def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet
         )
     except KeyboardInterrupt:
         bar.close()
-        click.echo(
-            f"interrupted: the partial trajectory is in {out_dir / 'trajectory.h5'}", err=True
-        )
+        if started[0]:
+            message = f"interrupted: the partial trajectory is in {out_dir / 'trajectory.h5'}"
+        else:
+            message = f"interrupted before the first control period ended: no samples in {out_dir}"
+        click.echo(message, err=True)
         sys.exit(EXIT_INTERRUPTED)
     bar.close()
     click.echo(f"{scenario.name}: results in {out_dir}/")

@@ -402,17 +402,27 @@ class Built:
     def warm_up(self) -> None:
         """Load the compiled kernels (from Numba's cache, or compile them) before a timed run.
 
-        One controller evaluation and one plant step at the initial state, results
+        Two control periods of the closed loop from the initial state with sensors of its
+        own, a trajectory sample inside its first leg and one grasp projection, results
         discarded; the scenario's own sensors (their noise and delay) are not touched, and a
         failure here is left for the run itself to report.
         """
         from coopadapt.errors import CoopAdaptError
+        from coopadapt.sim import run_closed_loop
 
         try:
-            tau = np.zeros(self.system.nv)
-            meas = Sensors(self.plant).measure(self.initial_state, tau)
-            out = self.controller.compute(meas, self.estimates)
-            self.plant.step(self.initial_state, out.tau, self.plant.step_size)
+            run_closed_loop(
+                self.plant,
+                self.controller,
+                self.initial_state,
+                self.estimates,
+                2 * self.control_period,
+                self.control_period,
+                sensors=Sensors(self.plant),
+            )
+            self.controller.trajectory.sample(0.5 * self.scenario.simulation.duration)
+            state = self.initial_state
+            self.plant._projector.project(state.q, state.qdot)
         except CoopAdaptError:
             pass
 

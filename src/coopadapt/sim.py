@@ -32,7 +32,11 @@ DIVERGENCE_ERROR_LIMIT = 10.0  # m or rad: a task error beyond this is a diverge
 
 @dataclass
 class SimulationLog:
-    """Every recorded signal, one row per control sample; see ``SIGNALS`` for the names."""
+    """Every recorded signal, one row (a dict) per control sample.
+
+    The names are those of :data:`coopadapt.results.DATASETS` and the few the loop adds
+    (``dissipation``); :meth:`array` gives one signal over the run.
+    """
 
     rows: list[dict[str, object]] = field(default_factory=list)
     failure: str | None = None  # the diagnosis when the run stopped early
@@ -45,6 +49,11 @@ class SimulationLog:
     def array(self, name: str) -> np.ndarray:
         """One signal as an array, samples first."""
         return np.asarray([row[name] for row in self.rows])
+
+    @property
+    def signals(self) -> dict[str, list]:
+        """Every signal as a list over the samples (built on demand from the rows)."""
+        return {name: [row[name] for row in self.rows] for name in (self.rows[:1] or [{}])[0]}
 
     def __len__(self) -> int:
         return len(self.rows)

@@ -165,6 +165,12 @@ class AdaptiveController:
         if len(costs) != k:
             raise ShapeError("redundancy costs", (k,), (len(costs),))
         object.__setattr__(self, "costs", costs)
+        for robot, cost in zip(system.robots, costs, strict=True):
+            size = getattr(cost, "q_c", None)
+            if size is not None and np.shape(size) != (robot.nv,):
+                raise ShapeError(
+                    f"redundancy cost q_c of robot {robot.name!r}", (robot.nv,), np.shape(size)
+                )
         f_id = (
             np.zeros(m * k)
             if self.internal_force is None
@@ -190,6 +196,7 @@ class AdaptiveController:
         object.__setattr__(self, "_rate_r", rate_r if adapt else np.zeros(n_params))
         object.__setattr__(self, "_rate_o", rate_o if adapt else np.zeros(10))
         object.__setattr__(self, "_k_h", kh)
+        object.__setattr__(self, "_gamma", float(g.gamma))  # a float: one compiled type
         for name, rate in (("_gamma_r", self._rate_r), ("_gamma_o", self._rate_o)):
             weight = np.zeros_like(rate)
             weight[rate > 0] = 1.0 / rate[rate > 0]
@@ -257,6 +264,20 @@ class AdaptiveController:
             )
         return rate_r, rate_o
 
+    def _check_sizes(self, meas: Measurement, state: ControllerState) -> None:
+        """ShapeError unless the measurement and the estimates fit (the kernels check nothing)."""
+        n, m = self.system.nv, self.system.task.dim
+        for name, value, size in (
+            ("measured q", meas.q, n),
+            ("measured qdot", meas.qdot, n),
+            ("measured load twist", meas.load_twist, m),
+            ("measured wrenches F_e", meas.wrenches, m * self.system.n_robots),
+            ("robot parameter estimates", state.robot_parameters, self._rate_r.size),
+            ("load parameter estimates", state.load_parameters, 10),
+        ):
+            if np.shape(value) != (size,):
+                raise ShapeError(name, (size,), np.shape(value))
+
     def project(self, state: ControllerState) -> ControllerState:
         """The estimates after the projection (identity unless ``robust.projection``)."""
         kind = self.robust.projection
@@ -278,14 +299,21 @@ class AdaptiveController:
 
         Pinocchio gives the grasp Jacobians, their rates and the regressors; the arithmetic
         of Eqs. (29)-(46) runs in the compiled kernels of :mod:`coopadapt.kernels.control`.
+        The result depends only on the arguments, but the controller computes in its own
+        scratch arrays: one controller must not be shared by threads running at once.
 
         Raises
         ------
+        ShapeError
+            If the measurement or the estimates do not fit the system.
         SingularJacobianError
-            If a robot's grasp Jacobian or the grasp matrix loses rank (assumption A4).
+            If a robot's grasp Jacobian loses rank (assumption A4).
+        NonFiniteError
+            If the measurement holds non-finite numbers where a Jacobian is formed.
         """
         system = self.system
         task = system.task
+        self._check_sizes(meas, state)
         w, lam = self.weighting(meas.t)
         desired = self.trajectory.sample(meas.t)
         rotation = meas.load_rotation
@@ -306,13 +334,13 @@ class AdaptiveController:
         signals, singular = reference_signals(
             self._rows,
             task.has_rotation,
-            self.gains.gamma,
+            self._gamma,
             lam,
             meas.load_position,
             rotation,
             twist6,
             desired.position,
-            desired.rotation,
+            np.ascontiguousarray(desired.rotation, dtype=float),  # one compiled layout
             desired.twist,
             desired.acceleration,
             q,
@@ -329,6 +357,8 @@ class AdaptiveController:
             self.variant == "computed_torque",
         )
         if singular >= 0:
+            if not (np.isfinite(q).all() and np.isfinite(qdot).all()):
+                raise NonFiniteError("the measured joint state holds non-finite numbers")
             robot = system.robots[singular]
             sl = system.slices[singular]
             jac6 = np.empty((6, system.nv))

@@ -48,4 +48,4 @@ class Weighting:
         exponent = self.rate * t
         if self.kind == "capped" and exponent >= self._log_w_max:
             return self.w_max, 0.0
-        return math.exp(exponent), self.rate
+        return (math.exp(exponent) if exponent < 709.0 else math.inf), self.rate

@@ -10,8 +10,10 @@ is solved through the Schur complement of the wrenches: with ``r_r = tau - h``,
     (J D^-1 J^T + G^T M^-1 G) F = J D^-1 r_r - G^T M^-1 r_o - r_c,
     qdd = D^-1 (r_r - J^T F),   xdd = M^-1 (G F + r_o).
 
-The Schur matrix is symmetric positive definite exactly when the stacked grasp Jacobian has
-full row rank (assumption A4), so a failed Cholesky factorisation is the singularity test.
+The Schur matrix is symmetric positive definite when the stacked grasp Jacobian has full row
+rank (assumption A4); since each grasp block of G is invertible it can stay definite with one
+robot singular, so a failed Cholesky factorisation means the whole chain is singular, and a
+single robot's singularity is reported by the controller and the grasp projection instead.
 
 Array conventions as in :mod:`coopadapt.kernels.control`: robot i owns the joint columns
 ``starts[i]:starts[i + 1]``; ``jac6`` (6, n) holds the world-aligned grasp Jacobians; ``rows``

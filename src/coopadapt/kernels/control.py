@@ -7,9 +7,9 @@ torque (Eqs. 43-44) and the update laws (Eqs. 45-46). The formulas are derived i
 :mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`.
 
 Array conventions: robot i owns the joint columns ``starts[i]:starts[i + 1]`` of the stacked
-vectors and of the world-aligned grasp Jacobians ``jac6`` and their rates ``jacdot6`` (6, n),
-built in the kernels from Pinocchio's ``data.J`` and ``data.dJ``, and their
-time derivatives, all six rows; ``rows`` are the task rows (m of them).
+vectors and of the world-aligned grasp Jacobians ``jac6`` and their rates ``jacdot6`` (6, n,
+all six rows), built in the kernels from Pinocchio's ``data.J`` and ``data.dJ``; ``rows`` are
+the task rows (m of them).
 """
 
 from __future__ import annotations

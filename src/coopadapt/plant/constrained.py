@@ -18,14 +18,15 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.errors import ModelError, NonFiniteError, SingularJacobianError
+from coopadapt.errors import ModelError, NonFiniteError
 from coopadapt.model.load import RigidLoad
-from coopadapt.model.system import CooperativeSystem
+from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
 from coopadapt.spatial import cross
 
 __all__ = ["ConstrainedChain"]
 
 _LOCAL = pin.ReferenceFrame.LOCAL
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 class ConstrainedChain:
@@ -116,8 +117,15 @@ class ConstrainedChain:
                 self.constraint_datas,
                 self._settings,
             )
-        except (RuntimeError, ValueError) as err:
-            raise SingularJacobianError("closed chain", 0.0, 0.0) from err
+        except (RuntimeError, ValueError) as err:  # name the robot closest to singular
+            jac6 = np.zeros((6, n))
+            for robot, data, s in zip(
+                self.system.robots, self.system.create_data(), self.system.slices, strict=True
+            ):
+                jac6[:, s] = pin.computeFrameJacobian(
+                    robot.model, data, q[s], robot.grasp_frame_id, _LWA
+                )
+            raise singular_jacobian_error(self.system, jac6) from err
         if not np.isfinite(ddq.sum()):  # a non-finite input gives a non-finite output
             raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
         if not full:

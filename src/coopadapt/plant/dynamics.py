@@ -139,9 +139,14 @@ def forward_dynamics(
     if not all(np.isfinite(a).all() for a in args):
         raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
     qdd, xdd, wrenches, ok = kkt_solve(terms.joint_starts, *args)
-    if not ok:
-        sigma = np.linalg.svd(terms.jacobian, compute_uv=False).min()
-        raise SingularJacobianError("closed chain", sigma, SINGULAR_THRESHOLD)
+    if not ok:  # name the robot whose Jacobian block is closest to singular
+        starts, m = terms.joint_starts, terms.load_mass_matrix.shape[0]
+        sigmas = [
+            np.linalg.svd(terms.jacobian[i * m : (i + 1) * m, a:b], compute_uv=False).min()
+            for i, (a, b) in enumerate(zip(starts[:-1], starts[1:], strict=True))
+        ]
+        worst = int(np.argmin(sigmas))
+        raise SingularJacobianError(f"robot {worst}", sigmas[worst], SINGULAR_THRESHOLD)
     return ClosedChainAccelerations(qdd, xdd, wrenches)
 
 

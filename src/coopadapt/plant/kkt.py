@@ -25,8 +25,6 @@ from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
 
 __all__ = ["KktChain"]
 
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
 
 class KktChain:
     """The closed chain of a system holding a load, solved by the compiled KKT kernel."""
@@ -90,13 +88,15 @@ class KktChain:
     def _ensure_terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         key = q.tobytes() + qdot.tobytes()
         if key != self._key:  # the grasp check, the sensors and RK4's first stage share a state
+            self._key = b""  # until the pass has completed
             self._terms(q, qdot)
             self._key = key
 
     def mass_matrix_upper(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """The robots' block-diagonal D at q, upper triangle filled.
 
-        A view into the scratch data, valid until the next pass at another state.
+        A view into the scratch data, overwritten by the next pass at another state: copy it
+        to keep it.
         """
         self._ensure_terms(q, qdot)
         return self._mass_upper
@@ -136,8 +136,8 @@ class KktChain:
         """
         system = self.system
         if fresh:
-            self._terms(q, qdot)
             self._key = b""
+            self._terms(q, qdot)
         else:
             self._ensure_terms(q, qdot)
         out, ok = closed_chain_accelerations(

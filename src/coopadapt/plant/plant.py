@@ -143,7 +143,10 @@ class Plant:
         The faults act: the torque is clipped to the limits, friction and the external
         load wrench are added.
         """
-        tau = self.faults.applied_torque(np.asarray(tau, dtype=float))
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (self.system.nv,):
+            raise ShapeError("joint torques", (self.system.nv,), tau.shape)
+        tau = self.faults.applied_torque(tau)
         return self._solve(state.q, state.qdot, tau, self.faults.wrench(state.t))
 
     def observe(self, state: PlantState, tau: np.ndarray):
@@ -157,7 +160,9 @@ class Plant:
     def observe_arrays(self, state: PlantState, tau: np.ndarray):
         """:meth:`observe` with the pose as ``(position (3,), rotation (3, 3))`` arrays.
 
-        Returns ``(position, rotation, twist, F_e)``; the arrays are fresh.
+        Returns ``(position, rotation, twist, F_e)``, new arrays at each call, which the plant
+        also keeps for :meth:`load_pose`, :meth:`load_rotation` and :meth:`load_twist` at
+        this state: treat them as read-only.
         """
         wrenches = self.accelerations(state, tau).wrenches
         chain = self._chain  # the solve has just computed the load's pose and twist
@@ -194,7 +199,10 @@ class Plant:
 
     def step(self, state: PlantState, tau: np.ndarray, h: float) -> PlantState:
         """One RK4 step of ``h`` seconds with ``tau`` held, then the grasp projection."""
-        tau = self.faults.applied_torque(np.asarray(tau, dtype=float))
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (self.system.nv,):
+            raise ShapeError("joint torques", (self.system.nv,), tau.shape)
+        tau = self.faults.applied_torque(tau)
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
 
         solve = self._chain.solve
@@ -263,7 +271,11 @@ class Plant:
         return self.system.load_twist(self._datas, state.q, state.qdot, rotation)
 
     def mass_matrix_upper(self, state: PlantState) -> np.ndarray:
-        """The robots' true block-diagonal D(q), upper triangle filled (n, n); read-only use."""
+        """The robots' true block-diagonal D(q), upper triangle filled (n, n).
+
+        With the KKT backend a view into the plant's scratch data, overwritten by its next
+        solve: read it at once, or copy it.
+        """
         if self.backend == "kkt":  # the chain's pass at this state has D already
             return self._chain.mass_matrix_upper(state.q, state.qdot)
         return pin.crba(self._stacked.model, self._stacked_data, state.q)
