@@ -197,6 +197,11 @@ class AdaptiveController:
         object.__setattr__(self, "_rate_o", rate_o if adapt else np.zeros(10))
         object.__setattr__(self, "_k_h", kh)
         object.__setattr__(self, "_gamma", float(g.gamma))  # a float: one compiled type
+        object.__setattr__(
+            self,
+            "_shapes",
+            ((system.nv,), (system.nv,), (m,), (m * k,), (n_params,), (10,)),
+        )
         for name, rate in (("_gamma_r", self._rate_r), ("_gamma_o", self._rate_o)):
             weight = np.zeros_like(rate)
             weight[rate > 0] = 1.0 / rate[rate > 0]
@@ -266,6 +271,19 @@ class AdaptiveController:
 
     def _check_sizes(self, meas: Measurement, state: ControllerState) -> None:
         """ShapeError unless the measurement and the estimates fit (the kernels check nothing)."""
+        try:  # the fast path: one tuple comparison
+            shapes = (
+                meas.q.shape,
+                meas.qdot.shape,
+                meas.load_twist.shape,
+                meas.wrenches.shape,
+                state.robot_parameters.shape,
+                state.load_parameters.shape,
+            )
+            if shapes == self._shapes:
+                return
+        except AttributeError:  # not arrays: the slow path says which
+            pass
         n, m = self.system.nv, self.system.task.dim
         for name, value, size in (
             ("measured q", meas.q, n),
