@@ -163,6 +163,15 @@ class SingularJacobianError(KinematicsError):
             "or initial guess away from the singularity"
         )
 
+    @classmethod
+    def worst_of(cls, names, jacobians, threshold: float) -> SingularJacobianError:
+        """The error for the robot whose Jacobian has the smallest singular value."""
+        import numpy as np
+
+        sigmas = [float(np.linalg.svd(j, compute_uv=False).min()) for j in jacobians]
+        worst = int(np.argmin(sigmas))
+        return cls(names[worst], sigmas[worst], threshold)
+
 
 class SimulationError(CoopAdaptError):
     """A simulation cannot go on."""

@@ -26,11 +26,11 @@ import pinocchio as pin
 from coopadapt.control.redundancy import Cost
 from coopadapt.control.robust import Robust, box_bounds, project_physical
 from coopadapt.control.weighting import Weighting
-from coopadapt.errors import NonFiniteError, ParameterError, ShapeError, SingularJacobianError
+from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
 from coopadapt.kernels.control import reference_layout, reference_signals, torques_and_rates
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.model.robot import polarised_regressor_terms
-from coopadapt.model.system import SINGULAR_THRESHOLD, CooperativeSystem
+from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
 from coopadapt.plant.sensors import Measurement
 from coopadapt.trajectory import DesiredState, Trajectory
 
@@ -377,14 +377,11 @@ class AdaptiveController:
         if singular >= 0:
             if not (np.isfinite(q).all() and np.isfinite(qdot).all()):
                 raise NonFiniteError("the measured joint state holds non-finite numbers")
-            robot = system.robots[singular]
-            sl = system.slices[singular]
             jac6 = np.empty((6, system.nv))
             frame_jacobians(
                 self._joint_jacobians, self._stacked.supports, self._starts, grasps, jac6
             )
-            sigma = np.linalg.svd(task.select(jac6[:, sl]), compute_uv=False).min()
-            raise SingularJacobianError(robot.name, sigma, SINGULAR_THRESHOLD)
+            raise singular_jacobian_error(system, jac6)
         at = self._layout
         s_r, s_o, half_sum, half_diff = (
             signals[at["s_r"]], signals[at["s_o"]], signals[at["half_sum"]],

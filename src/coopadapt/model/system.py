@@ -50,10 +50,12 @@ def singular_jacobian_error(system: CooperativeSystem, jac6: np.ndarray) -> Sing
 
     ``jac6`` holds every robot's world-aligned grasp Jacobian, six rows, its own columns.
     """
-    rows = list(system.task.rows)
-    sigmas = [np.linalg.svd(jac6[rows][:, s], compute_uv=False).min() for s in system.slices]
-    worst = int(np.argmin(sigmas))
-    return SingularJacobianError(system.robots[worst].name, sigmas[worst], SINGULAR_THRESHOLD)
+    task_rows = jac6[list(system.task.rows)]
+    return SingularJacobianError.worst_of(
+        [r.name for r in system.robots],
+        [task_rows[:, s] for s in system.slices],
+        SINGULAR_THRESHOLD,
+    )
 
 
 def solve_grasp_ik(

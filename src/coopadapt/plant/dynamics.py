@@ -141,12 +141,12 @@ def forward_dynamics(
     qdd, xdd, wrenches, ok = kkt_solve(terms.joint_starts, *args)
     if not ok:  # name the robot whose Jacobian block is closest to singular
         starts, m = terms.joint_starts, terms.load_mass_matrix.shape[0]
-        sigmas = [
-            np.linalg.svd(terms.jacobian[i * m : (i + 1) * m, a:b], compute_uv=False).min()
-            for i, (a, b) in enumerate(zip(starts[:-1], starts[1:], strict=True))
-        ]
-        worst = int(np.argmin(sigmas))
-        raise SingularJacobianError(f"robot {worst}", sigmas[worst], SINGULAR_THRESHOLD)
+        blocks = list(zip(starts[:-1], starts[1:], strict=True))
+        raise SingularJacobianError.worst_of(
+            [f"robot {i}" for i in range(len(blocks))],
+            [terms.jacobian[i * m : (i + 1) * m, a:b] for i, (a, b) in enumerate(blocks)],
+            SINGULAR_THRESHOLD,
+        )
     return ClosedChainAccelerations(qdd, xdd, wrenches)
 
 

@@ -15,12 +15,12 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.kernels.closed_chain import grasp_errors, position_steps, velocity_steps
+from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.integrate import rk4_combine, rk4_stage
 from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
 
 __all__ = ["rk4_step", "GraspProjector"]
 
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 Acceleration = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -64,14 +64,16 @@ class GraspProjector:
         self._model = stacked.model
         self._data = stacked.model.createData()
         self._frames = stacked.grasp_frame_ids
+        self._supports = stacked.supports
         self._rows = np.array(system.task.rows, dtype=np.int64)
         self._starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
         self._jac6 = np.empty((6, system.nv))
         self._grasps = np.empty((system.n_robots, 4, 4))
         self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
-        #: (q, residual) at the configuration :meth:`project` returned last
-        self.last_residual: tuple[bytes, float] | None = None
+        #: the residual at the configuration :meth:`project` returned last (None if it ran
+        #: out of iterations)
+        self.last_residual: float | None = None
 
     def _kinematics(self, q: np.ndarray) -> None:
         """Grasp placements and world-aligned Jacobians of every robot at q."""
@@ -79,10 +81,7 @@ class GraspProjector:
         pin.computeJointJacobians(model, data, q)
         for i, frame in enumerate(self._frames):
             self._grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
-            if i == 0:  # each frame's Jacobian is zero outside its robot's columns
-                self._jac6[:] = pin.getFrameJacobian(model, data, frame, _LWA)
-            else:
-                self._jac6 += pin.getFrameJacobian(model, data, frame, _LWA)
+        frame_jacobians(data.J, self._supports, self._starts, self._grasps, self._jac6)
 
     def errors(self, q: np.ndarray) -> np.ndarray:
         """Task-row grasp pose errors ``[p_target - p; log(R_target R^T)]``, (k, m)."""
@@ -90,13 +89,7 @@ class GraspProjector:
         return grasp_errors(self._rows, self._grasps, self._load_to_grasp0, self._grasp_to_load)
 
     def residual(self, q: np.ndarray) -> float:
-        """Largest grasp pose error (m and rad, task rows).
-
-        The one :meth:`project` found, if q is the configuration it returned last.
-        """
-        last = self.last_residual
-        if last is not None and last[0] == q.tobytes():
-            return last[1]
+        """Largest grasp pose error (m and rad, task rows)."""
         return float(np.abs(self.errors(q)).max())
 
     def project(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -116,7 +109,7 @@ class GraspProjector:
             if not ok:
                 raise singular_jacobian_error(self.system, self._jac6)
             if not moved.any():
-                self.last_residual = (q.tobytes(), float(np.abs(errors).max()))
+                self.last_residual = float(np.abs(errors).max())
                 break
             q += dq
         else:

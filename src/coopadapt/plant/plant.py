@@ -143,11 +143,10 @@ class Plant:
         The faults act: the torque is clipped to the limits, friction and the external
         load wrench are added.
         """
-        tau = np.asarray(tau, dtype=float)
-        if tau.shape != (self.system.nv,):
-            raise ShapeError("joint torques", (self.system.nv,), tau.shape)
-        tau = self.faults.applied_torque(tau)
-        return self._solve(state.q, state.qdot, tau, self.faults.wrench(state.t))
+        tau = self._applied_torque(tau)
+        return ClosedChainAccelerations(
+            *self._solve(state.q, state.qdot, tau, self.faults.wrench(state.t))
+        )
 
     def observe(self, state: PlantState, tau: np.ndarray):
         """``(load pose, load twist, F_e)`` at a state under the commanded ``tau``.
@@ -179,10 +178,18 @@ class Plant:
         self._observed = (state, position, rotation, twist)
         return position, rotation, twist, wrenches
 
-    def _solve(self, q, qdot, tau, wrench, full: bool = True) -> ClosedChainAccelerations:
+    def _applied_torque(self, tau: np.ndarray) -> np.ndarray:
+        """The command checked (shape, finiteness) and clipped to the torque limits."""
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (self.system.nv,):
+            raise ShapeError("joint torques", (self.system.nv,), tau.shape)
+        return self.faults.applied_torque(tau)
+
+    def _solve(self, q, qdot, tau, wrench, full: bool = True, fresh: bool = False):
+        """The backend's ``(qdd, xdd, F_e)`` with friction added to the applied ``tau``."""
         if self.faults.has_friction:
             tau = tau + self.faults.friction_torque(qdot)
-        return ClosedChainAccelerations(*self._chain.solve(q, qdot, tau, wrench, full))
+        return self._chain.solve(q, qdot, tau, wrench, full, fresh)
 
     def holding_torques(
         self,
@@ -199,18 +206,11 @@ class Plant:
 
     def step(self, state: PlantState, tau: np.ndarray, h: float) -> PlantState:
         """One RK4 step of ``h`` seconds with ``tau`` held, then the grasp projection."""
-        tau = np.asarray(tau, dtype=float)
-        if tau.shape != (self.system.nv,):
-            raise ShapeError("joint torques", (self.system.nv,), tau.shape)
-        tau = self.faults.applied_torque(tau)
+        tau = self._applied_torque(tau)
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
 
-        solve = self._chain.solve
-        friction = self.faults.friction_torque if self.faults.has_friction else None
-
         def accel(q, qdot, fresh=True):  # the inner stages are at new states
-            applied = tau if friction is None else tau + friction(qdot)
-            return solve(q, qdot, applied, wrench, False, fresh)[0]
+            return self._solve(q, qdot, tau, wrench, False, fresh)[0]
 
         try:
             first = accel(state.q, state.qdot, fresh=False)  # may share the check's pass
@@ -235,13 +235,17 @@ class Plant:
             if pose_error <= tolerance and mismatch <= tolerance:
                 self._residual = (q.tobytes(), pose_error)
                 return q, qdot
-        return self._projector.project(q, qdot)
+        q, qdot = self._projector.project(q, qdot)
+        residual = self._projector.last_residual  # None if it ran out of iterations
+        self._residual = None if residual is None else (q.tobytes(), residual)
+        return q, qdot
 
     def advance(self, state: PlantState, tau: np.ndarray, duration: float) -> PlantState:
-        """Hold ``tau`` for ``duration`` seconds in equal steps of at most the plant step."""
+        """Hold ``tau`` for ``duration`` seconds in equal steps of at most the plant step.
+
+        The steps check the torque's shape; a non-finite torque is a divergence here.
+        """
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (self.system.nv,):
-            raise ShapeError("joint torques", (self.system.nv,), tau.shape)
         if not math.isfinite(max_abs(tau)):
             raise DivergenceError(state.t, "the commanded torques are non-finite")
         n_steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
