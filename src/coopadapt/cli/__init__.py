@@ -1,0 +1,59 @@
+"""The ``coopadapt`` command line: ``run``, ``verify``, ``show``, ``robots``, ``sweep``, ``bench``.
+
+Built on click (a well-kept CLI library: subcommands, typed options, help, exit codes) and
+tqdm (progress bars). Exit codes: 0 success, 1 a claim failed (``verify``), 2 bad input (a
+one-line message, never a traceback), 3 numerical divergence (data kept up to that point),
+130 interrupted (a valid partial ``trajectory.h5`` is kept).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from coopadapt.cli.bench import bench
+from coopadapt.cli.common import EXIT_INPUT_ERROR, EXIT_INTERRUPTED
+from coopadapt.cli.robots import robots
+from coopadapt.cli.run import run
+from coopadapt.cli.show import show
+from coopadapt.cli.sweep import sweep
+from coopadapt.cli.verify import verify
+from coopadapt.errors import CoopAdaptError
+
+__all__ = ["cli", "main"]
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="coopadapt")
+def cli() -> None:
+    """Adaptive control of redundant robots in cooperative manipulation."""
+
+
+for _command in (run, verify, show, robots, sweep, bench):
+    cli.add_command(_command)
+
+
+def main() -> None:
+    """Entry point: our errors become one line on stderr and exit code 2."""
+    try:
+        cli.main(standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except KeyboardInterrupt:
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except click.ClickException as err:
+        err.show()
+        sys.exit(err.exit_code)
+    except CoopAdaptError as err:
+        click.echo(f"error: {err}", err=True)
+        sys.exit(EXIT_INPUT_ERROR)
+    except click.exceptions.Exit as err:
+        sys.exit(err.exit_code)
+    except SystemError as err:  # Ctrl-C inside a compiled kernel's call surfaces as this
+        if not isinstance(err.__cause__, KeyboardInterrupt):
+            raise
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)

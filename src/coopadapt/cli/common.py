@@ -1,0 +1,40 @@
+"""What the commands share: exit codes, the scenario path, the first-compile notice."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+__all__ = [
+    "EXIT_CLAIM_FAILED",
+    "EXIT_INPUT_ERROR",
+    "EXIT_DIVERGED",
+    "EXIT_INTERRUPTED",
+    "note_first_compile",
+    "scenario_path",
+]
+
+EXIT_CLAIM_FAILED = 1
+EXIT_INPUT_ERROR = 2
+EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
+
+
+def note_first_compile(quiet: bool) -> None:
+    """Say so when the numeric kernels are about to be compiled (once per installation)."""
+    from coopadapt.kernels import compiled_cache_present
+
+    if not quiet and not compiled_cache_present():
+        click.echo(
+            "coopadapt: compiling its numeric kernels (first run after installing: about a "
+            "minute on 2 cores; cached afterwards)",
+            err=True,
+        )
+
+
+def scenario_path(file: str | None) -> Path:
+    """The scenario file a command reads: FILE, or the embedded default."""
+    from coopadapt.scenario import DEFAULT_SCENARIO
+
+    return DEFAULT_SCENARIO if file is None else Path(file)

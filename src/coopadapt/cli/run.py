@@ -1,0 +1,100 @@
+"""``coopadapt run``: one scenario, with a progress bar and a summary table."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from coopadapt.cli.common import (
+    EXIT_DIVERGED,
+    EXIT_INTERRUPTED,
+    note_first_compile,
+    scenario_path,
+)
+
+__all__ = ["run"]
+
+
+def _summary_table(summary: dict) -> str:
+    rows = [
+        ("final tracking error", f"{summary['final_error']:.3g} m, rad"),
+        ("peak tracking error", f"{summary['peak_error']:.3g} m, rad"),
+        ("final internal-force error", f"{summary['final_internal_force_error_N']:.3g} N"),
+        (
+            "load mass estimate / truth",
+            f"{summary['final_load_mass_estimate_kg']:.3f} / {summary['load_mass_kg']:.3f} kg",
+        ),
+        ("peak torque", f"{summary['peak_torque']:.3g} N m"),
+        ("max grasp residual", f"{summary['max_grasp_residual']:.2g} m, rad"),
+    ]
+    if summary.get("real_time_factor"):
+        rows.append(("real-time factor", f"{summary['real_time_factor']:.2f}"))
+    for name, claim in summary["claims"].items():
+        verdict = {True: "pass", False: "FAIL", None: "n/a"}[claim["passed"]]
+        rows.append((name, f"{verdict:4s}  {claim['detail']}"))
+    width = max(len(r[0]) for r in rows)
+    return "\n".join(f"  {a:<{width}}  {b}" for a, b in rows)
+
+
+@click.command()
+@click.argument("file", required=False, type=click.Path(dir_okay=False))
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="results folder (default: runs/<scenario file name>)",
+)
+@click.option("--animate", is_flag=True, default=False, help="also write animation.gif")
+@click.option("--no-report", is_flag=True, default=False, help="skip report.png")
+@click.option("--quiet", is_flag=True, default=False, help="no progress bar")
+def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet: bool) -> None:
+    """Run FILE (a scenario TOML), or the embedded default scenario."""
+    from tqdm import tqdm
+
+    from coopadapt.api import simulate
+    from coopadapt.scenario import load_scenario
+
+    path = scenario_path(file)
+    scenario = load_scenario(path)
+    out_dir = Path(out) if out else Path("runs") / (path.stem if file else "default")
+    note_first_compile(quiet)
+    bar = tqdm(
+        total=scenario.simulation.duration,
+        unit="s sim",
+        disable=quiet,
+        bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]",
+    )
+    last = [0.0]
+    started = [False]  # whether the closed loop (and its trajectory.h5) has begun
+
+    def progress(t: float) -> None:
+        started[0] = True
+        t = min(t, bar.total)  # the last period can overshoot the total by round-off
+        bar.update(t - last[0])
+        last[0] = t
+
+    try:
+        result = simulate(
+            scenario,
+            out_dir,
+            progress=progress,
+            report=False if no_report else None,
+            animate=True if animate else None,
+        )
+    except KeyboardInterrupt:
+        bar.close()
+        if started[0]:
+            message = f"interrupted: the partial trajectory is in {out_dir / 'trajectory.h5'}"
+        else:
+            message = f"interrupted before the first control period ended: no samples in {out_dir}"
+        click.echo(message, err=True)
+        sys.exit(EXIT_INTERRUPTED)
+    bar.close()
+    click.echo(f"{scenario.name}: results in {out_dir}/")
+    click.echo(_summary_table(result.summary))
+    if result.failure:
+        click.echo(f"diverged: {result.failure}; the data up to then are in {out_dir}/", err=True)
+        sys.exit(EXIT_DIVERGED)

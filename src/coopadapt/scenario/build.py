@@ -1,0 +1,307 @@
+"""From a validated scenario to the objects of a run: robots, system, plant, controller, state."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from coopadapt.control import (
+    AdaptiveController,
+    ControllerState,
+    CostSum,
+    Gains,
+    JointLimitCost,
+    ManipulabilityCost,
+    QuadraticCost,
+    Robust,
+    Weighting,
+)
+from coopadapt.errors import CoopAdaptError
+from coopadapt.model.library import load_robot
+from coopadapt.model.load import RigidLoad
+from coopadapt.model.robot import Robot
+from coopadapt.model.system import CooperativeSystem
+from coopadapt.plant import NoiseModel, Plant, PlantState, Sensors
+from coopadapt.plant.faults import PlantFaults
+from coopadapt.scenario.schema import (
+    ControllerSpec,
+    RobotSpec,
+    Scenario,
+    ScenarioError,
+    TrajectorySpec,
+    WaypointSpec,
+)
+from coopadapt.spatial import se3
+from coopadapt.trajectory import Circle, FigureEight, Hold, Trajectory, Waypoints
+
+__all__ = ["build", "Built"]
+
+
+@dataclass
+class Built:
+    """Everything a run needs, built from a scenario."""
+
+    scenario: Scenario
+    system: CooperativeSystem
+    load: RigidLoad
+    plant: Plant
+    controller: AdaptiveController
+    initial_state: PlantState
+    estimates: ControllerState
+    sensors: Sensors
+    control_period: float
+    load_pose: pin.SE3
+    load_change: tuple[float, RigidLoad] | None = None
+
+    def warm_up(self) -> None:
+        """Load the compiled kernels (from Numba's cache, or compile them) before a timed run.
+
+        Two control periods of the closed loop from the initial state with sensors of its
+        own, a trajectory sample inside its first leg and one grasp projection, results
+        discarded; the scenario's own sensors (their noise and delay) are not touched, and a
+        failure here is left for the run itself to report.
+        """
+        from coopadapt.errors import CoopAdaptError
+        from coopadapt.sim import run_closed_loop
+
+        try:
+            run_closed_loop(
+                self.plant,
+                self.controller,
+                self.initial_state,
+                self.estimates,
+                2 * self.control_period,
+                self.control_period,
+                sensors=Sensors(self.plant),
+            )
+            self.controller.trajectory.sample(0.5 * self.scenario.simulation.duration)
+            state = self.initial_state
+            self.plant._projector.project(state.q, state.qdot)
+        except CoopAdaptError:
+            pass
+
+    def run(self, **options):
+        """Run the closed loop of this scenario (see :func:`coopadapt.sim.run_closed_loop`)."""
+        from coopadapt.sim import run_closed_loop
+
+        return run_closed_loop(
+            self.plant,
+            self.controller,
+            self.initial_state,
+            self.estimates,
+            self.scenario.simulation.duration,
+            self.control_period,
+            sensors=self.sensors,
+            load_change=self.load_change,
+            **options,
+        )
+
+
+def _robot(spec: RobotSpec, index: int) -> Robot:
+    options = {}
+    if spec.lengths is not None:
+        options["lengths"] = spec.lengths
+    if spec.masses is not None:
+        options["masses"] = spec.masses
+    if spec.model.endswith(".urdf"):
+        options["locked_joints"] = spec.locked_joints
+    try:
+        return load_robot(
+            spec.model,
+            base=spec.base.se3(),
+            grasp_frame=spec.grasp_frame,
+            grasp_offset=spec.grasp_offset.se3(),
+            label=spec.name or f"robot{index}",
+            **options,
+        )
+    except CoopAdaptError as err:
+        raise ScenarioError(f"robots[{index}]", str(err)) from err
+
+
+def _trajectory(spec: TrajectorySpec, start: pin.SE3) -> Trajectory:
+    def moved(w: WaypointSpec) -> pin.SE3:
+        rot = se3(rpy=w.rpy).rotation
+        return pin.SE3(rot @ start.rotation, start.translation + np.array(w.translation))
+
+    axes = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}[spec.plane]
+    if spec.kind == "hold":
+        return Hold(moved(spec.offset) if spec.offset else start)
+    if spec.kind == "waypoints":
+        times = [0.0] + [w.time for w in spec.waypoints]
+        poses = [start] + [moved(w) for w in spec.waypoints]
+        if spec.waypoints[0].time == 0.0:
+            times, poses = times[1:], poses[1:]
+        return Waypoints(tuple(times), tuple(poses))
+    if spec.kind == "circle":
+        return Circle(start, spec.radius, spec.period, axes, spec.ramp)
+    return FigureEight(start, spec.size, spec.period, axes, spec.ramp)
+
+
+def _costs(spec: ControllerSpec, robot: Robot, q0: np.ndarray, index: int):
+    terms = []
+    for c in spec.costs:
+        if c.kind == "quadratic":
+            if c.q_c == "initial":
+                q_c = q0
+            elif c.q_c == "mid_range":
+                q_c = robot.neutral()
+            else:
+                q_c = np.array(c.q_c)
+                if q_c.shape != (robot.nv,):
+                    raise ScenarioError(
+                        f"controller.costs (robot {index})",
+                        f"q_c must have {robot.nv} values",
+                        c.q_c,
+                    )
+            terms.append(QuadraticCost(q_c, weight=c.weight))
+        elif c.kind == "joint_limits":
+            terms.append(JointLimitCost(robot.lower_limits, robot.upper_limits, c.weight))
+        else:
+            terms.append(ManipulabilityCost(robot, c.weight))
+    if not terms:
+        return None
+    return terms[0] if len(terms) == 1 else CostSum(tuple(terms))
+
+
+def _squeeze(system: CooperativeSystem, newtons: float) -> np.ndarray:
+    """Per grasp, a force of ``newtons`` towards the load frame origin (load-frame axes)."""
+    m = system.task.dim
+    out = np.zeros(m * system.n_robots)
+    for i, g in enumerate(system.transform_grasp_to_load):
+        r = g.translation.copy()
+        if not system.task.is_full:
+            r[2] = 0.0
+        norm = np.linalg.norm(r)
+        if norm > 1e-9:
+            force = np.zeros(6)
+            force[:3] = -newtons * r / norm
+            out[i * m : (i + 1) * m] = system.task.select(force)
+    return out
+
+
+def build(scenario: Scenario) -> Built:
+    """Robots, system, plant, controller, initial state and estimates of a scenario."""
+    robots = [_robot(spec, i) for i, spec in enumerate(scenario.robots)]
+    tasks = {r.task.name for r in robots}
+    if len(tasks) > 1:
+        raise ScenarioError(
+            "robots", f"all robots must share one task space, found {sorted(tasks)}"
+        )
+    if scenario.task != "auto" and scenario.task not in tasks:
+        raise ScenarioError("task", f"the robots' task is {tasks.pop()!r}", scenario.task)
+    guesses = []
+    for i, (robot, spec) in enumerate(zip(robots, scenario.robots, strict=True)):
+        guess = robot.neutral() if spec.initial_guess is None else np.array(spec.initial_guess)
+        if guess.shape != (robot.nv,):
+            raise ScenarioError(
+                f"robots[{i}].initial_guess",
+                f"expected {robot.nv} joint values for {robot.name!r}",
+                spec.initial_guess,
+            )
+        guesses.append(guess)
+    q_guess = np.concatenate(guesses)
+    datas = [r.create_data() for r in robots]
+    grasp_poses = [r.grasp_pose(d, g) for r, d, g in zip(robots, datas, guesses, strict=True)]
+    if scenario.load.pose is not None:
+        load_pose = scenario.load.pose.se3()
+    else:
+        load_pose = pin.SE3(np.eye(3), np.mean([p.translation for p in grasp_poses], axis=0))
+    grasps = tuple(
+        spec.grasp_on_load.se3() if spec.grasp_on_load is not None else load_pose.actInv(pose)
+        for spec, pose in zip(scenario.robots, grasp_poses, strict=True)
+    )
+    system = CooperativeSystem(tuple(robots), grasps)
+    try:
+        load = scenario.load.rigid_load()
+        estimate = (scenario.load.estimate or scenario.load).rigid_load()
+    except CoopAdaptError as err:
+        raise ScenarioError("load", str(err)) from err
+    sim = scenario.simulation
+    period = 1.0 / sim.control_rate
+    faults = scenario.faults
+    limits = None
+    if faults.torque_limits is True:
+        limits = np.concatenate([r.effort_limits for r in robots]) * faults.torque_limit_scale
+    elif isinstance(faults.torque_limits, list):
+        limits = np.array(faults.torque_limits) * faults.torque_limit_scale
+        if limits.shape != (system.nv,):
+            raise ScenarioError(
+                "faults.torque_limits", f"expected {system.nv} limits", faults.torque_limits
+            )
+    plant_faults = PlantFaults(
+        torque_limits=limits,
+        viscous_friction=faults.viscous_friction,
+        coulomb_friction=faults.coulomb_friction,
+        external_wrench=np.array(faults.external_wrench),
+        external_frequency=faults.external_wrench_frequency,
+    )
+    plant = Plant(
+        system, load, step=sim.plant_step or period, backend=sim.backend, faults=plant_faults
+    )
+    try:
+        state = plant.initial_state(load_pose, q_guess)
+    except CoopAdaptError as err:
+        raise ScenarioError("robots", str(err)) from err
+    c = scenario.controller
+    m = system.task.dim
+    gains = Gains(
+        gamma=c.gamma,
+        k_r=np.asarray(c.k_r, dtype=float),
+        k_o=np.asarray(c.k_o, dtype=float),
+        k_f=c.k_f,
+        adaptation_robot=c.adaptation_robot,
+        adaptation_load=c.adaptation_load,
+        null_space_gain=c.null_space_gain,
+    )
+    for key, value, size in (("k_r", c.k_r, system.nv), ("k_o", c.k_o, m)):
+        if isinstance(value, list) and len(value) != size:
+            raise ScenarioError(
+                f"controller.{key}", f"expected one number or {size} numbers", value
+            )
+    costs = [
+        _costs(c, r, state.q[s], i)
+        for i, (r, s) in enumerate(zip(robots, system.slices, strict=True))
+    ]
+    estimates = ControllerState(
+        np.concatenate(
+            [
+                r.perturbed_parameters(spec.parameter_error, seed=i)
+                for i, (r, spec) in enumerate(zip(robots, scenario.robots, strict=True))
+            ]
+        ),
+        estimate.parameters,
+    )
+    controller = AdaptiveController(
+        system,
+        _trajectory(scenario.trajectory, load_pose),
+        gains,
+        Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
+        costs=costs,
+        internal_force=_squeeze(system, c.squeeze),
+        variant=c.variant,
+        robust=Robust(**c.robust.model_dump()),
+        reference_estimates=estimates,
+    )
+    sensors = Sensors(
+        plant, NoiseModel(**scenario.sensors.model_dump()), delay=faults.measurement_delay
+    )
+    change = scenario.load.change
+    load_change = None
+    if change is not None:  # same geometry: the inertia scales with the mass
+        scale = change.mass / load.mass
+        load_change = (change.time, RigidLoad(change.mass, load.com, load.inertia_com * scale))
+    return Built(
+        scenario,
+        system,
+        load,
+        plant,
+        controller,
+        state,
+        estimates,
+        sensors,
+        period,
+        load_pose,
+        load_change,
+    )
