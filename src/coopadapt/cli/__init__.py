@@ -13,7 +13,7 @@ import sys
 import click
 
 from coopadapt.cli.bench import bench
-from coopadapt.cli.common import EXIT_INPUT_ERROR, EXIT_INTERRUPTED
+from coopadapt.cli.common import EXIT_INPUT_ERROR, EXIT_INTERRUPTED, configure_logging
 from coopadapt.cli.robots import robots
 from coopadapt.cli.run import run
 from coopadapt.cli.show import show
@@ -36,6 +36,7 @@ for _command in (run, verify, show, robots, sweep, bench):
 
 def main() -> None:
     """Entry point: our errors become one line on stderr and exit code 2."""
+    configure_logging()
     try:
         cli.main(standalone_mode=False)
     except click.exceptions.Abort:

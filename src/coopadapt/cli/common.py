@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+import sys
 from pathlib import Path
 
 import click
@@ -11,6 +13,7 @@ __all__ = [
     "EXIT_INPUT_ERROR",
     "EXIT_DIVERGED",
     "EXIT_INTERRUPTED",
+    "configure_logging",
     "note_first_compile",
     "scenario_path",
 ]
@@ -38,3 +41,28 @@ def scenario_path(file: str | None) -> Path:
     from coopadapt.scenario import DEFAULT_SCENARIO
 
     return DEFAULT_SCENARIO if file is None else Path(file)
+
+
+class _OneLine(logging.Formatter):
+    """``coopadapt: <notice>`` for information, ``warning: <message>`` for warnings."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        prefix = "coopadapt" if record.levelno < logging.WARNING else record.levelname.lower()
+        return f"{prefix}: {record.getMessage()}"
+
+
+def configure_logging(level: int = logging.INFO) -> None:
+    """Send the ``coopadapt`` loggers' records to stderr, one line each, from ``level`` up.
+
+    The library only logs (``logging.getLogger("coopadapt.<module>")``): notices at INFO
+    (a choice it made for the user), warnings at WARNING (a doubtful input); the command
+    line shows them, a program that imports coopadapt decides for itself.
+    """
+    logger = logging.getLogger("coopadapt")
+    logger.setLevel(level)
+    if not any(getattr(h, "_coopadapt_cli", False) for h in logger.handlers):
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(_OneLine())
+        handler._coopadapt_cli = True
+        logger.addHandler(handler)
+        logger.propagate = False

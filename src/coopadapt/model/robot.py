@@ -38,6 +38,7 @@ from coopadapt.model.task import SPATIAL, TaskSpace
 
 __all__ = [
     "Robot",
+    "UrdfSource",
     "DynamicsTerms",
     "polarised_regressor_terms",
     "PARAMETERS_PER_BODY",
@@ -59,6 +60,22 @@ class DynamicsTerms(NamedTuple):
     grasp_pose: pin.SE3  # world placement of the grasp frame
 
 
+@dataclass(frozen=True)
+class UrdfSource:
+    """Where a URDF robot came from, so that its meshes and viewers can be loaded again.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The URDF file.
+    locked_joints : tuple of (str, float)
+        The joints removed from the model and the positions (rad or m) they are locked at.
+    """
+
+    path: Path
+    locked_joints: tuple[tuple[str, float], ...] = ()
+
+
 @dataclass(frozen=True, eq=False)
 class Robot:
     """An arm: a Pinocchio model with its base folded in, a grasp frame and a task space.
@@ -77,6 +94,9 @@ class Robot:
         Name of the frame the grasp was attached to.
     task : TaskSpace
         The task rows of ``J_e`` and of the wrenches.
+    source : UrdfSource or None
+        The URDF and the locked joints this robot was loaded from; None for a model built
+        in code (the planar and PPP robots).
     """
 
     name: str
@@ -84,6 +104,7 @@ class Robot:
     grasp_frame_id: int
     grasp_frame: str
     task: TaskSpace
+    source: UrdfSource | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "_lower", np.tril_indices(self.model.nv, -1))
@@ -121,14 +142,15 @@ class Robot:
                 if not full.existJointName(joint):
                     raise UnknownFrameError(joint, name or path.stem, names, kind="joint")
                 ids.append(full.getJointId(joint))
-            reduced = pin.buildReducedModel(full, ids, pin.neutral(full))
+            locked_at = pin.neutral(full)
+            reduced = pin.buildReducedModel(full, ids, locked_at)
         else:
-            reduced = full
+            locked_at, reduced = None, full
         for joint_id in range(1, reduced.njoints):
             joint = reduced.names[joint_id]
             if reduced.inertias[joint_id].mass <= 0.0 and joint in missing:
                 raise MissingInertiaError(missing[joint], joint, str(path))
-        return cls.from_model(
+        robot = cls.from_model(
             reduced,
             grasp_frame,
             name=name or path.stem,
@@ -137,6 +159,12 @@ class Robot:
             task=task,
             gravity=gravity,
         )
+        locked = tuple(
+            (joint, float(locked_at[full.idx_qs[full.getJointId(joint)]]))
+            for joint in locked_joints
+        )
+        object.__setattr__(robot, "source", UrdfSource(path.resolve(), locked))
+        return robot
 
     @classmethod
     def from_model(
@@ -195,7 +223,9 @@ class Robot:
             if chunk[0] <= 0.0:
                 raise ParameterError(f"mass of body {body} of {self.name!r}", chunk[0], "positive")
             model.inertias[body] = pin.Inertia.FromDynamicParameters(chunk)
-        return Robot(self.name, model, self.grasp_frame_id, self.grasp_frame, self.task)
+        return Robot(
+            self.name, model, self.grasp_frame_id, self.grasp_frame, self.task, self.source
+        )
 
     def create_data(self) -> pin.Data:
         """Scratch data for the computations of this robot."""
