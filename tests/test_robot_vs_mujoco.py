@@ -55,7 +55,7 @@ def _mujoco_terms(model, q, v):
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_full_panda_dynamics_match_mujoco(mujoco_panda, seed):
     mj_model, path = mujoco_panda
-    robot = ca.Robot.from_urdf(path, "panda_hand_tcp")
+    robot = ca.Robot.from_urdf(path, "panda_hand_tcp", locked_joints=())  # fingers move too
     assert robot.nv == mj_model.nv == 9
     rng = np.random.default_rng(seed)
     q = rng.uniform(robot.lower_limits, robot.upper_limits)

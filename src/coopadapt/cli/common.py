@@ -51,6 +51,18 @@ class _OneLine(logging.Formatter):
         return f"{prefix}: {record.getMessage()}"
 
 
+class _Stderr(logging.StreamHandler):
+    """A stream handler on whatever ``sys.stderr`` is when it writes (tests swap it)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):  # StreamHandler.__init__ assigns it; the property ignores it
+        pass
+
+
 def configure_logging(level: int = logging.INFO) -> None:
     """Send the ``coopadapt`` loggers' records to stderr, one line each, from ``level`` up.
 
@@ -61,7 +73,7 @@ def configure_logging(level: int = logging.INFO) -> None:
     logger = logging.getLogger("coopadapt")
     logger.setLevel(level)
     if not any(getattr(h, "_coopadapt_cli", False) for h in logger.handlers):
-        handler = logging.StreamHandler(sys.stderr)
+        handler = _Stderr()
         handler.setFormatter(_OneLine())
         handler._coopadapt_cli = True
         logger.addHandler(handler)

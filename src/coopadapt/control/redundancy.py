@@ -6,7 +6,7 @@ grad H`` (Eq. 33 with the paper's mu = -k_H < 0, Eq. 106), and its time derivati
 
 * :class:`QuadraticCost`: Eq. (103), ``H = 1/2 (q - q_c)^T M_h (q - q_c)``;
 * :class:`JointLimitCost`: ``H = sum_i range_i^2 / (8 (u_i - q_i)(q_i - l_i))``, which is
-  1/2 per joint at mid-range and grows without bound at a limit;
+  1/2 per joint at mid-range and grows without bound at a limit (unbounded joints: 0);
 * :class:`ManipulabilityCost`: ``H = -1/2 log det(J_e J_e^T)``, which grows without bound
   at a singularity; analytic gradient and Hessian-vector product from the derivatives of
   the Jacobian columns (Lie brackets of the joint twists).
@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from coopadapt.errors import ParameterError, ShapeError
 from coopadapt.kernels.control import quadratic_cost_into
-from coopadapt.model.robot import Robot
+from coopadapt.model.robot import Robot, bounded_joints
 
 __all__ = ["Cost", "QuadraticCost", "JointLimitCost", "ManipulabilityCost", "CostSum"]
 
@@ -98,7 +98,11 @@ class QuadraticCost(Cost):
 
 @dataclass(frozen=True)
 class JointLimitCost(Cost):
-    """``weight * sum range^2 / (8 (u - q)(q - l))``: 1/2 per joint at mid-range."""
+    """``weight * sum range^2 / (8 (u - q)(q - l))``: 1/2 per joint at mid-range.
+
+    Joints without position limits (unbounded revolute joints, built from a URDF's
+    continuous joints; see :func:`coopadapt.model.robot.bounded_joints`) add nothing.
+    """
 
     lower: np.ndarray
     upper: np.ndarray
@@ -106,19 +110,29 @@ class JointLimitCost(Cost):
 
     def __post_init__(self):
         lo, hi = np.asarray(self.lower, float), np.asarray(self.upper, float)
-        if lo.shape != hi.shape or np.any(hi <= lo):
+        if lo.shape != hi.shape:
+            raise ShapeError("joint upper limits", lo.shape, hi.shape)
+        bounded = bounded_joints(lo, hi)
+        if np.any(hi[bounded] <= lo[bounded]):
             raise ParameterError("joint limits", (lo.tolist(), hi.tolist()), "lower < upper")
+        span = np.zeros(lo.shape)
+        span[bounded] = hi[bounded] - lo[bounded]
         object.__setattr__(self, "lower", lo)
         object.__setattr__(self, "upper", hi)
+        object.__setattr__(self, "_bounded", bounded)
+        object.__setattr__(self, "_scale", self.weight * span**2 / 8.0)  # 0 where unbounded
 
     def _parts(self, q):
-        a = self.upper - q
-        b = q - self.lower
+        bounded = self._bounded
+        a = np.ones(q.shape)
+        b = np.ones(q.shape)
+        a[bounded] = self.upper[bounded] - q[bounded]
+        b[bounded] = q[bounded] - self.lower[bounded]
         if np.any(a <= 0.0) or np.any(b <= 0.0):
             raise ParameterError(
                 "joint positions for the joint-limit cost", q.tolist(), "strictly inside the limits"
             )
-        return a, b, self.weight * (self.upper - self.lower) ** 2 / 8.0
+        return a, b, self._scale
 
     def value(self, q):
         """H(q)."""

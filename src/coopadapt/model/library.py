@@ -1,34 +1,54 @@
-"""Built-in robots: 7-DOF arms of example-robot-data, planar nR arms and the paper's PPP robot.
+"""Built-in robots: the arms of example-robot-data, planar nR arms and the paper's PPP robot.
 
-=============== ====================================================== ==================
-name            model                                                  default grasp frame
-=============== ====================================================== ==================
-``panda``       Franka Panda, fingers locked (7 joints)                ``panda_hand_tcp``
-``xarm7``       UFactory xArm7 (7 joints)                              ``link_eef``
-``baxter_left`` Baxter's left arm; head, grippers, right arm locked    ``left_gripper``
-``baxter_right``Baxter's right arm; head, grippers, left arm locked    ``right_gripper``
-``planar``      n revolute links in the vertical x-y plane             ``tool``
-``ppp``         three prismatic joints in the x-y plane (Figure 1)     ``tool``
-=============== ====================================================== ==================
+=============== =================================================== =======================
+name            model (example-robot-data URDF), moving joints      grasp frame
+=============== =================================================== =======================
+``panda``       Franka Panda, fingers locked (7)                    panda_hand_tcp
+``xarm7``       UFactory xArm7 (7)                                  link_eef
+``baxter_left`` Baxter's left arm, the rest locked (7)              left_gripper
+``baxter_right``Baxter's right arm (7)                              right_gripper
+``ur3``, ...    Universal Robots UR3, UR5, UR10 (6: no redundancy)  tool0
+``kinova``      Kinova Jaco j2s6s200 (6, three continuous)          j2s6s200_end_effector
+``z1``          Unitree Z1, gripper locked (6)                      gripperStator
+``talos_left``  TALOS's arm from the pelvis (7); also ``_right``    gripper_left_base_link
+``tiago_left``  TIAGo dual's arm from the floor (7); also ``_right`` hand_left_grasping_frame
+``pr2_left``    PR2's arm from the floor (7, two continuous)        l_gripper_tool_frame
+``planar``      n revolute links in the vertical x-y plane          tool
+``ppp``         three prismatic joints in the x-y plane (Figure 1)  tool
+=============== =================================================== =======================
 
-example-robot-data's Kinova is a 6-DOF Jaco, not redundant, so it is not offered here; any
-URDF can be loaded by path with :meth:`coopadapt.Robot.from_urdf`.
+The arms of bigger robots are chains (:meth:`coopadapt.Robot.from_urdf`'s ``chain``): their
+base is the chain's root frame (the pelvis for TALOS, the footprint on the floor for TIAGo
+and PR2), every other joint is locked (at zero, or mid-range where zero is outside the
+limits). Any other URDF loads by path, or ``erd:<path>`` inside example-robot-data.
 """
 
 from __future__ import annotations
 
-import importlib.metadata
 from collections.abc import Sequence
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.errors import ModelError, ParameterError, UnknownRobotError, UrdfNotFoundError
+from coopadapt.errors import ParameterError, UnknownRobotError
 from coopadapt.model.robot import Robot
 from coopadapt.model.task import PLANAR, PLANAR_TRANSLATION, task_space
+from coopadapt.model.urdf import ERD_PREFIX, robot_data_path
 
 __all__ = ["BUILTIN_ROBOTS", "load_robot", "planar_robot", "ppp_robot", "robot_data_path"]
+
+
+@dataclass(frozen=True)
+class _UrdfArm:
+    """A built-in arm: a URDF of example-robot-data and how to cut the arm out of it."""
+
+    path: str  # inside example-robot-data's robots folder
+    grasp_frame: str
+    about: str
+    locked: tuple[str, ...] = ()
+    chain: tuple[str, str] | None = None
+
 
 _BAXTER_ARM = ("s0", "s1", "e0", "e1", "w0", "w1", "w2")
 _BAXTER_OTHERS = (
@@ -38,49 +58,104 @@ _BAXTER_OTHERS = (
     "r_gripper_l_finger_joint",
     "r_gripper_r_finger_joint",
 )
+_ERD = "(example-robot-data)"
 
-# name -> (URDF path inside example-robot-data's robots folder, grasp frame, locked joints)
-_URDF_ARMS: dict[str, tuple[str, str, tuple[str, ...]]] = {
-    "panda": (
+
+def _baxter(side: str, other: str) -> _UrdfArm:
+    return _UrdfArm(
+        "baxter_description/urdf/baxter.urdf",
+        f"{side}_gripper",
+        f"Rethink Baxter, {side} arm, 7 revolute joints {_ERD}",
+        _BAXTER_OTHERS + tuple(f"{other}_{j}" for j in _BAXTER_ARM),
+    )
+
+
+def _ur(size: str) -> _UrdfArm:
+    return _UrdfArm(
+        f"ur_description/urdf/ur{size}_robot.urdf",
+        "tool0",
+        f"Universal Robots UR{size}, 6 revolute joints: not redundant {_ERD}",
+    )
+
+
+def _talos(side: str) -> _UrdfArm:
+    return _UrdfArm(
+        "talos_data/robots/talos_reduced.urdf",
+        f"gripper_{side}_base_link",
+        f"PAL TALOS, {side} arm from the pelvis, torso and legs locked, 7 joints {_ERD}",
+        ("torso_1_joint", "torso_2_joint"),
+        ("base_link", f"gripper_{side}_base_link"),
+    )
+
+
+def _tiago(side: str) -> _UrdfArm:
+    return _UrdfArm(
+        "tiago_description/robots/tiago_dual.urdf",
+        f"hand_{side}_grasping_frame",
+        f"PAL TIAGo dual, {side} arm from the floor, torso locked, 7 joints {_ERD}",
+        ("torso_lift_joint",),
+        ("base_footprint", f"hand_{side}_grasping_frame"),
+    )
+
+
+def _pr2(side: str) -> _UrdfArm:
+    return _UrdfArm(
+        "pr2_description/urdf/pr2.urdf",
+        f"{side[0]}_gripper_tool_frame",
+        f"Willow Garage PR2, {side} arm from the floor, torso locked, 7 joints "
+        f"(2 continuous) {_ERD}",
+        ("torso_lift_joint",),
+        ("base_footprint", f"{side[0]}_gripper_tool_frame"),
+    )
+
+
+_URDF_ARMS: dict[str, _UrdfArm] = {
+    "panda": _UrdfArm(
         "panda_description/urdf/panda.urdf",
         "panda_hand_tcp",
+        f"Franka Emika Panda, 7 revolute joints, fingers locked {_ERD}",
         ("panda_finger_joint1", "panda_finger_joint2"),
     ),
-    "xarm7": ("xarm_description/urdf/xarm7.urdf", "link_eef", ()),
-    "baxter_left": (
-        "baxter_description/urdf/baxter.urdf",
-        "left_gripper",
-        _BAXTER_OTHERS + tuple(f"right_{j}" for j in _BAXTER_ARM),
+    "xarm7": _UrdfArm(
+        "xarm_description/urdf/xarm7.urdf", "link_eef", f"UFactory xArm7, 7 revolute joints {_ERD}"
     ),
-    "baxter_right": (
-        "baxter_description/urdf/baxter.urdf",
-        "right_gripper",
-        _BAXTER_OTHERS + tuple(f"left_{j}" for j in _BAXTER_ARM),
+    "baxter_left": _baxter("left", "right"),
+    "baxter_right": _baxter("right", "left"),
+    "ur3": _ur("3"),
+    "ur5": _ur("5"),
+    "ur10": _ur("10"),
+    "kinova": _UrdfArm(
+        "kinova_description/robots/kinova.urdf",
+        "j2s6s200_end_effector",
+        f"Kinova Jaco j2s6s200, 6 revolute joints (3 continuous): not redundant {_ERD}",
     ),
+    "z1": _UrdfArm(
+        "z1_description/urdf/z1.urdf",
+        "gripperStator",
+        f"Unitree Z1, 6 revolute joints, gripper locked: not redundant {_ERD}",
+        ("jointGripper",),
+    ),
+    "talos_left": _talos("left"),
+    "talos_right": _talos("right"),
+    "tiago_left": _tiago("left"),
+    "tiago_right": _tiago("right"),
+    "pr2_left": _pr2("left"),
+    "pr2_right": _pr2("right"),
 }
 
-BUILTIN_ROBOTS: dict[str, str] = {
-    "panda": "Franka Emika Panda, 7 revolute joints, fingers locked (example-robot-data)",
-    "xarm7": "UFactory xArm7, 7 revolute joints (example-robot-data)",
-    "baxter_left": "Rethink Baxter, left arm, 7 revolute joints (example-robot-data)",
-    "baxter_right": "Rethink Baxter, right arm, 7 revolute joints (example-robot-data)",
+BUILTIN_ROBOTS: dict[str, str] = {name: arm.about for name, arm in _URDF_ARMS.items()} | {
     "planar": "planar arm of n revolute links in the vertical x-y plane (lengths, masses given)",
     "ppp": "planar robot with three prismatic joints, the paper's Figure 1",
 }
 
 
-def robot_data_path() -> Path:
-    """Folder of example-robot-data's robot descriptions (its URDFs)."""
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError as err:
-        raise ModelError(
-            "example-robot-data is not installed; install coopadapt with pip to get it"
-        ) from err
-    root = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
-    if not root.is_dir():
-        raise ModelError(f"example-robot-data has no robots folder at {str(root)!r}; reinstall it")
-    return root
+def builtin_source(name: str) -> tuple[str, dict]:
+    """The URDF (``erd:`` path) of a built-in arm and the loading options it uses."""
+    arm = _URDF_ARMS[name]
+    options = {"grasp_frame": arm.grasp_frame, "locked_joints": arm.locked}
+    if arm.chain is not None:
+        options["chain"] = arm.chain
+    return ERD_PREFIX + arm.path, options
 
 
 def load_robot(
@@ -96,31 +171,30 @@ def load_robot(
     """Build a built-in robot by name, or load a URDF when ``name`` ends in ``.urdf``.
 
     ``options`` go to the planar builders (``lengths``, ``masses``, ``axis_angle``); a URDF
-    loaded by path takes ``locked_joints`` and needs ``grasp_frame``.
+    loaded by path (or ``erd:<path>``) takes ``locked_joints``, ``chain`` and ``task``, and
+    ``grasp_frame`` defaults to the chain's tip or the arm's tool frame.
     """
     common = {"base": base, "grasp_offset": grasp_offset, "gravity": gravity}
     if name.endswith(".urdf"):
-        if not Path(name).is_file():
-            raise UrdfNotFoundError(name)
-        if grasp_frame is None:
-            raise ParameterError("grasp_frame", None, "the name of a frame of the URDF")
         return Robot.from_urdf(
             name,
             grasp_frame,
             name=label,
-            locked_joints=tuple(options.pop("locked_joints", ())),
+            locked_joints=options.pop("locked_joints", None),
+            chain=options.pop("chain", None),
             task=task_space(options.pop("task", "spatial")),
             **common,
         )
     if name in _URDF_ARMS:
-        relative, default_frame, locked = _URDF_ARMS[name]
         if options:
             raise ParameterError(f"options of robot {name!r}", sorted(options), "empty")
+        path, defaults = builtin_source(name)
         return Robot.from_urdf(
-            robot_data_path() / relative,
-            grasp_frame or default_frame,
+            path,
+            grasp_frame or defaults["grasp_frame"],
             name=label or name,
-            locked_joints=locked,
+            locked_joints=defaults["locked_joints"],
+            chain=defaults.get("chain"),
             **common,
         )
     if name == "planar":

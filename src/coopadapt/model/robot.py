@@ -18,8 +18,9 @@ so every pose, Jacobian and gravity term is in world axes.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
@@ -27,14 +28,14 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import (
-    MissingInertiaError,
     ModelError,
     ParameterError,
     UnknownFrameError,
-    UrdfNotFoundError,
     as_vector,
 )
+from coopadapt.model.frames import frame_candidates, make_frame_names_unique, tool_frame
 from coopadapt.model.task import SPATIAL, TaskSpace
+from coopadapt.model.urdf import UrdfSource, cut_urdf, urdf_configuration
 
 __all__ = [
     "Robot",
@@ -43,11 +44,14 @@ __all__ = [
     "polarised_regressor_terms",
     "PARAMETERS_PER_BODY",
     "GRASP_FRAME_NAME",
+    "bounded_joints",
 ]
 
 PARAMETERS_PER_BODY = 10
 GRASP_FRAME_NAME = "coopadapt_grasp"
+UNBOUNDED = 1e6  # rad or m: a position limit this large (or infinite) is no limit
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_log = logging.getLogger("coopadapt.model.robot")
 
 
 class DynamicsTerms(NamedTuple):
@@ -60,20 +64,10 @@ class DynamicsTerms(NamedTuple):
     grasp_pose: pin.SE3  # world placement of the grasp frame
 
 
-@dataclass(frozen=True)
-class UrdfSource:
-    """Where a URDF robot came from, so that its meshes and viewers can be loaded again.
-
-    Attributes
-    ----------
-    path : pathlib.Path
-        The URDF file.
-    locked_joints : tuple of (str, float)
-        The joints removed from the model and the positions (rad or m) they are locked at.
-    """
-
-    path: Path
-    locked_joints: tuple[tuple[str, float], ...] = ()
+def bounded_joints(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Which joints have position limits: both finite and below 1e6 in magnitude, (n,) bool."""
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    return (np.abs(lower) < UNBOUNDED) & (np.abs(upper) < UNBOUNDED)
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,6 +91,9 @@ class Robot:
     source : UrdfSource or None
         The URDF and the locked joints this robot was loaded from; None for a model built
         in code (the planar and PPP robots).
+    base : pinocchio.SE3
+        The world placement of the robot's base: the model's root, or for a chain of a
+        bigger URDF the chain's root frame.
     """
 
     name: str
@@ -105,6 +102,7 @@ class Robot:
     grasp_frame: str
     task: TaskSpace
     source: UrdfSource | None = None
+    base: pin.SE3 = field(default_factory=pin.SE3.Identity)
 
     def __post_init__(self):
         object.__setattr__(self, "_lower", np.tril_indices(self.model.nv, -1))
@@ -117,60 +115,55 @@ class Robot:
     def from_urdf(
         cls,
         path: str | Path,
-        grasp_frame: str,
+        grasp_frame: str | None = None,
         *,
         name: str | None = None,
         base: pin.SE3 | None = None,
         grasp_offset: pin.SE3 | None = None,
-        locked_joints: tuple[str, ...] = (),
+        locked_joints: Sequence[str] | Mapping[str, float] | None = None,
+        chain: tuple[str, str] | None = None,
         task: TaskSpace = SPATIAL,
         gravity: np.ndarray | None = None,
     ) -> Robot:
-        """Load a URDF (meshes are not needed), lock joints at zero, attach the grasp frame."""
-        path = Path(path)
-        if not path.is_file():
-            raise UrdfNotFoundError(str(path))
-        try:
-            full = pin.buildModelFromUrdf(str(path))
-        except (RuntimeError, ValueError) as err:
-            raise ModelError(f"cannot parse URDF {str(path)!r}: {err}") from err
-        missing = _links_without_inertia(path)
-        if locked_joints:
-            names = list(full.names)[1:]
-            ids = []
-            for joint in locked_joints:
-                if not full.existJointName(joint):
-                    raise UnknownFrameError(joint, name or path.stem, names, kind="joint")
-                ids.append(full.getJointId(joint))
-            locked_at = pin.neutral(full)
-            reduced = pin.buildReducedModel(full, ids, locked_at)
-        else:
-            locked_at, reduced = None, full
-        for joint_id in range(1, reduced.njoints):
-            joint = reduced.names[joint_id]
-            if reduced.inertias[joint_id].mass <= 0.0 and joint in missing:
-                raise MissingInertiaError(missing[joint], joint, str(path))
+        """Load a URDF (meshes are not needed), lock joints, attach the grasp frame.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The URDF, or ``erd:<path>`` inside example-robot-data's robots folder.
+        grasp_frame : str, optional
+            The frame the load is held by; default: the chain's tip, or the tool frame at
+            the end of the arm (:func:`coopadapt.model.frames.tool_frame`), with a notice.
+        locked_joints : sequence of str, or mapping of str to float, optional
+            Joints to remove, at zero (or mid-range when zero is outside their limits), or
+            at the given positions (rad or m). Default: the gripper's joints
+            (:func:`coopadapt.model.frames.gripper_joints`), with a notice; ``()`` locks
+            nothing.
+        chain : (str, str), optional
+            Root and tip frames: only the joints between them move, every other joint is
+            locked (at ``locked_joints``' value if it names one), and ``base`` places the
+            root frame in the world.
+        """
+        cut = cut_urdf(path, name, chain, locked_joints)
+        base = pin.SE3.Identity() if base is None else base
         robot = cls.from_model(
-            reduced,
-            grasp_frame,
-            name=name or path.stem,
-            base=base,
+            cut.model,
+            grasp_frame or (None if chain is None else chain[1]),
+            name=cut.name,
+            base=base * cut.source.urdf_root_in_base,
             grasp_offset=grasp_offset,
             task=task,
             gravity=gravity,
         )
-        locked = tuple(
-            (joint, float(locked_at[full.idx_qs[full.getJointId(joint)]]))
-            for joint in locked_joints
-        )
-        object.__setattr__(robot, "source", UrdfSource(path.resolve(), locked))
+        object.__setattr__(robot, "source", cut.source)
+        object.__setattr__(robot, "base", base)
         return robot
 
     @classmethod
     def from_model(
         cls,
         model: pin.Model,
-        grasp_frame: str,
+        grasp_frame: str | None = None,
         *,
         name: str,
         base: pin.SE3 | None = None,
@@ -178,16 +171,34 @@ class Robot:
         task: TaskSpace = SPATIAL,
         gravity: np.ndarray | None = None,
     ) -> Robot:
-        """Wrap a Pinocchio model (copied, never modified) as a robot."""
+        """Wrap a Pinocchio model (copied, never modified) as a robot.
+
+        Every joint must be one angle or one length (lock the others); frame names are made
+        unique first. ``grasp_frame`` defaults to the tool
+        frame at the end of the chain (with a notice).
+        """
         model = pin.Model(model)
-        if model.nq != model.nv:
-            odd = [model.names[j] for j in range(1, model.njoints) if model.nqs[j] != model.nvs[j]]
+        if model.nq != model.nv or model.nv != model.njoints - 1:
+            odd = [model.names[j] for j in range(1, model.njoints) if model.nvs[j] != 1]
+            odd += [model.names[j] for j in range(1, model.njoints) if model.nqs[j] != 1]
             raise ModelError(
-                f"robot {name!r} has joints {odd} whose configuration is not a plain angle or "
-                "length (continuous or floating joints); give them limits in the URDF"
+                f"robot {name!r} has joints {sorted(set(odd))} that are not one angle or one "
+                "length (floating, planar or spherical joints); lock them or name a chain "
+                "that leaves them out"
             )
         if model.nv == 0:
             raise ModelError(f"robot {name!r} has no moving joint left; lock fewer joints")
+        make_frame_names_unique(model)
+        if grasp_frame is None:
+            grasp_frame = tool_frame(model, name)
+            _log.info(
+                "robot %r: no grasp_frame given; chose %r, the tool frame at the end of its chain",
+                name,
+                grasp_frame,
+            )
+        if not model.existFrame(grasp_frame):
+            raise UnknownFrameError(grasp_frame, name, frame_candidates(model))
+        parent = model.frames[model.getFrameId(grasp_frame)]
         base = pin.SE3.Identity() if base is None else base
         grasp_offset = pin.SE3.Identity() if grasp_offset is None else grasp_offset
         for joint_id in range(1, model.njoints):
@@ -198,9 +209,6 @@ class Robot:
                 f = model.frames[frame_id]
                 f.placement = base * f.placement
                 model.frames[frame_id] = f
-        if not model.existFrame(grasp_frame):
-            raise UnknownFrameError(grasp_frame, name, [f.name for f in model.frames])
-        parent = model.frames[model.getFrameId(grasp_frame)]
         grasp = pin.Frame(
             GRASP_FRAME_NAME,
             parent.parentJoint,
@@ -212,7 +220,12 @@ class Robot:
         g = np.asarray(task.default_gravity if gravity is None else gravity, dtype=float)
         model.gravity = pin.Motion(as_vector("gravity", g, 3), np.zeros(3))
         return cls(
-            name=name, model=model, grasp_frame_id=frame_id, grasp_frame=grasp_frame, task=task
+            name=name,
+            model=model,
+            grasp_frame_id=frame_id,
+            grasp_frame=grasp_frame,
+            task=task,
+            base=base,
         )
 
     def with_parameters(self, parameters: np.ndarray) -> Robot:
@@ -224,7 +237,13 @@ class Robot:
                 raise ParameterError(f"mass of body {body} of {self.name!r}", chunk[0], "positive")
             model.inertias[body] = pin.Inertia.FromDynamicParameters(chunk)
         return Robot(
-            self.name, model, self.grasp_frame_id, self.grasp_frame, self.task, self.source
+            self.name,
+            model,
+            self.grasp_frame_id,
+            self.grasp_frame,
+            self.task,
+            self.source,
+            self.base,
         )
 
     def create_data(self) -> pin.Data:
@@ -299,11 +318,36 @@ class Robot:
             chunks.append(pin.Inertia(mass, com, rot).toDynamicParameters())
         return np.concatenate(chunks)
 
+    def idle_joints(self) -> list[str]:
+        """Joints that do not move the grasp frame (other branches of a tree)."""
+        parent = self.model.frames[self.grasp_frame_id].parentJoint
+        moving = set(self.model.supports[parent])
+        return [self.model.names[j] for j in range(1, self.model.njoints) if j not in moving]
+
+    @property
+    def bounded(self) -> np.ndarray:
+        """Which joints have position limits (see :func:`bounded_joints`), (n,) bool."""
+        return bounded_joints(self.model.lowerPositionLimit, self.model.upperPositionLimit)
+
     def neutral(self) -> np.ndarray:
-        """The mid-range configuration (limits' midpoint where finite, else zero)."""
-        lo, hi = self.lower_limits, self.upper_limits
-        mid = 0.5 * (lo + hi)
-        return np.where(np.isfinite(mid) & (np.abs(hi - lo) < 1e6), mid, 0.0)
+        """The mid-range configuration (limits' midpoint where bounded, else zero)."""
+        bounded = self.bounded
+        mid = np.zeros(self.nv)
+        mid[bounded] = 0.5 * (self.lower_limits[bounded] + self.upper_limits[bounded])
+        return mid
+
+    def urdf_configuration(self, urdf_model: pin.Model, q: np.ndarray) -> np.ndarray:
+        """The configuration of a model parsed from this robot's URDF, for this robot's ``q``.
+
+        ``urdf_model`` is the whole URDF as Pinocchio parses it (``buildModelFromUrdf``,
+        continuous joints as cos/sin pairs); the joints this robot locked take their locked
+        positions, its joints the values of ``q``, the rest their neutral. Joint names must
+        match (this robot's joints keep the URDF's names).
+        """
+        if self.source is None:
+            raise ModelError(f"robot {self.name!r} was not loaded from a URDF")
+        q = as_vector(f"joint positions of {self.name!r}", q, self.nv)
+        return urdf_configuration(urdf_model, self.source, self.joint_names, q, self.name)
 
     # -- kinematics (Eqs. 10-11) ----------------------------------------------------------------
     def grasp_pose(self, data: pin.Data, q: np.ndarray) -> pin.SE3:
@@ -427,19 +471,3 @@ def polarised_regressor_terms(
     # pin returns a copy, so the second pass may reuse data
     zero = np.zeros(model.nv)
     return with_gravity, pin.computeJointTorqueRegressor(weightless, data, q, half_difference, zero)
-
-
-def _links_without_inertia(path: Path) -> dict[str, str]:
-    """Map each movable URDF joint whose child link has no <inertial> to that link's name."""
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError:
-        return {}
-    bare = {link.get("name") for link in root.iter("link") if link.find("inertial") is None}
-    return {
-        joint.get("name"): joint.find("child").get("link")
-        for joint in root.iter("joint")
-        if joint.get("type") != "fixed"
-        and joint.find("child") is not None
-        and joint.find("child").get("link") in bare
-    }

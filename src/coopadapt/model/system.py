@@ -28,6 +28,7 @@ from coopadapt.spatial import cross
 
 __all__ = [
     "CooperativeSystem",
+    "check_redundancy",
     "StackedModel",
     "pose_error_world",
     "solve_grasp_ik",
@@ -36,6 +37,36 @@ __all__ = [
 
 CLOSURE_TOLERANCE = 1e-12  # m and rad
 SINGULAR_THRESHOLD = 1e-3  # smallest singular value of J_e below which A4 is taken to fail
+
+
+def check_redundancy(robot: Robot) -> int:
+    """The degree of redundancy ``n_i - m`` of a robot for its task; refuse it when negative.
+
+    Raises
+    ------
+    ModelError
+        If some joint does not move the grasp frame (another branch of a tree: it would
+        count as redundancy it is not), or if the robot has fewer joints than task rows: its
+        grasp Jacobian cannot have full row rank (assumption A4), so it cannot follow the
+        load.
+    """
+    idle = robot.idle_joints()
+    if idle:
+        raise ModelError(
+            f"robot {robot.name!r}: joints {idle[:6]}{' ...' if len(idle) > 6 else ''} do not "
+            f"move its grasp frame {robot.grasp_frame!r}; lock them (locked_joints) or name a "
+            "chain (root and tip frames) that ends at the grasp"
+        )
+    task = robot.task
+    spare = robot.nv - task.dim
+    if spare < 0:
+        raise ModelError(
+            f"robot {robot.name!r} has {robot.nv} joints, fewer than the {task.dim} rows of the "
+            f"{task.name} task, so its grasp cannot follow every motion of the load "
+            f"(assumption A4); use an arm with at least {task.dim} joints (unlock joints, "
+            "or for a planar arm give more lengths)"
+        )
+    return spare
 
 
 def pose_error_world(target: pin.SE3, current: pin.SE3) -> np.ndarray:
@@ -118,7 +149,8 @@ def solve_grasp_ik(
 class StackedModel:
     """The robots of a system side by side in one Pinocchio model (joint order = stacked q).
 
-    Joint and frame names carry a prefix ``r<i>_`` so that they stay unique. ``weightless``
+    Joint and frame names carry a prefix ``r<i>_`` so that they stay unique (each robot's
+    own frame names are unique already, see :mod:`coopadapt.model.frames`). ``weightless``
     is the same model without gravity (for the polarised regressor, see
     :meth:`coopadapt.model.robot.Robot.polarised_regressor`).
     """
@@ -185,6 +217,8 @@ class CooperativeSystem:
         tasks = {r.task.name for r in robots}
         if len(tasks) != 1:
             raise ModelError(f"all robots must share one task space, got {sorted(tasks)}")
+        for robot in robots:
+            check_redundancy(robot)
         gravities = np.array([r.gravity for r in robots])
         if np.ptp(gravities, axis=0).max() > 0.0:
             raise ModelError("all robots must share one gravity vector")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,11 +23,13 @@ from coopadapt.errors import CoopAdaptError
 from coopadapt.model.library import load_robot
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.robot import Robot
-from coopadapt.model.system import CooperativeSystem
+from coopadapt.model.start import find_start
+from coopadapt.model.system import CooperativeSystem, check_redundancy
 from coopadapt.plant import NoiseModel, Plant, PlantState, Sensors
 from coopadapt.plant.faults import PlantFaults
 from coopadapt.scenario.schema import (
     ControllerSpec,
+    LoadSpec,
     RobotSpec,
     Scenario,
     ScenarioError,
@@ -37,6 +40,8 @@ from coopadapt.spatial import se3
 from coopadapt.trajectory import Circle, FigureEight, Hold, Trajectory, Waypoints
 
 __all__ = ["build", "Built"]
+
+_log = logging.getLogger("coopadapt.scenario.build")
 
 
 @dataclass
@@ -107,8 +112,10 @@ def _robot(spec: RobotSpec, index: int) -> Robot:
         options["masses"] = spec.masses
     if spec.model.endswith(".urdf"):
         options["locked_joints"] = spec.locked_joints
+        if spec.chain is not None:
+            options["chain"] = (spec.chain.root, spec.chain.tip)
     try:
-        return load_robot(
+        robot = load_robot(
             spec.model,
             base=spec.base.se3(),
             grasp_frame=spec.grasp_frame,
@@ -116,8 +123,83 @@ def _robot(spec: RobotSpec, index: int) -> Robot:
             label=spec.name or f"robot{index}",
             **options,
         )
+        spare = check_redundancy(robot)
     except CoopAdaptError as err:
         raise ScenarioError(f"robots[{index}]", str(err)) from err
+    if spare == 0:
+        _log.info(
+            "robot %r has %d joints for the %d rows of the %s task: no redundancy, so no "
+            "self-motion (the redundancy costs and Proposition 5 have nothing to act on)",
+            robot.name,
+            robot.nv,
+            robot.task.dim,
+            robot.task.name,
+        )
+    return robot
+
+
+def _facing_point(load: LoadSpec, pose: pin.SE3, point: np.ndarray) -> np.ndarray:
+    """The centre of the load's face that the line from its centre to ``point`` crosses.
+
+    Faces of the box, or of a cylinder's bounding box; a custom load has no faces: its frame
+    origin (world, m).
+    """
+    if load.shape == "box":
+        half = 0.5 * np.array(load.size)
+    elif load.shape == "cylinder":
+        half = np.full(3, load.radius)
+        half["xyz".index(load.axis)] = 0.5 * load.length
+    else:
+        return pose.translation.copy()
+    local = pose.actInv(np.asarray(point, dtype=float))
+    axis = int(np.argmax(np.abs(local) / half))
+    centre = np.zeros(3)
+    centre[axis] = np.copysign(half[axis], local[axis])
+    return pose.act(centre)
+
+
+def _initial_guess(scenario: Scenario, robot: Robot, index: int) -> np.ndarray:
+    """The robot's initial guess, given or found (:func:`coopadapt.model.start.find_start`)."""
+    spec = scenario.robots[index]
+    key = f"robots[{index}].initial_guess"
+    if spec.initial_guess is not None:
+        guess = np.array(spec.initial_guess, dtype=float)
+        if guess.shape != (robot.nv,):
+            raise ScenarioError(
+                key,
+                f"expected {robot.nv} joint values for {robot.name!r} "
+                f"({', '.join(robot.joint_names)})",
+                spec.initial_guess,
+            )
+        return guess
+    target = point = None
+    if scenario.load.pose is not None:
+        load_pose = scenario.load.pose.se3()
+        if spec.grasp_on_load is not None:
+            target = load_pose * spec.grasp_on_load.se3()
+            aim = "reaches its grasp_on_load"
+        else:
+            shoulder = robot.model.jointPlacements[1].translation
+            point = _facing_point(scenario.load, load_pose, shoulder)
+            aim = (
+                "its grasp reaches the centre of the load's face towards its first joint, "
+                f"{np.round(point, 3).tolist()} m"
+            )
+    else:
+        aim = "the load starts between the grasps"
+    try:
+        start = find_start(robot, target=target, point=point, seed=index)
+    except CoopAdaptError as err:
+        raise ScenarioError(key, f"not given, and {err}") from err
+    _log.info(
+        "robot %r: no initial_guess given; chose q = %s (%s; smallest singular value of its "
+        "grasp Jacobian %.3g)",
+        robot.name,
+        np.round(start.q, 4).tolist(),
+        aim,
+        start.sigma_min,
+    )
+    return start.q
 
 
 def _trajectory(spec: TrajectorySpec, start: pin.SE3) -> Trajectory:
@@ -145,8 +227,8 @@ def _costs(spec: ControllerSpec, robot: Robot, q0: np.ndarray, index: int):
         if c.kind == "quadratic":
             if c.q_c == "initial":
                 q_c = q0
-            elif c.q_c == "mid_range":
-                q_c = robot.neutral()
+            elif c.q_c == "mid_range":  # unbounded joints: where they start
+                q_c = np.where(robot.bounded, robot.neutral(), q0)
             else:
                 q_c = np.array(c.q_c)
                 if q_c.shape != (robot.nv,):
@@ -191,16 +273,7 @@ def build(scenario: Scenario) -> Built:
         )
     if scenario.task != "auto" and scenario.task not in tasks:
         raise ScenarioError("task", f"the robots' task is {tasks.pop()!r}", scenario.task)
-    guesses = []
-    for i, (robot, spec) in enumerate(zip(robots, scenario.robots, strict=True)):
-        guess = robot.neutral() if spec.initial_guess is None else np.array(spec.initial_guess)
-        if guess.shape != (robot.nv,):
-            raise ScenarioError(
-                f"robots[{i}].initial_guess",
-                f"expected {robot.nv} joint values for {robot.name!r}",
-                spec.initial_guess,
-            )
-        guesses.append(guess)
+    guesses = [_initial_guess(scenario, robot, i) for i, robot in enumerate(robots)]
     q_guess = np.concatenate(guesses)
     datas = [r.create_data() for r in robots]
     grasp_poses = [r.grasp_pose(d, g) for r, d, g in zip(robots, datas, guesses, strict=True)]

@@ -18,6 +18,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
+from coopadapt.model.urdf import ERD_PREFIX, resolve_urdf_path
 from coopadapt.scenario.schema import Scenario, ScenarioError
 
 __all__ = ["load_scenario", "DEFAULT_SCENARIO"]
@@ -85,8 +86,9 @@ def load_scenario(source: str | Path | Mapping[str, Any]) -> Scenario:
     if origin is not None:  # URDF paths are relative to the scenario file
         robots = []
         for spec in scenario.robots:
-            if spec.model.endswith(".urdf") and not Path(spec.model).is_absolute():
-                spec = spec.model_copy(update={"model": str(origin / spec.model)})
+            if spec.model.endswith(".urdf") and not spec.model.startswith(ERD_PREFIX):
+                resolved = resolve_urdf_path(spec.model, relative_to=origin)
+                spec = spec.model_copy(update={"model": str(resolved)})
             robots.append(spec)
         scenario = scenario.model_copy(update={"robots": robots})
     return scenario

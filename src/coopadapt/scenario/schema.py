@@ -56,19 +56,40 @@ class Placement(_Strict):
         return se3(self.position, rpy=self.rpy)
 
 
+class ChainSpec(_Strict):
+    """The arm inside a bigger URDF: the joints from frame ``root`` to frame ``tip`` move."""
+
+    root: str = Field(description="frame the arm hangs from; the base places it in the world")
+    tip: str = Field(description="frame at the end of the arm; the default grasp frame")
+
+
 class RobotSpec(_Strict):
     """One arm: model, base, grasp and the controller's initial parameter error."""
 
-    model: str = Field(description="built-in name or path to a .urdf")
+    model: str = Field(
+        description="built-in name, path to a .urdf (relative to the scenario file), or "
+        "erd:<path> inside example-robot-data's robots folder"
+    )
     name: str | None = None
     base: Placement = Placement()
-    grasp_frame: str | None = None
+    chain: ChainSpec | None = Field(None, description="URDF only: the arm's root and tip frames")
+    grasp_frame: str | None = Field(
+        None, description="default: the built-in's, the chain's tip, or the arm's tool frame"
+    )
     grasp_offset: Placement = Placement()
     grasp_on_load: Placement | None = Field(
         None, description="grasp frame in the load frame; default: where it is at the guess"
     )
-    initial_guess: list[float] | None = None
-    locked_joints: list[str] = []
+    initial_guess: list[float] | None = Field(
+        None,
+        description="default: a well-conditioned start within the limits that reaches "
+        "the load (coopadapt.model.start)",
+    )
+    locked_joints: list[str] | dict[str, float] | None = Field(
+        None,
+        description="URDF only: joints to lock, at zero, or a table of positions (rad, m); "
+        "default: the gripper's joints",
+    )
     lengths: list[Positive] | None = None  # planar
     masses: list[Positive] | None = None  # planar, ppp
     parameter_error: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.3
