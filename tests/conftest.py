@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import functools
+import logging
 
 import numpy as np
 import pytest
 
 import coopadapt as ca
+from notices import NoticeLog
 
 ROBOT_NAMES = ["panda", "xarm7", "baxter_left", "baxter_right", "planar", "ppp"]
 
@@ -32,3 +34,20 @@ def random_state(robot: ca.Robot, seed: int):
 @pytest.fixture(params=ROBOT_NAMES)
 def robot(request) -> ca.Robot:
     return builtin_robot(request.param)
+
+
+@pytest.fixture
+def notices():
+    """The notices logged during a test, on the ``coopadapt`` logger itself.
+
+    (pytest's caplog listens at the root logger, which the CLI's ``configure_logging``
+    cuts off by setting ``propagate = False``.)
+    """
+    handler = NoticeLog()
+    logger = logging.getLogger("coopadapt")
+    level = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    yield handler
+    logger.removeHandler(handler)
+    logger.setLevel(level)

@@ -82,7 +82,8 @@ class UnknownFrameError(ModelError, KeyError):
         self.robot = robot
         self.available = tuple(available)
         super().__init__(
-            f"robot {robot!r} has no {kind} {frame!r}; its {kind}s are {_listing(self.available)}"
+            f"robot {robot!r} has no {kind} {frame!r}; its {kind}s are "
+            f"{_listing(self.available, limit=12)}"
         )
 
     def __str__(self) -> str:

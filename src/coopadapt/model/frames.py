@@ -11,6 +11,7 @@ stacked with others.
 
 from __future__ import annotations
 
+import difflib
 import re
 from collections import defaultdict
 
@@ -25,6 +26,7 @@ __all__ = [
     "end_joints",
     "tool_frame",
     "gripper_joints",
+    "closest_first",
     "TOOL_NAME_HINTS",
     "GRIPPER_NAME_HINTS",
 ]
@@ -42,6 +44,12 @@ _USER_FRAMES = (pin.FrameType.BODY, pin.FrameType.OP_FRAME)
 TOOL_NAME_HINTS = ("tcp", "tool", "grasp", "end_effector", "eef", "ee", "flange", "hand", "gripper")
 #: Fragments of joint names that mark a gripper's or a hand's joints.
 GRIPPER_NAME_HINTS = ("finger", "gripper", "jaw", "thumb", "hand")
+
+
+def closest_first(name: str, names: list[str]) -> list[str]:
+    """``names`` with the (up to three) closest spellings of ``name`` moved to the front."""
+    close = difflib.get_close_matches(name, names, n=3, cutoff=0.6)
+    return close + [n for n in names if n not in close]
 
 
 def _hint_rank(name: str) -> int:
@@ -143,7 +151,7 @@ def chain_joint_ids(model: pin.Model, root: str, tip: str, robot: str) -> list[i
     """The joints from frame ``root`` to frame ``tip`` (root an ancestor of tip), in order."""
     for name in (root, tip):
         if not model.existFrame(name):
-            raise UnknownFrameError(name, robot, frame_candidates(model))
+            raise UnknownFrameError(name, robot, closest_first(name, frame_candidates(model)))
     root_joint = model.frames[model.getFrameId(root)].parentJoint
     tip_joint = model.frames[model.getFrameId(tip)].parentJoint
     above_root = list(model.supports[root_joint])

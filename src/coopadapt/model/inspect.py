@@ -85,9 +85,10 @@ class RobotReport:
             )
         if self.n_joints > JOINTS_SHOWN:
             out.append(f"  ... ({self.n_joints - JOINTS_SHOWN} more joints)")
-        if self.locked:
-            shown = ", ".join(f"{n} = {v:.4g}" for n, v in self.locked[:8])
-            more = len(self.locked) - 8
+        if self.locked:  # the ones not at zero first: those are the choices
+            ordered = sorted(self.locked, key=lambda item: item[1] == 0.0)
+            shown = ", ".join(f"{n} = {v:.4g}" for n, v in ordered[:8])
+            more = len(ordered) - 8
             out.append(f"  locked       {shown}" + (f", ... ({more} more)" if more > 0 else ""))
         if self.continuous:
             shown = ", ".join(self.continuous[:6]) + (", ..." if len(self.continuous) > 6 else "")

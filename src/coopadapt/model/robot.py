@@ -33,7 +33,12 @@ from coopadapt.errors import (
     UnknownFrameError,
     as_vector,
 )
-from coopadapt.model.frames import frame_candidates, make_frame_names_unique, tool_frame
+from coopadapt.model.frames import (
+    closest_first,
+    frame_candidates,
+    make_frame_names_unique,
+    tool_frame,
+)
 from coopadapt.model.task import SPATIAL, TaskSpace
 from coopadapt.model.urdf import UrdfSource, cut_urdf, urdf_configuration
 
@@ -197,7 +202,8 @@ class Robot:
                 grasp_frame,
             )
         if not model.existFrame(grasp_frame):
-            raise UnknownFrameError(grasp_frame, name, frame_candidates(model))
+            candidates = closest_first(grasp_frame, frame_candidates(model))
+            raise UnknownFrameError(grasp_frame, name, candidates)
         parent = model.frames[model.getFrameId(grasp_frame)]
         base = pin.SE3.Identity() if base is None else base
         grasp_offset = pin.SE3.Identity() if grasp_offset is None else grasp_offset

@@ -40,7 +40,12 @@ from coopadapt.errors import (
     UnknownFrameError,
     UrdfNotFoundError,
 )
-from coopadapt.model.frames import chain_joint_ids, gripper_joints, make_frame_names_unique
+from coopadapt.model.frames import (
+    chain_joint_ids,
+    closest_first,
+    gripper_joints,
+    make_frame_names_unique,
+)
 
 __all__ = [
     "ERD_PREFIX",
@@ -244,7 +249,7 @@ def reduce_model(
     values = dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked)
     for name in values:
         if not model.existJointName(name):
-            raise UnknownFrameError(name, robot, names, kind="joint")
+            raise UnknownFrameError(name, robot, closest_first(name, names), kind="joint")
     kept = set(range(1, model.njoints)) if keep is None else set(keep)
     lock_ids = [j for j in range(1, model.njoints) if j not in kept or model.names[j] in values]
     q_ref = pin.neutral(model)

@@ -188,7 +188,7 @@ def _initial_guess(scenario: Scenario, robot: Robot, index: int) -> np.ndarray:
     else:
         aim = "the load starts between the grasps"
     try:
-        start = find_start(robot, target=target, point=point, seed=index)
+        start = find_start(robot, target=target, point=point)
     except CoopAdaptError as err:
         raise ScenarioError(key, f"not given, and {err}") from err
     _log.info(
