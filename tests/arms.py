@@ -36,6 +36,7 @@ CONTROLLER = {
     "k_o": [40.0, 40.0, 40.0, 4.0, 4.0, 4.0],  # N s/m and N m s/rad: light loads, light wrists
     "k_f": 0.5,
     "squeeze": 5.0,
+    "weighting": {"kind": "capped", "rate": 0.5, "w_max": 3.0},
 }
 LOAD = {
     "shape": "box",

@@ -12,10 +12,11 @@ import coopadapt as ca
 from arms import ARM_CASES, DURATION
 from notices import NoticeLog
 
-# Measured (0.3 s runs, 2 cm lift, wrong estimates): grasp residual at most 1.1e-13 m, rad;
-# final tracking error 0.0076 (TIAGo arm and Panda) to 0.062 m, rad (both PR2 arms: 41 kg
-# of arm each, 30 % off). A dropped load falls 0.44 m in 0.3 s, and a diverging run ends
-# with errors above 1, so 0.1 separates holding the load from losing it.
+# Measured (0.3 s runs, 2 cm lift, wrong estimates; python docs/experiments/every_arm_table.py):
+# grasp residual at most 1.1e-13 m, rad; final tracking error 0.0098 (two Pandas) to
+# 0.062 m, rad (both PR2 arms: 41 kg of arm each, 30 % off). A dropped load falls 0.44 m
+# in 0.3 s, and a diverging run ends with errors above 1, so 0.1 separates holding the
+# load from losing it.
 RESIDUAL_TOLERANCE = 1e-9
 ERROR_TOLERANCE = 0.1
 

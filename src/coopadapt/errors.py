@@ -66,8 +66,9 @@ class UrdfNotFoundError(ModelError, FileNotFoundError):
     def __init__(self, path: str):
         self.path = str(path)
         super().__init__(
-            f"URDF file {self.path!r} does not exist; check the path (relative paths are "
-            "taken from the current directory) or use a built-in robot name"
+            f"URDF file {self.path!r} does not exist; check the path (a scenario's relative "
+            "paths are taken from its folder, erd:PATH from example-robot-data's robots "
+            "folder) or use a built-in robot name"
         )
 
     def __str__(self) -> str:

@@ -47,8 +47,12 @@ GRIPPER_NAME_HINTS = ("finger", "gripper", "jaw", "thumb", "hand")
 
 
 def closest_first(name: str, names: list[str]) -> list[str]:
-    """``names`` with the (up to three) closest spellings of ``name`` moved to the front."""
-    close = difflib.get_close_matches(name, names, n=3, cutoff=0.6)
+    """``names`` with those holding ``name`` and the closest spellings of it moved first."""
+    lowered = name.lower()
+    holding = [n for n in names if lowered and lowered in n.lower()][:3]
+    close = holding + [
+        n for n in difflib.get_close_matches(name, names, n=3, cutoff=0.6) if n not in holding
+    ]
     return close + [n for n in names if n not in close]
 
 

@@ -13,7 +13,8 @@ several simulations or threads. It gives the quantities of the paper's Eq. (1):
   inertia about the joint frame, joint axes; kg, kg m, kg m^2).
 
 The base placement is folded into the model (the joints attached to the world are moved),
-so every pose, Jacobian and gravity term is in world axes.
+so every pose, Jacobian and gravity term is in world axes. A robot cut out of a bigger URDF
+(``chain``, see :mod:`coopadapt.model.urdf`) has its chain's root frame at the base.
 """
 
 from __future__ import annotations

@@ -114,6 +114,12 @@ def _robot(spec: RobotSpec, index: int) -> Robot:
         options["locked_joints"] = spec.locked_joints
         if spec.chain is not None:
             options["chain"] = (spec.chain.root, spec.chain.tip)
+    elif spec.chain is not None:
+        raise ScenarioError(
+            f"robots[{index}].chain",
+            f"a chain cuts an arm out of a URDF, and {spec.model!r} is a built-in robot; "
+            "give its URDF as the model (coopadapt robots shows its file)",
+        )
     try:
         robot = load_robot(
             spec.model,

@@ -87,7 +87,7 @@ def load_scenario(source: str | Path | Mapping[str, Any]) -> Scenario:
         robots = []
         for spec in scenario.robots:
             if spec.model.endswith(".urdf") and not spec.model.startswith(ERD_PREFIX):
-                resolved = resolve_urdf_path(spec.model, relative_to=origin)
+                resolved = resolve_urdf_path(spec.model, relative_to=origin.resolve())
                 spec = spec.model_copy(update={"model": str(resolved)})
             robots.append(spec)
         scenario = scenario.model_copy(update={"robots": robots})
