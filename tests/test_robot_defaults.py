@@ -179,3 +179,24 @@ def test_robots_command_lists_and_inspects(monkeypatch, capsys):
     assert code == 0 and "7 moving, 94 locked" in out and "torso_lift_joint = 0.1" in out
     code, _, err = _cli(monkeypatch, capsys, "nosuch")
     assert code == 2 and err.startswith("error: unknown robot 'nosuch'") and err.count("\n") == 1
+
+
+def test_mid_range_and_joint_limit_costs_on_continuous_joints():
+    import arms
+
+    scenario = arms.pair_scenario("kinova")
+    scenario["controller"] = arms.CONTROLLER | {
+        "costs": [{"kind": "quadratic", "q_c": "mid_range"}, {"kind": "joint_limits"}]
+    }
+    built = build(load_scenario(scenario))
+    robot = built.system.robots[0]
+    quadratic, limits = built.controller.costs[0].terms
+    q0 = built.initial_state.q[built.system.slices[0]]
+    b = robot.bounded
+    np.testing.assert_array_equal(quadratic.q_c[~b], q0[~b])  # no range: where it starts
+    np.testing.assert_allclose(
+        quadratic.q_c[b], 0.5 * (robot.lower_limits[b] + robot.upper_limits[b])
+    )
+    assert np.isfinite(limits.value(q0)) and np.all(limits.gradient(q0)[~b] == 0.0)
+    result = ca.simulate(scenario)
+    assert result.failure is None and np.all(np.isfinite(result["H"]))

@@ -45,8 +45,8 @@ def robots(
     MODEL is a built-in name, a URDF path, or erd:PATH inside example-robot-data's robots
     folder (for example erd:ur_description/urdf/ur5_robot.urdf). The inspection shows the
     joints that would move (types, limits), the locked ones, the candidate grasp frames
-    (tips first), the masses, the degree of redundancy for the spatial and the planar task,
-    and what would be refused and why.
+    (likeliest first), the masses, the degree of redundancy for the spatial and the planar
+    task, and what would be refused and why.
     """
     from coopadapt.model.library import BUILTIN_ROBOTS
 

@@ -241,9 +241,8 @@ def reduce_model(
     """Lock every joint outside ``keep`` (None: keep all) and the ``locked`` ones.
 
     ``locked`` names joints, or maps them to positions (rad or m; None: the default);
-    unnamed joints outside
-    ``keep`` are locked at :func:`default_lock_position`. Returns the reduced model and the
-    locked joints with their positions, in the model's joint order.
+    unnamed joints outside ``keep`` are locked at :func:`default_lock_position`. Returns the
+    reduced model and the locked joints with their positions, in the model's joint order.
     """
     names = list(model.names)[1:]
     values = dict(locked) if isinstance(locked, Mapping) else dict.fromkeys(locked)
