@@ -196,7 +196,7 @@ BAD = [
     (
         "wrong-type",
         _mutate(("simulation", "duration"), "ten"),
-        "scenario key 'simulation.duration': expected a valid number",
+        "scenario key 'simulation.duration': expected a number, found 'ten'",
     ),
     (
         "unknown-top-key",
@@ -216,7 +216,7 @@ BAD = [
     (
         "base-shape",
         _mutate(("robots", 0, "base", "position"), [0.0, 1.0]),
-        "scenario key 'robots[0].base.position': expected a list of at least 3 items",
+        "scenario key 'robots[0].base.position': expected a list of exactly 3 items",
     ),
     (
         "unknown-robot",
@@ -268,7 +268,7 @@ BAD = [
     (
         "box-without-size",
         lambda d: {**d, "load": {"shape": "box", "mass": 1.0}},
-        "scenario key 'load': a box needs 'size'",
+        "scenario key 'load.size': a box needs 'size'",
     ),
     (
         "no-robots",
@@ -282,7 +282,13 @@ BAD = [
     ),
     (
         "missing-urdf",
-        _mutate(("robots", 0, "model"), "nowhere/arm.urdf"),
+        lambda d: {
+            **d,
+            "robots": [
+                {"model": "nowhere/arm.urdf", "grasp_frame": "tool", "name": "left"},
+                d["robots"][1],
+            ],
+        },
         "does not exist; check the path",
     ),
     (
@@ -315,10 +321,12 @@ def test_bad_toml_and_missing_file_in_a_real_process(tmp_path):
     bad.write_text("[simulation\nduration = 1\n")
     proc = _run_cli("run", bad)
     assert proc.returncode == 2
-    assert proc.stderr.startswith("error: scenario key '(file)': bad.toml is not valid TOML")
+    assert proc.stderr.startswith("error: scenario file '") and "bad.toml': is not valid TOML" in (
+        proc.stderr
+    )
     assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
     proc = _run_cli("run", tmp_path / "missing.toml")
-    assert proc.returncode == 2 and "no scenario file at" in proc.stderr
+    assert proc.returncode == 2 and "missing.toml': no such file" in proc.stderr
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in SCENARIOS.glob("*.toml")))

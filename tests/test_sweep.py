@@ -155,8 +155,11 @@ def test_bad_sweep_files_name_the_fix(tmp_path):
 
     path = tmp_path / "s.toml"
     path.write_text('base = "nope.toml"\n[[axes]]\nkey = "load.mass"\nvalues = [1.0]\n')
-    with pytest.raises(SweepError, match="base scenario 'nope.toml' not found"):
+    with pytest.raises(SweepError, match="sweep key 'base': no scenario file 'nope.toml'"):
         load_sweep(path)
-    path.write_text(f'base = "{ROOT / "scenarios" / "planar_4r.toml"}"\nmodes = "grid"\n')
-    with pytest.raises(SweepError, match="unknown sweep keys \\['modes'\\]"):
+    path.write_text(
+        f'base = "{ROOT / "scenarios" / "planar_4r.toml"}"\nmodes = "grid"\n'
+        '[[axes]]\nkey = "load.mass"\nvalues = [1.0]\n'
+    )
+    with pytest.raises(SweepError, match="sweep key 'modes': unknown key"):
         load_sweep(path)

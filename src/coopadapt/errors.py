@@ -3,6 +3,10 @@
 Every error coopadapt raises on purpose derives from :class:`CoopAdaptError`, so a caller
 (and the command line) can catch them all in one place. Each message is one line, says what
 was wrong and names the fix; the offending values are kept as attributes for programs.
+Values echoed into a message go through :func:`shown`: numbers written plainly (``2.0``, not
+``np.float64(2.0)``), strings quoted with their newlines escaped, and at most
+:data:`SHOWN_LIMIT` characters of any one value, so a message stays one short line whatever
+the input was.
 """
 
 from __future__ import annotations
@@ -10,6 +14,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 
 __all__ = [
+    "SHOWN_LIMIT",
+    "shown",
     "CoopAdaptError",
     "ModelError",
     "UnknownRobotError",
@@ -28,13 +34,54 @@ __all__ = [
 ]
 
 
+SHOWN_LIMIT = 80  # characters of one echoed value
+
+
+def _plain(value):
+    """Numpy scalars and arrays as Python numbers and lists (recursively)."""
+    if hasattr(value, "tolist") and not isinstance(value, str | bytes):
+        return value.tolist()  # numpy scalar or array
+    if isinstance(value, list | tuple):
+        return type(value)(_plain(v) for v in value)
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def _text(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)  # shortest round trip: 2.0, 0.1, nan, inf, 1e+308
+    if isinstance(value, tuple):
+        return "(" + ", ".join(_text(v) for v in value) + (",)" if len(value) == 1 else ")")
+    if isinstance(value, list):
+        return "[" + ", ".join(_text(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_text(v)}" for k, v in value.items()) + "}"
+    return repr(value)
+
+
+def shown(value: object, limit: int = SHOWN_LIMIT) -> str:
+    """``value`` as a message shows it: plain numbers, quoted strings, at most ``limit`` chars.
+
+    Booleans read as in TOML (``true``); a longer text is cut with ``...`` and, for a
+    string, its length.
+    """
+    value = _plain(value)
+    if isinstance(value, str) and len(value) > limit:
+        return f"{value[: max(limit - 30, 10)]!r}... ({len(value)} characters)"
+    text = _text(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _listing(names: Iterable[str], limit: int = 40) -> str:
     """Join names for a message, eliding past ``limit`` of them."""
     names = list(names)
-    shown = ", ".join(repr(n) for n in names[:limit])
+    text = ", ".join(shown(str(n)) for n in names[:limit])
     if len(names) > limit:
-        shown += f", ... ({len(names) - limit} more)"
-    return shown
+        text += f", ... ({len(names) - limit} more)"
+    return text
 
 
 class CoopAdaptError(Exception):
@@ -52,7 +99,7 @@ class UnknownRobotError(ModelError, KeyError):
         self.name = name
         self.available = tuple(available)
         super().__init__(
-            f"unknown robot {name!r}; built-in robots are {_listing(self.available)}, "
+            f"unknown robot {shown(name)}; built-in robots are {_listing(self.available)}, "
             "or give the path of a URDF file"
         )
 
@@ -66,7 +113,7 @@ class UrdfNotFoundError(ModelError, FileNotFoundError):
     def __init__(self, path: str):
         self.path = str(path)
         super().__init__(
-            f"URDF file {self.path!r} does not exist; check the path (relative paths are "
+            f"URDF file {shown(self.path, 160)} does not exist; check the path (relative paths are "
             "taken from the current directory) or use a built-in robot name"
         )
 
@@ -80,9 +127,11 @@ class UnknownFrameError(ModelError, KeyError):
     def __init__(self, frame: str, robot: str, available: Sequence[str], kind: str = "frame"):
         self.frame = frame
         self.robot = robot
+        self.kind = kind
         self.available = tuple(available)
         super().__init__(
-            f"robot {robot!r} has no {kind} {frame!r}; its {kind}s are {_listing(self.available)}"
+            f"robot {shown(robot)} has no {kind} {shown(frame)}; its {kind}s are "
+            f"{_listing(self.available)}"
         )
 
     def __str__(self) -> str:
@@ -97,8 +146,8 @@ class MissingInertiaError(ModelError):
         self.joint = joint
         self.path = path
         super().__init__(
-            f"link {link!r} (moved by joint {joint!r}) in {path!r} has no inertia; add an "
-            "<inertial> element with a positive mass to it, or lock the joint"
+            f"link {shown(link)} (moved by joint {shown(joint)}) in {shown(path, 160)} has no "
+            "inertia; add an <inertial> element with a positive mass to it, or lock the joint"
         )
 
 
@@ -129,7 +178,7 @@ class ParameterError(CoopAdaptError, ValueError):
         self.name = name
         self.value = value
         self.requirement = requirement
-        super().__init__(f"{name} must be {requirement}, got {value!r}")
+        super().__init__(f"{name} must be {requirement}, got {shown(value)}")
 
 
 class KinematicsError(CoopAdaptError):
@@ -144,7 +193,7 @@ class UnreachablePoseError(KinematicsError):
         self.residual = float(residual)
         self.tolerance = float(tolerance)
         super().__init__(
-            f"robot {robot!r} cannot reach its grasp pose (residual {self.residual:.3g} > "
+            f"robot {shown(robot)} cannot reach its grasp pose (residual {self.residual:.3g} > "
             f"{self.tolerance:.1g} after inverse kinematics); move the load's start pose or the "
             "robot's base closer, or give a better initial guess"
         )
@@ -158,7 +207,7 @@ class SingularJacobianError(KinematicsError):
         self.sigma_min = float(sigma_min)
         self.threshold = float(threshold)
         super().__init__(
-            f"robot {robot!r} is at a singular configuration (smallest singular value of its "
+            f"robot {shown(robot)} is at a singular configuration (smallest singular value of its "
             f"grasp Jacobian {self.sigma_min:.3g} < {self.threshold:.1g}); choose a start pose "
             "or initial guess away from the singularity"
         )

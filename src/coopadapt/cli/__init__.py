@@ -23,6 +23,8 @@ from coopadapt.errors import CoopAdaptError
 
 __all__ = ["cli", "main"]
 
+_HELP_ASKED = getattr(click.exceptions, "NoArgsIsHelpError", ())  # click >= 8.2
+
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="coopadapt")
@@ -34,17 +36,27 @@ for _command in (run, verify, show, robots, sweep, bench):
     cli.add_command(_command)
 
 
-def main() -> None:
-    """Entry point: our errors become one line on stderr and exit code 2."""
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: our errors and usage errors become one line on stderr and exit code 2.
+
+    ``argv`` defaults to the process's arguments (``sys.argv[1:]``).
+    """
     configure_logging()
     try:
-        cli.main(standalone_mode=False)
+        cli.main(args=argv, prog_name="coopadapt", standalone_mode=False)
     except click.exceptions.Abort:
         click.echo("interrupted", err=True)
         sys.exit(EXIT_INTERRUPTED)
     except KeyboardInterrupt:
         click.echo("interrupted", err=True)
         sys.exit(EXIT_INTERRUPTED)
+    except click.UsageError as err:  # one line, like every other refusal
+        if isinstance(err, _HELP_ASKED):  # bare ``coopadapt``: the help is the answer
+            err.show()
+            sys.exit(err.exit_code)
+        command = err.ctx.command_path if err.ctx is not None else "coopadapt"
+        click.echo(f"error: {err.format_message()} (see '{command} --help')", err=True)
+        sys.exit(err.exit_code)
     except click.ClickException as err:
         err.show()
         sys.exit(err.exit_code)

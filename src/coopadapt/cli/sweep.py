@@ -39,9 +39,10 @@ def sweep(
     """Run a parameter sweep FILE on Dask, one task per case, into OUT."""
     from tqdm import tqdm
 
-    from coopadapt.sweep import load_sweep, run_sweep
+    from coopadapt.sweep import check_cases, load_sweep, run_sweep
 
     spec = load_sweep(file)
+    check_cases(spec)  # every case's scenario valid, before the folder is made
     note_first_compile(quiet)
     bar = tqdm(unit="case", disable=quiet)
 

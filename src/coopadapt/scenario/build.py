@@ -18,7 +18,15 @@ from coopadapt.control import (
     Robust,
     Weighting,
 )
-from coopadapt.errors import CoopAdaptError
+from coopadapt.errors import (
+    CoopAdaptError,
+    KinematicsError,
+    ParameterError,
+    UnknownFrameError,
+    UnknownRobotError,
+    UrdfNotFoundError,
+    shown,
+)
 from coopadapt.model.library import load_robot
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.robot import Robot
@@ -117,7 +125,32 @@ def _robot(spec: RobotSpec, index: int) -> Robot:
             **options,
         )
     except CoopAdaptError as err:
-        raise ScenarioError(f"robots[{index}]", str(err)) from err
+        raise ScenarioError(_robot_key(err, index), str(err)) from err
+
+
+def _robot_key(err: CoopAdaptError, index: int) -> str:
+    """The scenario key of robot ``index`` that a model error is about."""
+    key = f"robots[{index}]"
+    if isinstance(err, UnknownFrameError):
+        return f"{key}.locked_joints" if err.kind == "joint" else f"{key}.grasp_frame"
+    if isinstance(err, UrdfNotFoundError | UnknownRobotError):
+        return f"{key}.model"
+    if isinstance(err, ParameterError) and err.name == "grasp_frame":
+        return f"{key}.grasp_frame"
+    return key
+
+
+def _initial_state(plant: Plant, load_pose: pin.SE3, q_guess: np.ndarray, scenario: Scenario):
+    """The closed initial state (Pinocchio IK), an error naming the robot that cannot close."""
+    try:
+        return plant.initial_state(load_pose, q_guess)
+    except KinematicsError as err:
+        names = [spec.name or f"robot{i}" for i, spec in enumerate(scenario.robots)]
+        robot = getattr(err, "robot", None)
+        key = f"robots[{names.index(robot)}]" if robot in names else "robots"
+        raise ScenarioError(key, str(err)) from err
+    except CoopAdaptError as err:
+        raise ScenarioError("robots", str(err)) from err
 
 
 def _trajectory(spec: TrajectorySpec, start: pin.SE3) -> Trajectory:
@@ -151,8 +184,9 @@ def _costs(spec: ControllerSpec, robot: Robot, q0: np.ndarray, index: int):
                 q_c = np.array(c.q_c)
                 if q_c.shape != (robot.nv,):
                     raise ScenarioError(
-                        f"controller.costs (robot {index})",
-                        f"q_c must have {robot.nv} values",
+                        f"controller.costs[{spec.costs.index(c)}].q_c",
+                        f"expected {robot.nv} joint values, one per joint of robot "
+                        f"{shown(robot.name)}",
                         c.q_c,
                     )
             terms.append(QuadraticCost(q_c, weight=c.weight))
@@ -186,8 +220,11 @@ def build(scenario: Scenario) -> Built:
     robots = [_robot(spec, i) for i, spec in enumerate(scenario.robots)]
     tasks = {r.task.name for r in robots}
     if len(tasks) > 1:
+        other = next(i for i, r in enumerate(robots) if r.task.name != robots[0].task.name)
         raise ScenarioError(
-            "robots", f"all robots must share one task space, found {sorted(tasks)}"
+            f"robots[{other}].model",
+            f"all robots must share one task space: robots[0] moves in the "
+            f"{robots[0].task.name!r} task, robots[{other}] in the {robots[other].task.name!r}",
         )
     if scenario.task != "auto" and scenario.task not in tasks:
         raise ScenarioError("task", f"the robots' task is {tasks.pop()!r}", scenario.task)
@@ -240,10 +277,7 @@ def build(scenario: Scenario) -> Built:
     plant = Plant(
         system, load, step=sim.plant_step or period, backend=sim.backend, faults=plant_faults
     )
-    try:
-        state = plant.initial_state(load_pose, q_guess)
-    except CoopAdaptError as err:
-        raise ScenarioError("robots", str(err)) from err
+    state = _initial_state(plant, load_pose, q_guess, scenario)
     c = scenario.controller
     m = system.task.dim
     gains = Gains(

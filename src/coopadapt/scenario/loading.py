@@ -8,9 +8,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from pydantic import (
-    ValidationError,
-)
+from pydantic import ValidationError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -18,70 +16,77 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
+from coopadapt.scenario.messages import first_problem
 from coopadapt.scenario.schema import Scenario, ScenarioError
 
-__all__ = ["load_scenario", "DEFAULT_SCENARIO"]
+__all__ = ["load_scenario", "read_toml", "DEFAULT_SCENARIO"]
 
 DEFAULT_SCENARIO = Path(__file__).parent.parent / "scenarios" / "default.toml"
 
 
-def _format_location(loc: tuple) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        elif not str(part).isidentifier():  # pydantic's union and type tags
-            continue
-        else:
-            out += ("." if out else "") + str(part)
-    return out or "(top level)"
+def read_toml(path: Path, error=ScenarioError) -> dict:
+    """The table of a UTF-8 TOML file; ``error(message)`` for one that cannot be read.
+
+    A byte-order mark and Windows line ends are accepted; a file that is not UTF-8 text,
+    cannot be read or is not TOML is refused with its line and column.
+    """
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise error(
+            f"cannot be read ({err.strerror or err}); check the path and permissions"
+        ) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as err:
+        before = raw[: err.start]
+        line, column = before.count(b"\n") + 1, err.start - (before.rfind(b"\n") + 1) + 1
+        raise error(
+            f"is not UTF-8 text (byte 0x{raw[err.start]:02x} at line {line}, column "
+            f"{column}); save it as UTF-8"
+        ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise error(f"is not valid TOML: {err}") from None
 
 
-def _describe(error: dict) -> str:
-    """A pydantic error as 'expected ...' text that names the fix."""
-    kind, msg, ctx = error["type"], error["msg"], error.get("ctx", {})
-    if kind == "missing":
-        return "missing: this key is required"
-    if kind == "extra_forbidden":
-        return "unknown key; check its spelling against the documented keys"
-    if kind == "value_error":
-        return msg.removeprefix("Value error, ")
-    if kind in ("too_short", "too_long"):
-        bound = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
-        word = "at least" if kind == "too_short" else "at most"
-        return f"expected a list of {word} {bound} items"
-    text = msg.removeprefix("Input should be ")
-    if text.startswith(("greater", "less")):
-        text = "a number " + text
-    return "expected " + text
+def _plain(value):
+    """Tuples and numpy arrays or scalars (a Python caller's dict) as TOML's lists and numbers."""
+    if isinstance(value, Mapping):
+        return {key: _plain(v) for key, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if hasattr(value, "tolist") and not isinstance(value, str | bytes):
+        return _plain(value.tolist())
+    return value
 
 
 def load_scenario(source: str | Path | Mapping[str, Any]) -> Scenario:
-    """Validate a scenario from a TOML file path or a dict; raise :class:`ScenarioError`."""
+    """Validate a scenario from a TOML file path or a dict; raise :class:`ScenarioError`.
+
+    The rules are those of :mod:`coopadapt.scenario.schema`; the error names the first
+    problem's key, what it expects and what it found (and how many more problems there are).
+    """
     if isinstance(source, Mapping):
-        data = copy.deepcopy(dict(source))
+        data = _plain(copy.deepcopy(dict(source)))
         origin = None
     else:
         path = Path(source)
+        file = str(path)
+
+        def refuse(message: str) -> ScenarioError:
+            return ScenarioError("(file)", message, file=file)
+
         if not path.is_file():
-            raise ScenarioError("(file)", f"no scenario file at {str(path)!r}; check the path")
-        try:
-            data = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as err:
-            raise ScenarioError("(file)", f"{path.name} is not valid TOML: {err}") from err
+            raise refuse("no such file; check the path")
+        data = read_toml(path, refuse)
         origin = path.parent
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as err:
-        first = err.errors()[0]
-        found = first.get("input")
-        if first["type"] in ("missing", "extra_forbidden") or (
-            isinstance(found, dict | list) and len(repr(found)) > 60
-        ):
-            found = None
-        raise ScenarioError(
-            _format_location(first["loc"]), _describe(first), found, len(err.errors()) - 1
-        ) from None
+        problem = first_problem(err, Scenario)
+        raise ScenarioError(problem.path, problem.message, problem.found, problem.more) from None
     if origin is not None:  # URDF paths are relative to the scenario file
         robots = []
         for spec in scenario.robots:

@@ -1,10 +1,30 @@
 """The scenario schema (pydantic): every key typed, unknown keys refused, units in the names' docs.
 
 Units: m, rad, kg, s, N, N m everywhere; rotations as roll-pitch-yaw (rad).
+
+The validation rules, beyond each key's documented type and range:
+
+- types are strict (pydantic's strict mode): ``mass = "2.5"``, ``mass = true`` or
+  ``report = "yes"`` are refused, not converted; a whole number where a real one is expected
+  (``mass = 2``) is the one conversion made;
+- every number is finite (TOML's ``nan`` and ``inf`` are refused) and, where it is a real
+  number, of magnitude at most :data:`LIMIT` (1e9 in SI units: nothing in a scenario comes
+  near it, and beyond it products of a few terms overflow);
+- bodies are physical: a custom inertia is symmetric, positive definite and obeys the
+  triangle inequality of its principal moments; the centre of mass lies inside a box or a
+  cylinder (it lies inside the convex hull of any body), and for a custom load within the
+  diameter of the uniform box that has the same inertia (that box's diagonal,
+  ``2 sqrt(1.5 trace(I) / m)``) of the load frame origin;
+- a run has at least two robots (a cooperative grasp; with one, the planar and Panda
+  scenarios diverge within 0.03 s under every controller variant), with distinct names;
+  a robot takes only its own keys (``lengths`` only a planar one, ``masses`` a planar or
+  PPP one, ``locked_joints`` only a URDF);
+- names are at most :data:`NAME_LIMIT` characters without control characters.
 """
 
 from __future__ import annotations
 
+import inspect
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -18,31 +38,55 @@ from pydantic import (
 )
 
 from coopadapt.control.weighting import WEIGHTING_KINDS
-from coopadapt.errors import CoopAdaptError
-from coopadapt.model.library import BUILTIN_ROBOTS
+from coopadapt.errors import CoopAdaptError, shown
+from coopadapt.model.library import BUILTIN_ROBOTS, planar_robot
 from coopadapt.model.load import RigidLoad
 from coopadapt.spatial import se3
 
-__all__ = ["Scenario", "ScenarioError"]
+__all__ = ["Scenario", "ScenarioError", "LIMIT", "NAME_LIMIT", "KeyedValueError"]
 
-Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-Positive = Annotated[float, Field(gt=0.0)]
-NonNegative = Annotated[float, Field(ge=0.0)]
+LIMIT = 1e9  # the largest magnitude of a real number in a scenario (SI units)
+NAME_LIMIT = 200  # characters of a name
+MAX_PLANT_STEPS = 10_000  # plant steps per control period
+MAX_CONTROL_RATE = 1e6  # Hz
+
+Real = Annotated[float, Field(ge=-LIMIT, le=LIMIT)]
+Positive = Annotated[float, Field(gt=0.0, le=LIMIT)]
+NonNegative = Annotated[float, Field(ge=0.0, le=LIMIT)]
+Vec3 = Annotated[list[Real], Field(min_length=3, max_length=3)]
+Name = Annotated[str, Field(max_length=NAME_LIMIT, pattern=r"^[^\x00-\x1f\x7f]*$")]
 
 
 class ScenarioError(CoopAdaptError, ValueError):
-    """A scenario that does not validate: the key path, what was expected, what was found."""
+    """A scenario that does not validate: the key path, what was expected, what was found.
 
-    def __init__(self, path: str, message: str, found: Any = None, more: int = 0):
+    ``path`` is the dotted key (``robots[0].base.position``), or ``(file)`` for a file that
+    cannot be read, when ``file`` names it.
+    """
+
+    def __init__(
+        self, path: str, message: str, found: Any = None, more: int = 0, file: str | None = None
+    ):
+        from coopadapt.scenario.messages import more_problems
+
         self.path = path
         self.found = found
-        tail = f" (and {more} more problem{'s' if more > 1 else ''})" if more else ""
-        shown = "" if found is None else f", found {found!r}"
-        super().__init__(f"scenario key '{path}': {message}{shown}{tail}")
+        tail = more_problems(more)
+        value = "" if found is None else f", found {shown(found)}"
+        where = f"scenario file {shown(file, 160)}" if file else f"scenario key {shown(path)}"
+        super().__init__(f"{where}: {message}{value}{tail}")
+
+
+class KeyedValueError(ValueError):
+    """A model validator's refusal of one of its keys (``key``, relative to the model)."""
+
+    def __init__(self, key: str, message: str):
+        self.key = key
+        super().__init__(message)
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class Placement(_Strict):
@@ -80,25 +124,96 @@ class RobotSpec(_Strict):
             raise ValueError(f"a built-in robot ({', '.join(BUILTIN_ROBOTS)}) or a .urdf path")
         return value
 
+    @model_validator(mode="after")
+    def _own_keys(self):
+        _check_name(self.name, "name")
+        _check_name(self.grasp_frame, "grasp_frame")
+        for i, value in enumerate(self.initial_guess or ()):
+            if abs(value) > LIMIT:
+                raise KeyedValueError(
+                    f"initial_guess[{i}]",
+                    f"expected a number of magnitude at most {LIMIT:.0e}, found {shown(value)}",
+                )
+        model = self.model
+        if self.locked_joints and model in BUILTIN_ROBOTS:
+            raise KeyedValueError(
+                "locked_joints",
+                f"only a robot loaded from a .urdf takes locked_joints; the built-in {model!r} "
+                "locks its own joints (see coopadapt robots): remove the key",
+            )
+        if self.lengths is not None and model != "planar":
+            raise KeyedValueError(
+                "lengths", f"only a 'planar' robot takes link lengths, not {shown(model)}"
+            )
+        if self.masses is not None:
+            if model not in ("planar", "ppp"):
+                raise KeyedValueError(
+                    "masses",
+                    f"only a 'planar' or 'ppp' robot takes link masses, not {shown(model)}",
+                )
+            links = 3 if model == "ppp" else len(self.lengths or _PLANAR_LENGTHS)
+            if len(self.masses) != links:
+                raise KeyedValueError(
+                    "masses",
+                    f"expected {links} link masses, one per joint, found {len(self.masses)}",
+                )
+        return self
+
+
+_PLANAR_LENGTHS = inspect.signature(planar_robot).parameters["lengths"].default
+
+
+def _check_name(value: str | None, key: str) -> None:
+    if value is not None and (len(value) > NAME_LIMIT or not value.isprintable()):
+        raise KeyedValueError(key, f"expected a name of at most {NAME_LIMIT} printable characters")
+
 
 class InertiaSpec(_Strict):
     """A rigid body: a box, a cylinder or explicit inertia (kg, m, kg m^2)."""
 
     shape: Literal["box", "cylinder", "custom"] = "box"
     mass: Positive
-    size: Vec3 | None = None  # box edges (m)
+    size: Annotated[list[Positive], Field(min_length=3, max_length=3)] | None = None  # box (m)
     radius: Positive | None = None  # cylinder
     length: Positive | None = None  # cylinder
     axis: Literal["x", "y", "z"] = "z"
     com: Vec3 = [0.0, 0.0, 0.0]
-    inertia: list[Vec3] | None = None  # custom: 3x3 about the centre of mass
+    inertia: Annotated[list[Vec3], Field(min_length=3, max_length=3)] | None = None  # custom
 
     @model_validator(mode="after")
-    def _shape_fields(self):
+    def _physical(self):
         needs = {"box": ("size",), "cylinder": ("radius", "length"), "custom": ("inertia",)}
         for key in needs[self.shape]:
             if getattr(self, key) is None:
-                raise ValueError(f"a {self.shape} needs '{key}'")
+                raise KeyedValueError(key, f"a {self.shape} needs '{key}'")
+        for key in ("size", "radius", "length", "inertia"):
+            if key not in needs[self.shape] and getattr(self, key) is not None:
+                raise KeyedValueError(
+                    key, f"a {self.shape} takes no '{key}'; it needs {', '.join(needs[self.shape])}"
+                )
+        com = np.array(self.com)
+        if self.shape == "box":
+            inside = bool(np.all(np.abs(com) <= 0.5 * np.array(self.size) * (1 + 1e-9)))
+            body = f"the box of size {shown(self.size)} m centred on the load frame"
+        elif self.shape == "cylinder":
+            along = "xyz".index(self.axis)
+            radial = float(np.linalg.norm(np.delete(com, along)))
+            inside = abs(com[along]) <= 0.5 * self.length * (1 + 1e-9) and radial <= (
+                self.radius * (1 + 1e-9)
+            )
+            body = "the cylinder centred on the load frame"
+        else:
+            inertia = _check_inertia(np.array(self.inertia))
+            reach = 2.0 * np.sqrt(1.5 * np.trace(inertia) / self.mass)
+            inside = float(np.linalg.norm(com)) <= reach
+            body = (
+                f"{reach:.3g} m of the load frame origin (the diagonal of the uniform box of this "
+                "mass and inertia)"
+            )
+        if not inside:
+            raise KeyedValueError(
+                "com", f"the centre of mass must lie within {body}, found {shown(self.com)}"
+            )
         return self
 
     def rigid_load(self) -> RigidLoad:
@@ -108,6 +223,26 @@ class InertiaSpec(_Strict):
         if self.shape == "cylinder":
             return RigidLoad.cylinder(self.mass, self.radius, self.length, self.axis, self.com)
         return RigidLoad(self.mass, np.array(self.com), np.array(self.inertia))
+
+
+def _check_inertia(inertia: np.ndarray) -> np.ndarray:
+    """A custom inertia (kg m^2, about the centre of mass) that a rigid body can have."""
+    scale = float(np.abs(inertia).max())
+    if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-9 * scale):
+        raise KeyedValueError("inertia", f"expected a symmetric matrix, found {shown(inertia)}")
+    moments = np.linalg.eigvalsh(inertia)  # principal moments, ascending
+    if not moments[0] > 0.0:
+        raise KeyedValueError(
+            "inertia",
+            f"expected a positive definite matrix; its principal moments are {shown(moments)}",
+        )
+    if moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+        raise KeyedValueError(
+            "inertia",
+            "the principal moments must obey the triangle inequality (I1 + I2 >= I3), found "
+            f"{shown(moments)}; no rigid body has such an inertia",
+        )
+    return inertia
 
 
 class LoadSpec(InertiaSpec):
@@ -148,10 +283,17 @@ class TrajectorySpec(_Strict):
     @model_validator(mode="after")
     def _waypoints(self):
         if self.kind == "waypoints" and len(self.waypoints) < 1:
-            raise ValueError("a 'waypoints' trajectory needs at least one [[trajectory.waypoints]]")
+            raise KeyedValueError(
+                "waypoints", "a 'waypoints' trajectory needs at least one [[trajectory.waypoints]]"
+            )
         times = [w.time for w in self.waypoints]
-        if any(b <= a for a, b in zip(times[:-1], times[1:], strict=False)):
-            raise ValueError(f"waypoint times must increase, found {times}")
+        for i in range(1, len(times)):
+            if times[i] <= times[i - 1]:
+                raise KeyedValueError(
+                    f"waypoints[{i}].time",
+                    f"waypoint times must increase, found {shown(times[i])} after "
+                    f"{shown(times[i - 1])}",
+                )
         return self
 
 
@@ -160,7 +302,7 @@ class CostSpec(_Strict):
 
     kind: Literal["quadratic", "joint_limits", "manipulability"]
     weight: Positive = 1.0
-    q_c: list[float] | Literal["initial", "mid_range"] = "initial"
+    q_c: list[Real] | Literal["initial", "mid_range"] = "initial"
 
 
 class WeightingSpec(_Strict):
@@ -168,7 +310,7 @@ class WeightingSpec(_Strict):
 
     kind: Literal[WEIGHTING_KINDS] = "capped"  # type: ignore[valid-type]
     rate: NonNegative = 0.5
-    w_max: Annotated[float, Field(ge=1.0)] = 10.0
+    w_max: Annotated[float, Field(ge=1.0, le=LIMIT)] = 10.0
 
 
 class RobustSpec(_Strict):
@@ -183,12 +325,12 @@ class RobustSpec(_Strict):
 class FaultSpec(_Strict):
     """Faults of the true system, all off by default: see ``plant.faults``."""
 
-    measurement_delay: Annotated[int, Field(ge=0)] = 0  # whole control periods
+    measurement_delay: Annotated[int, Field(ge=0)] = 0  # whole control periods, < the run
     torque_limits: bool | list[Positive] = False  # true: the URDF effort limits
     torque_limit_scale: Positive = 1.0  # multiplies the limits
     viscous_friction: NonNegative = 0.0  # N m s/rad
     coulomb_friction: NonNegative = 0.0  # N m
-    external_wrench: Annotated[list[float], Field(min_length=6, max_length=6)] = [0.0] * 6
+    external_wrench: Annotated[list[Real], Field(min_length=6, max_length=6)] = [0.0] * 6
     external_wrench_frequency: NonNegative = 0.0  # Hz
 
 
@@ -205,7 +347,7 @@ class ControllerSpec(_Strict):
     null_space_gain: NonNegative = 1.0
     weighting: WeightingSpec = WeightingSpec()
     costs: list[CostSpec] = [CostSpec(kind="quadratic")]
-    squeeze: float = Field(0.0, description="N, towards the load frame origin at each grasp")
+    squeeze: Real = Field(0.0, description="N, towards the load frame origin at each grasp")
     robust: RobustSpec = RobustSpec()
 
 
@@ -213,7 +355,7 @@ class SimulationSpec(_Strict):
     """Timing: duration (s), control rate (Hz), plant step (s), which divides the period."""
 
     duration: Positive = 10.0
-    control_rate: Positive = 500.0
+    control_rate: Annotated[float, Field(gt=0.0, le=MAX_CONTROL_RATE)] = 500.0
     plant_step: Positive | None = None
     backend: Literal["auto", "kkt", "pinocchio"] = "auto"
 
@@ -223,13 +365,30 @@ class SimulationSpec(_Strict):
         if self.plant_step is not None:
             ratio = period / self.plant_step
             if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
-                raise ValueError(
-                    f"plant_step {self.plant_step} s must divide the control period {period} s"
+                raise KeyedValueError(
+                    "plant_step",
+                    f"plant_step {shown(self.plant_step)} s must divide the control period "
+                    f"{shown(period)} s",
+                )
+            if ratio > MAX_PLANT_STEPS * (1 + 1e-9):
+                raise KeyedValueError(
+                    "plant_step",
+                    f"at most {MAX_PLANT_STEPS} plant steps per control period: plant_step must "
+                    f"be at least {shown(period / MAX_PLANT_STEPS)} s",
                 )
         cycles = self.duration * self.control_rate
-        if abs(cycles - round(cycles)) > 1e-6:
-            raise ValueError(f"duration must be a whole number of control periods ({period} s)")
+        if round(cycles) < 1 or abs(cycles - round(cycles)) > 1e-6:
+            raise KeyedValueError(
+                "duration",
+                f"duration must be a whole number (at least 1) of control periods "
+                f"({shown(period)} s), found {shown(self.duration)} s",
+            )
         return self
+
+    @property
+    def periods(self) -> int:
+        """The number of control periods of the run."""
+        return round(self.duration * self.control_rate)
 
 
 class SensorSpec(_Strict):
@@ -237,12 +396,12 @@ class SensorSpec(_Strict):
 
     joint_position_std: NonNegative = 0.0
     joint_velocity_std: NonNegative = 0.0
-    joint_velocity_bias: float = 0.0
+    joint_velocity_bias: Real = 0.0
     wrench_std: NonNegative = 0.0
-    wrench_bias: float = 0.0
+    wrench_bias: Real = 0.0
     load_pose_std: NonNegative = 0.0
     load_twist_std: NonNegative = 0.0
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0)] = 0
 
 
 class OutputSpec(_Strict):
@@ -255,8 +414,8 @@ class OutputSpec(_Strict):
 class Scenario(_Strict):
     """A whole run."""
 
-    name: str = "scenario"
-    description: str = ""
+    name: Name = "scenario"
+    description: Annotated[str, Field(max_length=10_000)] = ""
     task: Literal["auto", "spatial", "planar", "planar_translation"] = "auto"
     robots: Annotated[list[RobotSpec], Field(min_length=1)]
     load: LoadSpec
@@ -266,6 +425,32 @@ class Scenario(_Strict):
     sensors: SensorSpec = SensorSpec()
     faults: FaultSpec = FaultSpec()
     outputs: OutputSpec = OutputSpec()
+
+    @model_validator(mode="after")
+    def _whole_run(self):
+        if len(self.robots) < 2:
+            raise KeyedValueError(
+                "robots",
+                f"expected at least 2 [[robots]] for a cooperative grasp, found {len(self.robots)}",
+            )
+        names: dict[str, int] = {}
+        for i, robot in enumerate(self.robots):
+            name = robot.name or f"robot{i}"  # the default name build gives it
+            if name in names:
+                raise KeyedValueError(
+                    f"robots[{i}].name",
+                    f"robot names must differ: {shown(name)} is also the name of "
+                    f"robots[{names[name]}]",
+                )
+            names[name] = i
+        delay = self.faults.measurement_delay
+        if delay >= self.simulation.periods:
+            raise KeyedValueError(
+                "faults.measurement_delay",
+                f"the delay must be shorter than the run ({self.simulation.periods} control "
+                f"periods), found {delay}",
+            )
+        return self
 
     def resolved(self) -> dict[str, Any]:
         """The scenario with every default filled in, as plain data (for scenario.toml)."""

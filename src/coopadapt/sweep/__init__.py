@@ -24,8 +24,10 @@ recorded with its error; the others go on.
 from coopadapt.sweep.run import run_case, run_sweep
 from coopadapt.sweep.spec import (
     DEFAULT_METRICS,
+    METRICS,
     SweepError,
     case_id,
+    check_cases,
     expand_cases,
     load_sweep,
     set_key,
@@ -35,7 +37,9 @@ from coopadapt.sweep.store import collect, write_table
 __all__ = [
     "SweepError",
     "DEFAULT_METRICS",
+    "METRICS",
     "load_sweep",
+    "check_cases",
     "set_key",
     "case_id",
     "expand_cases",

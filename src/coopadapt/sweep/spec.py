@@ -1,4 +1,12 @@
-"""Sweep files: reading and checking them, dotted keys, and the expansion into cases."""
+"""Sweep files: reading and checking them, dotted keys, and the expansion into cases.
+
+A sweep file is validated with pydantic like a scenario (strict types, finite numbers,
+unknown keys refused, every message naming its key); :func:`check_cases` then validates
+the scenario of every case, so that a sweep whose axis values or overrides make a scenario
+invalid is refused before anything is written. Failures that only building a case can find
+(an unreachable start pose, a singular one) are not refused: they are the study's outcome,
+recorded as that case's error.
+"""
 
 from __future__ import annotations
 
@@ -6,21 +14,30 @@ import copy
 import hashlib
 import itertools
 import json
+import math
 import re
-import sys
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from coopadapt.errors import CoopAdaptError
+from coopadapt.errors import CoopAdaptError, shown
+from coopadapt.scenario.loading import read_toml
+from coopadapt.scenario.messages import first_problem, more_problems
+from coopadapt.scenario.schema import NAME_LIMIT, KeyedValueError, Real, ScenarioError
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
-__all__ = ["SweepError", "DEFAULT_METRICS", "load_sweep", "set_key", "case_id", "expand_cases"]
+__all__ = [
+    "SweepError",
+    "DEFAULT_METRICS",
+    "METRICS",
+    "MAX_CASES",
+    "load_sweep",
+    "check_cases",
+    "set_key",
+    "case_id",
+    "expand_cases",
+]
 
 DEFAULT_METRICS = (
     "final_error",
@@ -31,59 +48,206 @@ DEFAULT_METRICS = (
     "peak_torque",
     "max_grasp_residual",
 )
+# the numeric keys of summary.json (results.summary.summarize) a sweep can tabulate
+METRICS = (
+    "samples",
+    "duration_s",
+    "final_error",
+    "peak_error",
+    "final_position_error_m",
+    "mean_error_second_half",
+    "error_decay_rate_per_s",
+    "final_internal_force_error_N",
+    "peak_torque",
+    "final_load_mass_estimate_kg",
+    "load_mass_kg",
+    "max_grasp_residual",
+    "wall_time_s",
+    "real_time_factor",
+)
+MAX_CASES = 100_000  # cases of one sweep
 
 
 class SweepError(CoopAdaptError, ValueError):
-    """A sweep file that cannot be used: what is wrong and how to fix it."""
+    """A sweep file that cannot be used: what is wrong and how to fix it.
 
+    ``path`` is the sweep key the message names (``axes[0].values``), when there is one.
+    """
 
-def load_sweep(path: str | Path) -> dict:
-    """Read a sweep file; resolve its base scenario (a path) into a dict."""
-    path = Path(path)
-    if not path.is_file():
-        raise SweepError(f"no sweep file at {str(path)!r}; check the path")
-    try:
-        spec = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise SweepError(f"{path.name} is not valid TOML: {err}") from err
-    unknown = set(spec) - {
-        "base",
-        "mode",
-        "samples",
-        "seed",
-        "metrics",
-        "axes",
-        "overrides",
-        "name",
-    }
-    if unknown:
-        raise SweepError(
-            f"unknown sweep keys {sorted(unknown)}; valid keys are base, mode, "
-            "samples, seed, metrics, axes, overrides, name"
-        )
-    base = spec.get("base")
-    if isinstance(base, str):
-        base_path = (path.parent / base).resolve()
-        if not base_path.is_file():
-            raise SweepError(f"base scenario {base!r} not found next to {path.name}")
-        base = tomllib.loads(base_path.read_text())
-        for robot in base.get("robots", []):  # URDF paths stay relative to the base file
-            model = robot.get("model", "")
-            if model.endswith(".urdf") and not Path(model).is_absolute():
-                robot["model"] = str(base_path.parent / model)
-    elif not isinstance(base, dict):
-        raise SweepError("'base' must be a scenario file path or an inline scenario table")
-    spec["base"] = base
-    spec.setdefault("mode", "grid")
-    if spec["mode"] not in ("grid", "random"):
-        raise SweepError(f"mode must be 'grid' or 'random', found {spec['mode']!r}")
-    if not spec.get("axes"):
-        raise SweepError("a sweep needs at least one [[axes]] table with a key")
-    spec.setdefault("metrics", list(DEFAULT_METRICS))
-    return spec
+    def __init__(self, message: str, path: str | None = None):
+        self.path = path
+        super().__init__(message)
 
 
 _PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+class RangeAxis(_Strict):
+    """``num`` evenly spaced values from ``start`` to ``stop``, both included."""
+
+    start: Real
+    stop: Real
+    num: Annotated[int, Field(ge=1, le=MAX_CASES)]
+
+
+class RandomAxis(_Strict):
+    """Uniform draws in [``low``, ``high``], one per sample (random mode)."""
+
+    low: Real
+    high: Real
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.high < self.low:
+            raise ValueError(
+                f"expected low <= high, found low = {shown(self.low)} > high = {shown(self.high)}"
+            )
+        return self
+
+
+class Axis(_Strict):
+    """One axis: a dotted scenario key and its values (a list, a range or random draws)."""
+
+    key: Annotated[str, Field(max_length=NAME_LIMIT)]
+    values: Annotated[list[Any], Field(min_length=1, max_length=MAX_CASES)] | None = None
+    range: RangeAxis | None = None
+    random: RandomAxis | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if not all(_PART.fullmatch(part) for part in self.key.split(".")):
+            raise KeyedValueError(
+                "key",
+                f"expected a dotted scenario key such as 'load.mass' or "
+                f"'robots[0].parameter_error', found {shown(self.key)}",
+            )
+        given = [name for name in ("values", "range", "random") if getattr(self, name) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "expected exactly one of values, range or random"
+                + (f", found {' and '.join(given)}" if given else "")
+            )
+        if self.values is not None:
+            seen = [json.dumps(v, sort_keys=True) for v in self.values]
+            for i, text in enumerate(seen):
+                if text in seen[:i]:
+                    raise KeyedValueError(
+                        "values", f"value {shown(self.values[i])} appears twice: one case each"
+                    )
+        return self
+
+    @property
+    def size(self) -> int | None:
+        """The number of values (None for random draws: as many as samples)."""
+        if self.values is not None:
+            return len(self.values)
+        return self.range.num if self.range is not None else None
+
+
+class SweepSpec(_Strict):
+    """A whole sweep file (see :mod:`coopadapt.sweep`)."""
+
+    name: Annotated[str, Field(max_length=NAME_LIMIT, pattern=r"^[^\x00-\x1f\x7f]*$")] = "sweep"
+    base: str | dict[str, Any]
+    mode: Literal["grid", "random"] = "grid"
+    samples: Annotated[int, Field(ge=1, le=MAX_CASES)] | None = None
+    seed: Annotated[int, Field(ge=0)] = 0
+    metrics: Annotated[list[Literal[METRICS]], Field(min_length=1)] = list(DEFAULT_METRICS)  # type: ignore[valid-type]
+    axes: Annotated[list[Axis], Field(min_length=1)]
+    overrides: dict[str, Any] = {}
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.mode == "grid" and self.samples is not None:
+            raise KeyedValueError("samples", "samples is for mode = 'random'; a grid has no draws")
+        keys: list[str] = []
+        for i, axis in enumerate(self.axes):
+            if axis.random is not None and self.mode != "random":
+                raise KeyedValueError(
+                    f"axes[{i}].random", "random draws need mode = 'random' (and samples = N)"
+                )
+            for j, other in enumerate(keys):
+                if _overlap(axis.key, other):
+                    raise KeyedValueError(
+                        f"axes[{i}].key",
+                        f"{shown(axis.key)} is also set by axes[{j}] ({shown(other)}); give "
+                        "each key one axis",
+                    )
+            keys.append(axis.key)
+        sizes = [a.size or 1 for a in self.axes]
+        total = math.prod(sizes) if self.mode == "grid" else (self.samples or 10)
+        if total > MAX_CASES:
+            raise KeyedValueError("axes", f"{total} cases; a sweep may have at most {MAX_CASES}")
+        return self
+
+
+def _overlap(a: str, b: str) -> bool:
+    """Whether two dotted keys set the same value or one sets a part of the other."""
+    return a == b or any(
+        longer.startswith(shorter) and longer[len(shorter)] in ".["
+        for shorter, longer in ((a, b), (b, a))
+        if len(longer) > len(shorter)
+    )
+
+
+def load_sweep(path: str | Path) -> dict:
+    """Read and validate a sweep file; resolve its base scenario (a path) into a dict.
+
+    Returns the sweep as plain data (the keys of the file, ``base`` a scenario table); the
+    cases' scenarios are checked by :func:`check_cases`.
+    """
+    path = Path(path)
+    label = shown(str(path), 160)
+
+    def refuse(message: str) -> SweepError:
+        return SweepError(f"sweep file {label}: {message}")
+
+    if not _is_file(path):
+        raise refuse("no such file; check the path")
+    data = read_toml(path, refuse)
+    try:
+        spec = SweepSpec.model_validate(data)
+    except ValidationError as err:
+        problem = first_problem(err, SweepSpec)
+        found = "" if problem.found is None else f", found {shown(problem.found)}"
+        raise SweepError(
+            f"sweep key {shown(problem.path)}: {problem.message}{found}"
+            + more_problems(problem.more),
+            problem.path,
+        ) from None
+    out = spec.model_dump(exclude_none=True)
+    base = spec.base
+    if isinstance(base, str):
+        base_path = path.parent / base
+        if not _is_file(base_path):
+            raise SweepError(
+                f"sweep key 'base': no scenario file {shown(base)} next to {shown(path.name)}; "
+                "give its path relative to the sweep file",
+                "base",
+            )
+
+        def refuse_base(message: str) -> SweepError:
+            return SweepError(f"sweep key 'base': scenario file {shown(base)} {message}", "base")
+
+        base = read_toml(base_path, refuse_base)
+        for robot in base.get("robots", []) if isinstance(base.get("robots"), list) else []:
+            model = robot.get("model", "") if isinstance(robot, dict) else ""
+            if isinstance(model, str) and model.endswith(".urdf") and not Path(model).is_absolute():
+                robot["model"] = str(base_path.parent / model)  # relative to the base file
+    out["base"] = base
+    out.setdefault("samples", 10)
+    return out
+
+
+def _is_file(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except OSError:  # a name too long for the file system, say
+        return False
 
 
 def set_key(data: dict, key: str, value: Any) -> None:
@@ -93,7 +257,10 @@ def set_key(data: dict, key: str, value: Any) -> None:
     for i, part in enumerate(parts):
         match = _PART.fullmatch(part)
         if match is None:
-            raise SweepError(f"sweep key {key!r}: cannot read part {part!r}")
+            raise SweepError(f"cannot set {shown(key)}: cannot read part {shown(part)}", key)
+        if not isinstance(node, dict):
+            where = shown(".".join(parts[:i]))
+            raise SweepError(f"cannot set {shown(key)}: {where} is not a table", key)
         name, indices = match.group(1), [int(x) for x in re.findall(r"\d+", match.group(2))]
         last = i == len(parts) - 1
         if last and not indices:
@@ -102,7 +269,9 @@ def set_key(data: dict, key: str, value: Any) -> None:
         node = node.setdefault(name, {} if indices == [] else [])
         for j, index in enumerate(indices):
             if not isinstance(node, list) or index >= len(node):
-                raise SweepError(f"sweep key {key!r}: no element {index} at {name!r}")
+                raise SweepError(
+                    f"cannot set {shown(key)}: no element {index} in {shown(name)}", key
+                )
             if last and j == len(indices) - 1:
                 node[index] = value
                 return
@@ -117,10 +286,10 @@ def _axis_values(axis: dict, mode: str, rng: np.random.Generator, samples: int) 
         return [float(v) for v in np.linspace(r["start"], r["stop"], int(r["num"]))]
     if "random" in axis:
         if mode != "random":
-            raise SweepError(f"axis {axis['key']!r}: 'random' draws need mode = 'random'")
+            raise SweepError(f"axis {shown(axis['key'])}: 'random' draws need mode = 'random'")
         r = axis["random"]
         return [float(v) for v in rng.uniform(r["low"], r["high"], samples)]
-    raise SweepError(f"axis {axis.get('key')!r} needs values, range or random")
+    raise SweepError(f"axis {shown(axis.get('key'))} needs values, range or random")
 
 
 def case_id(values: dict) -> str:
@@ -160,6 +329,45 @@ def expand_cases(spec: dict) -> list[dict]:
         scenario["outputs"]["report"] = False
         cases.append({"id": case_id(values), "values": values, "scenario": scenario})
     return cases
+
+
+def check_cases(spec: dict) -> list[dict]:
+    """The cases of a validated sweep, each scenario validated; :class:`SweepError` if not.
+
+    The message names the sweep key that made the scenario invalid (an axis, an override or
+    the base scenario) and the scenario key with what it expects.
+    """
+    from coopadapt.scenario import load_scenario
+
+    overrides = [key for key, _ in _flatten(spec.get("overrides", {}))]
+    try:
+        cases = expand_cases(spec)
+    except SweepError as err:  # a key set_key cannot set: name the axis or override with it
+        where = next(
+            (f"axes[{i}].key" for i, a in enumerate(spec["axes"]) if a["key"] == err.path),
+            f"overrides.{err.path}",
+        )
+        raise SweepError(f"sweep key {shown(where)}: {err}", where) from None
+    for n, case in enumerate(cases, start=1):
+        try:
+            load_scenario(case["scenario"])
+        except ScenarioError as err:
+            where = _source(err.path, spec, overrides, case["values"])
+            raise SweepError(f"{where} (case {n} of {len(cases)}): {err}", err.path) from None
+    return cases
+
+
+def _source(path: str, spec: dict, overrides: list[str], values: dict | None = None) -> str:
+    """Which part of the sweep file sets scenario key ``path``: an axis, overrides or base."""
+    for i, axis in enumerate(spec["axes"]):
+        if _overlap(path, axis["key"]):
+            kind = next(k for k in ("values", "range", "random") if k in axis)
+            value = "" if values is None else f" ({axis['key']} = {shown(values[axis['key']])})"
+            return f"sweep key 'axes[{i}].{kind}'{value}"
+    for key in overrides:
+        if _overlap(path, key):
+            return f"sweep key {shown('overrides.' + key)}"
+    return "sweep key 'base'"
 
 
 def _flatten(table: dict, prefix: str = ""):
