@@ -14,6 +14,7 @@ documented schema, never read from the code under test.
 from __future__ import annotations
 
 import copy
+import datetime
 import math
 import random
 import sys
@@ -166,6 +167,7 @@ def _bad_values(path: str, value) -> list[tuple[str, object]]:
     if isinstance(value, int | float):
         out += [("nan", math.nan), ("inf", math.inf), ("-inf", -math.inf)]
         out += [("string", str(value)), ("bool", True), ("list", [value]), ("table", {"v": 1})]
+        out.append(("date", datetime.date(1979, 5, 27)))
         if isinstance(value, int):
             out.append(("fraction", 1.5))
         else:
@@ -187,6 +189,11 @@ def _bad_values(path: str, value) -> list[tuple[str, object]]:
             out.append(("100k-chars", LONG))
         if name == "name":
             out.append(("newline", "left\nright"))
+        return out
+    if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+        out += [("scalar", 3), ("table", dict(value[0])), ("numbers", [1, 2])]
+        if name == "robots":
+            out.append(("empty", []))
         return out
     if isinstance(value, list):
         numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
@@ -263,6 +270,8 @@ def _curated_scenarios() -> list[BadInput]:
             _scenario(f"not-toml:{command}", None, MAIN, command, b"[simulation\nduration = 1\n"),
             _scenario(f"binary:{command}", None, MAIN, command, bytes(range(256))),
             _scenario(f"empty-file:{command}", None, "robots", command, b""),
+            _scenario(f"duplicate-key:{command}", None, MAIN, command,
+                      text.replace(b"[load]\n", b"[load]\nmass = 3.0\n", 1)),
         ]  # fmt: skip
     robots = planar["robots"]
     single = copy.deepcopy(planar)
@@ -405,6 +414,15 @@ def _curated_scenarios() -> list[BadInput]:
                   _edit("payload_change.toml", **{"load.change.mass": -1.0}),
                   "load.change.mass"),
     ]  # fmt: skip
+    urdf = copy.deepcopy(panda)
+    urdf["robots"][0] = {"model": "arm.urdf", "grasp_frame": "tool", "name": "left"}
+    for label, content in (("not-xml", b"garbage <robot"), ("empty", b""),
+                           ("not-utf8", b"\xff<robot/>")):  # fmt: skip
+        out.append(
+            BadInput(
+                f"urdf-{label}", "run", {MAIN: _dump(urdf), "arm.urdf": content}, ("robots[0]",)
+            )  # fmt: skip
+        )
     return out
 
 
@@ -452,6 +470,7 @@ def _curated_sweeps() -> list[BadInput]:
                    edit(**{"axes[0].values": [0.5, 0.5]}), "axes[0].values"),
             _sweep(f"{stem}:axes-numbers", edit(axes=[1, 2]), "axes[0]"),
             _sweep(f"{stem}:axes-empty", edit(axes=[]), "axes"),
+            _sweep(f"{stem}:axes-a-table", edit(axes=dict(axis)), "axes"),
             _sweep(f"{stem}:axes-missing", edit(axes=None), "axes"),
             _sweep(f"{stem}:axis-unknown-key", edit(**{"axes[0].colour": "red"}),
                    "axes[0].colour"),

@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import json
 import logging
+import os
 import re
 import signal
 import subprocess
@@ -134,6 +135,33 @@ def test_bad_input_is_refused_in_one_line_and_writes_nothing(case, tmp_path, mon
     assert not (tmp_path / "runs").exists()
 
 
+@pytest.mark.skipif(
+    not os.environ.get("COOPADAPT_EXHAUSTIVE"),
+    reason="every mutation of every key (about 15 000 inputs, about a minute): "
+    "set COOPADAPT_EXHAUSTIVE=1",
+)
+def test_every_mutation_of_every_key_is_refused(tmp_path, monkeypatch, invoke):
+    import random
+
+    from corpus import _leaf_cases
+
+    cases = _leaf_cases(random.Random(0), per_file=10**9)  # the whole universe
+    failures = []
+    for n, case in enumerate(cases):
+        folder = tmp_path / str(n)
+        folder.mkdir()
+        monkeypatch.chdir(folder)
+        for name, content in case.files.items():
+            (folder / name).write_bytes(content)
+        code, stdout, stderr = invoke(*_argv(case.command, folder / "out"))
+        try:
+            _check_refusal(code, stdout, stderr, case.keys)
+            assert not (folder / "out").exists()
+        except AssertionError as err:
+            failures.append(f"{case.id}: {str(err)[:200]}")
+    assert not failures, f"{len(failures)} of {len(cases)} failed:\n" + "\n".join(failures[:50])
+
+
 def test_the_corpus_covers_every_class():
     ids = [c.id for c in CASES]
     assert len(CASES) >= 300 and len(set(ids)) == len(ids)
@@ -184,8 +212,13 @@ def test_refusals_in_a_real_process_leave_an_earlier_run_untouched(tmp_path):
     (tmp_path / "sweep.toml").write_text(
         f'base = "{MAIN}"\n[[axes]]\nkey = "load.mass"\nvalues = 1.0\n'
     )
+    urdf = _planar()
+    urdf["robots"][0] = {"model": "arm.urdf", "grasp_frame": "tool", "name": "left"}
+    (tmp_path / "urdf.toml").write_text(tomli_w.dumps(urdf))
+    (tmp_path / "arm.urdf").write_text("garbage <robot")  # its parser prints to fd 2 itself
     for args, key in (
         (("run", "nan.toml", "--out", out, "--quiet"), "load.mass"),
+        (("run", "urdf.toml", "--out", out, "--quiet"), "robots[0]"),
         (("show", "latin1.toml"), "latin1.toml"),
         (("sweep", "sweep.toml", "--out", out / "sweep", "--quiet"), "axes[0].values"),
     ):

@@ -49,6 +49,8 @@ def _plain(value):
 
 
 def _text(value) -> str:
+    if hasattr(value, "isoformat") and not isinstance(value, str | bytes | int | float):
+        return value.isoformat()  # a TOML date or time
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):

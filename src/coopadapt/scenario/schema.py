@@ -141,6 +141,8 @@ class RobotSpec(_Strict):
                 f"only a robot loaded from a .urdf takes locked_joints; the built-in {model!r} "
                 "locks its own joints (see coopadapt robots): remove the key",
             )
+        if self.lengths is not None and not self.lengths:
+            raise KeyedValueError("lengths", "expected a non-empty list of link lengths (m)")
         if self.lengths is not None and model != "planar":
             raise KeyedValueError(
                 "lengths", f"only a 'planar' robot takes link lengths, not {shown(model)}"
@@ -151,7 +153,7 @@ class RobotSpec(_Strict):
                     "masses",
                     f"only a 'planar' or 'ppp' robot takes link masses, not {shown(model)}",
                 )
-            links = 3 if model == "ppp" else len(self.lengths or _PLANAR_LENGTHS)
+            links = 3 if model == "ppp" else len(self.lengths or _PLANAR_LENGTHS)  # non-empty
             if len(self.masses) != links:
                 raise KeyedValueError(
                     "masses",

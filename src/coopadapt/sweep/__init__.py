@@ -18,7 +18,9 @@ id is a hash of the case's values), so a second invocation on the same folder sk
 finished cases and an interruption loses nothing written; ``results.parquet`` (one row a
 case: its values, metrics, each claim's verdict, wall time, status and error text) and
 ``summary.png`` are rebuilt from those files. A case that diverges or is invalid is
-recorded with its error; the others go on.
+recorded with its error; the others go on. The command line validates the sweep file and
+every case's scenario first (:func:`check_cases`) and refuses a bad one before it creates
+the folder.
 """
 
 from coopadapt.sweep.run import run_case, run_sweep
