@@ -18,6 +18,7 @@ import datetime
 import math
 import random
 import sys
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -432,7 +433,8 @@ def _sweep(case_id: str, spec: dict | None, keys, base: bytes | None = None, raw
         base if base is not None else _dump(_short(_resolved(SCENARIOS / "planar_4r.toml")))
     )
     keys = (keys,) if isinstance(keys, str) else tuple(keys)
-    return BadInput(case_id, "sweep", files, keys)
+    existing = zlib.crc32(case_id.encode()) % 4 == 0  # a quarter resume an earlier sweep
+    return BadInput(case_id, "sweep", files, keys, existing_out=existing)
 
 
 def _sweep_spec(source: Path) -> dict:

@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 import tomli_w
 
+import coopadapt as ca
 from coopadapt import cli
 from coopadapt.scenario import build, load_scenario
 
@@ -137,8 +138,7 @@ def test_bad_input_is_refused_in_one_line_and_writes_nothing(case, tmp_path, mon
 
 @pytest.mark.skipif(
     not os.environ.get("COOPADAPT_EXHAUSTIVE"),
-    reason="every mutation of every key (about 15 000 inputs, about a minute): "
-    "set COOPADAPT_EXHAUSTIVE=1",
+    reason="every mutation of every key (16 695 inputs, about 45 s): set COOPADAPT_EXHAUSTIVE=1",
 )
 def test_every_mutation_of_every_key_is_refused(tmp_path, monkeypatch, invoke):
     import random
@@ -330,3 +330,33 @@ def test_sweep_base_beside_the_sweep_file_is_found(tmp_path):
     )
     cases = expand_cases(load_sweep(tmp_path / MAIN))
     assert [c["scenario"]["load"]["mass"] for c in cases] == [1, 2.0]
+
+
+@pytest.mark.parametrize(("distance", "accepted"), [(0.370, True), (0.378, False)])
+def test_a_custom_load_com_may_be_as_far_as_the_diagonal_of_its_equivalent_box(distance, accepted):
+    # A custom load with the inertia of a uniform 0.3 x 0.2 x 0.1 m box of 2 kg: the rule's
+    # reach, 2 sqrt(1.5 trace(I) / m), must be that box's diagonal, sqrt(0.14) = 0.3742 m.
+    a, b, c, m = 0.3, 0.2, 0.1, 2.0
+    inertia = np.diag([b * b + c * c, a * a + c * c, a * a + b * b]) * m / 12.0
+    data = _planar()
+    data["load"] = {
+        "shape": "custom",
+        "mass": m,
+        "com": [distance / np.sqrt(2.0), distance / np.sqrt(2.0), 0.0],
+        "inertia": inertia.tolist(),
+    }
+    if accepted:
+        load_scenario(data)
+    else:
+        with pytest.raises(ca.ScenarioError, match="'load.com'.*0.374 m of the load frame"):
+            load_scenario(data)
+
+
+def test_messages_show_numbers_plainly_and_cut_long_values():
+    from coopadapt.errors import ParameterError, shown
+
+    assert str(ParameterError("load mass", np.float64(-2.0), "positive")).endswith("got -2.0")
+    assert shown([np.float32(0.5), np.int64(3), True]) == "[0.5, 3, true]"
+    text = shown("x" * 100_000)
+    assert len(text) <= 80 and text.endswith("(100000 characters)")
+    assert shown("a\nb") == "'a\\nb'"  # a newline in a value never breaks the line

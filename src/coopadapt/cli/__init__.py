@@ -36,14 +36,11 @@ for _command in (run, verify, show, robots, sweep, bench):
     cli.add_command(_command)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Entry point: our errors and usage errors become one line on stderr and exit code 2.
-
-    ``argv`` defaults to the process's arguments (``sys.argv[1:]``).
-    """
+def main() -> None:
+    """Entry point: our errors become one line on stderr and exit code 2."""
     configure_logging()
     try:
-        cli.main(args=argv, prog_name="coopadapt", standalone_mode=False)
+        cli.main(standalone_mode=False)
     except click.exceptions.Abort:
         click.echo("interrupted", err=True)
         sys.exit(EXIT_INTERRUPTED)
