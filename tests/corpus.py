@@ -273,6 +273,8 @@ def _curated_scenarios() -> list[BadInput]:
             _scenario(f"empty-file:{command}", None, "robots", command, b""),
             _scenario(f"duplicate-key:{command}", None, MAIN, command,
                       text.replace(b"[load]\n", b"[load]\nmass = 3.0\n", 1)),
+            _scenario(f"quoted-unknown-key:{command}", None, "load.m ass", command,
+                      text.replace(b"[load]\n", b'[load]\n"m ass" = 3.0\n', 1)),
         ]  # fmt: skip
     robots = planar["robots"]
     single = copy.deepcopy(planar)

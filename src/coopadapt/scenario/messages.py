@@ -89,7 +89,7 @@ def _walk(root: type[BaseModel], loc: tuple) -> tuple[tuple, type[BaseModel] | N
             parts.append(part)
             holder = node
             node = _model_in(node.model_fields[part].annotation)
-        elif node is not None and part.isidentifier() and part != node.__name__:  # unknown key
+        elif node is not None and i == len(loc) - 1 and part != node.__name__:  # unknown key
             parts.append(part)
             holder, node = node, None
         else:  # a union member's tag, or a validator's name: not a key
