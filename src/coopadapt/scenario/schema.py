@@ -13,8 +13,8 @@ The validation rules, beyond each key's documented type and range:
 - bodies are physical: a custom inertia is symmetric, positive definite and obeys the
   triangle inequality of its principal moments; the centre of mass lies inside a box or a
   cylinder (it lies inside the convex hull of any body), and for a custom load within the
-  diameter of the uniform box that has the same inertia (that box's diagonal,
-  ``2 sqrt(1.5 trace(I) / m)``) of the load frame origin;
+  diagonal of the uniform box of the same mass and inertia, ``2 sqrt(1.5 trace(I) / m)``,
+  of the load frame origin;
 - a run has at least two robots (a cooperative grasp; with one, the planar and Panda
   scenarios diverge within 0.03 s under every controller variant), with distinct names;
   a robot takes only its own keys (``lengths`` only a planar one, ``masses`` a planar or
@@ -41,6 +41,7 @@ from coopadapt.control.weighting import WEIGHTING_KINDS
 from coopadapt.errors import CoopAdaptError, shown
 from coopadapt.model.library import BUILTIN_ROBOTS, planar_robot
 from coopadapt.model.load import RigidLoad
+from coopadapt.scenario.messages import more_problems
 from coopadapt.spatial import se3
 
 __all__ = ["Scenario", "ScenarioError", "LIMIT", "NAME_LIMIT", "KeyedValueError"]
@@ -67,8 +68,6 @@ class ScenarioError(CoopAdaptError, ValueError):
     def __init__(
         self, path: str, message: str, found: Any = None, more: int = 0, file: str | None = None
     ):
-        from coopadapt.scenario.messages import more_problems
-
         self.path = path
         self.found = found
         tail = more_problems(more)
