@@ -1,0 +1,105 @@
+"""The simpler drawing used where no OpenGL renderer works: matplotlib, clearly labelled.
+
+Each robot is its chain of joint origins (base to grasp) as thick lines, the load its
+outline, with equal axes, the robots' names and the time; frames carry the note
+"simplified drawing (no OpenGL renderer)".
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from coopadapt.viz.scene import ACTUAL_COLOUR, DESIRED_COLOUR, LOAD_COLOUR, RunScene  # noqa: E402
+
+__all__ = ["FallbackRenderer", "FALLBACK_NOTE"]
+
+FALLBACK_NOTE = "simplified drawing (no OpenGL renderer)"
+
+
+def _load_outline(scene: RunScene, k: int) -> list[np.ndarray]:
+    """The load's edges at sample k as world polylines."""
+    pose = scene.load_pose(k)
+    shape = scene.load
+    if shape.kind == "box":
+        h = shape.size
+        corners = np.array(list(itertools.product(*[(-a, a) for a in h])))
+        edges = [
+            (a, b)
+            for a, b in itertools.combinations(range(8), 2)
+            if np.count_nonzero(corners[a] != corners[b]) == 1
+        ]
+        lines = [np.array([corners[a], corners[b]]) for a, b in edges]
+    else:
+        radius, half = shape.size
+        angle = np.linspace(0.0, 2.0 * np.pi, 33)
+        lines = []
+        for side in (-half, half):
+            ring = np.zeros((angle.size, 3))
+            others = [a for a in range(3) if a != shape.axis]
+            ring[:, others[0]], ring[:, others[1]] = radius * np.cos(angle), radius * np.sin(angle)
+            ring[:, shape.axis] = side
+            lines.append(ring)
+    return [(pose.rotation @ line.T).T + pose.translation for line in lines]
+
+
+class FallbackRenderer:
+    """Draws frames of a :class:`RunScene` with matplotlib (same interface as MuJoCo's)."""
+
+    backend = "matplotlib"
+
+    def __init__(self, scene: RunScene, width: int, height: int, forces: bool = False):
+        self.scene = scene
+        self.forces = forces
+        dpi = 100
+        self.fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+        planar = scene.planar
+        self.ax = (
+            self.fig.add_subplot(111) if planar else self.fig.add_subplot(111, projection="3d")
+        )
+        self.lo, self.hi = scene.bounds()
+        self._scale = scene.force_scale(0.15)
+
+    def frame(self, k: int) -> np.ndarray:
+        """The picture of sample k, (height, width, 3) uint8."""
+        scene, ax = self.scene, self.ax
+        ax.cla()
+        dims = 2 if scene.planar else 3
+
+        def plot(points, *args, **kw):
+            ax.plot(*[points[:, d] for d in range(dims)], *args, **kw)
+
+        for i, colour in enumerate(scene.colours):
+            points, _ = scene.robot_links(k, i)
+            plot(points, "-o", color=colour, lw=4, ms=4, label=scene.names[i])
+        for line in _load_outline(scene, k):
+            plot(line, color=LOAD_COLOUR, lw=2)
+        plot(scene.x_des[:, :3], "--", color=DESIRED_COLOUR, lw=1, label="desired load path")
+        plot(scene.x[: k + 1, :3], color=ACTUAL_COLOUR, lw=1, label="actual load path")
+        if self.forces and self._scale > 0.0:
+            for p, f in zip(scene.grasp_points(k), scene.internal_force[k], strict=True):
+                plot(np.array([p, p + self._scale * f]), color="m", lw=2)
+        ax.set_xlim(self.lo[0], self.hi[0])
+        ax.set_ylim(self.lo[1], self.hi[1])
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        if scene.planar:
+            ax.set_aspect("equal")
+        else:
+            ax.set_zlim(self.lo[2], self.hi[2])
+            ax.set_zlabel("z (m)")
+            ax.set_box_aspect(self.hi - self.lo)
+        ax.legend(loc="upper right", fontsize=7)
+        ax.set_title(f"{scene.title}   t = {scene.t[k]:.2f} s\n{FALLBACK_NOTE}", fontsize=9)
+        self.fig.canvas.draw()
+        return np.asarray(self.fig.canvas.buffer_rgba())[:, :, :3].copy()
+
+    def close(self) -> None:
+        """Close the figure."""
+        plt.close(self.fig)
