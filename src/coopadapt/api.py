@@ -2,7 +2,7 @@
 
 The results folder holds ``scenario.toml`` (the resolved scenario, defaults filled in),
 ``trajectory.h5`` (see :mod:`coopadapt.results`), ``summary.json``, ``report.png`` and, on
-request, ``animation.gif``.
+request, ``animation.mp4`` (both written by :func:`coopadapt.report.write_run_pictures`).
 """
 
 from __future__ import annotations
@@ -55,12 +55,14 @@ def simulate(
     result = Result(data, summary, out_dir, log.failure, judge(data))
     if out_dir is not None:
         result.write_summary(out_dir / "summary.json")
-        if scenario.outputs.report if report is None else report:
-            from coopadapt.report import write_report
+        from coopadapt.report import write_run_pictures
 
-            write_report(data, summary, out_dir / "report.png", title=scenario.name)
-        if scenario.outputs.animate if animate is None else animate:
-            from coopadapt.report import write_animation
-
-            write_animation(built, data, out_dir / "animation.gif")
+        write_run_pictures(
+            out_dir,
+            built,
+            data,
+            summary,
+            report=scenario.outputs.report if report is None else report,
+            animate=scenario.outputs.animate if animate is None else animate,
+        )
     return result

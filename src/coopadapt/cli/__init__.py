@@ -1,5 +1,7 @@
 """The ``coopadapt`` command line: ``run``, ``verify``, ``show``, ``robots``, ``sweep``, ``bench``.
 
+And ``render`` (the animation of a results folder) and ``view`` (the browser viewer).
+
 Built on click (a well-kept CLI library: subcommands, typed options, help, exit codes) and
 tqdm (progress bars). Exit codes: 0 success, 1 a claim failed (``verify``), 2 bad input (a
 one-line message, never a traceback), 3 numerical divergence (data kept up to that point),
@@ -14,11 +16,13 @@ import click
 
 from coopadapt.cli.bench import bench
 from coopadapt.cli.common import EXIT_INPUT_ERROR, EXIT_INTERRUPTED, configure_logging
+from coopadapt.cli.render import render
 from coopadapt.cli.robots import robots
 from coopadapt.cli.run import run
 from coopadapt.cli.show import show
 from coopadapt.cli.sweep import sweep
 from coopadapt.cli.verify import verify
+from coopadapt.cli.view import view
 from coopadapt.errors import CoopAdaptError
 
 __all__ = ["cli", "main"]
@@ -30,7 +34,7 @@ def cli() -> None:
     """Adaptive control of redundant robots in cooperative manipulation."""
 
 
-for _command in (run, verify, show, robots, sweep, bench):
+for _command in (run, verify, show, robots, sweep, bench, render, view):
     cli.add_command(_command)
 
 

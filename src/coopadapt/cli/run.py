@@ -47,7 +47,12 @@ def _summary_table(summary: dict) -> str:
     default=None,
     help="results folder (default: runs/<scenario file name>)",
 )
-@click.option("--animate", is_flag=True, default=False, help="also write animation.gif")
+@click.option(
+    "--animate",
+    is_flag=True,
+    default=False,
+    help="also write animation.mp4 (the robots' meshes; `coopadapt render` for a GIF)",
+)
 @click.option("--no-report", is_flag=True, default=False, help="skip report.png")
 @click.option("--quiet", is_flag=True, default=False, help="no progress bar")
 def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet: bool) -> None:

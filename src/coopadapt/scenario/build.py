@@ -25,6 +25,7 @@ from coopadapt.model.robot import Robot
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant import NoiseModel, Plant, PlantState, Sensors
 from coopadapt.plant.faults import PlantFaults
+from coopadapt.scenario.sanity import check_scene
 from coopadapt.scenario.schema import (
     ControllerSpec,
     RobotSpec,
@@ -244,6 +245,7 @@ def build(scenario: Scenario) -> Built:
         state = plant.initial_state(load_pose, q_guess)
     except CoopAdaptError as err:
         raise ScenarioError("robots", str(err)) from err
+    check_scene(scenario, system, state.q)  # warnings only: grasps off the body, collisions
     c = scenario.controller
     m = system.task.dim
     gains = Gains(

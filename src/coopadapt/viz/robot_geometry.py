@@ -32,6 +32,7 @@ __all__ = [
     "urdf_parts",
     "part_placements",
     "link_segments",
+    "machine_keys",
     "LINK_RADIUS",
 ]
 
@@ -159,6 +160,25 @@ def _ancestors(model: pin.Model, joint: int) -> set[str]:
     return names
 
 
+def _machine_key(robot: Robot, reduced: pin.Model, joint_map: list[int]) -> tuple:
+    base = _base(robot, reduced, joint_map)
+    return (str(robot.source.path), tuple(np.round(pin.SE3ToXYZQUAT(base), 9)))
+
+
+def machine_keys(robots: list[Robot]) -> list[tuple | None]:
+    """Per robot, (URDF path, base) or None for a code-built robot: equal keys, one machine."""
+    out = []
+    for robot in robots:
+        if robot.source is None:
+            out.append(None)
+            continue
+        _, reduced, _, _ = _reduced_geometry(
+            str(robot.source.path), tuple(robot.source.locked_joints), "collision"
+        )
+        out.append(_machine_key(robot, reduced, _joint_map(robot, reduced)))
+    return out
+
+
 def urdf_parts(robots: list[Robot], kind: str = "visual") -> list[list[Part]]:
     """Each robot's geometry parts (empty for a robot built in code); see the module text."""
     groups: dict[tuple, list[int]] = {}
@@ -172,8 +192,7 @@ def urdf_parts(robots: list[Robot], kind: str = "visual") -> list[list[Part]]:
         joint_map = _joint_map(robot, reduced)
         base = _base(robot, reduced, joint_map)
         loaded[i] = (full, geometry, parents, joint_map, base, set(list(reduced.names)[1:]))
-        key = (str(robot.source.path), tuple(np.round(pin.SE3ToXYZQUAT(base), 9)))
-        groups.setdefault(key, []).append(i)
+        groups.setdefault(_machine_key(robot, reduced, joint_map), []).append(i)
     out: list[list[Part]] = [[] for _ in robots]
     for members in groups.values():
         moving = {m: loaded[m][5] for m in members}  # URDF names of the moving joints
