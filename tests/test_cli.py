@@ -114,7 +114,7 @@ def test_run_two_pandas_end_to_end_with_animation(tmp_path):
     proc = _run_cli("run", _write(tmp_path, data), "--out", out, "--quiet", "--animate")
     assert proc.returncode == 0, proc.stderr
     _check_folder(out, n_joints=14, k=2, task_dim=6, n_samples=101)
-    assert (out / "animation.gif").stat().st_size > 1000
+    assert (out / "animation.mp4").stat().st_size > 1000  # 0.2 s at 20 frames/s: 5 frames
     _verify_agrees_with_summary(out)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["max_grasp_residual"] < 1e-9

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["is_figure1", "figure1_panel"]
+__all__ = ["is_figure1", "figure1_panel", "minimiser"]
 
 
 def is_figure1(scenario) -> bool:
@@ -33,16 +33,22 @@ def _quadratic_centre(scenario, index: int, robot, q0: np.ndarray) -> np.ndarray
     return np.asarray(centre, dtype=float)
 
 
+def minimiser(robot, q_final: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """q* of ``H = 1/2 |q - q_c|^2`` on the PPP robot's line through ``q_final`` (closed form)."""
+    d = robot.create_data()
+    a = robot.grasp_jacobian(d, q_final)  # (2, 3), constant for the PPP robot
+    tip = robot.grasp_pose(d, q_final).translation[:2]
+    b = tip - a @ q_final
+    return centre + a.T @ np.linalg.solve(a @ a.T, tip - b - a @ centre)
+
+
 def figure1_panel(ax, scenario, robots, data: dict, colours, index: int) -> None:
     """Draw Figure 1 for robot ``index`` on a 3-D axes: its line, q* and its path of q."""
     q_all = np.asarray(data["q"], dtype=float)
     start = sum(r.nv for r in robots[:index])
     robot, colour = robots[index], colours[index]
     q = q_all[:, start : start + robot.nv]
-    d = robot.create_data()
-    a = robot.grasp_jacobian(d, q[-1])  # (2, 3), constant for the PPP robot
-    tip = robot.grasp_pose(d, q[-1]).translation[:2]
-    n = np.linalg.svd(a)[2][-1]
+    n = np.linalg.svd(robot.grasp_jacobian(robot.create_data(), q[-1]))[2][-1]  # ker(A)
     reach = max(0.3, 1.5 * float(np.ptp(q, axis=0).max()))
     line = q[-1] + np.linspace(-reach, reach, 2)[:, None] * n
     ax.plot(*line.T, "-", color="0.4", lw=1.2, label="self-motion line at the final $x$")
@@ -50,8 +56,7 @@ def figure1_panel(ax, scenario, robots, data: dict, colours, index: int) -> None
     ax.scatter(*q[0], color=colour, marker="o", s=30, label="$q(0)$")
     centre = _quadratic_centre(scenario, index, robot, q[0])
     if centre is not None:
-        b = tip - a @ q[-1]
-        star = centre + a.T @ np.linalg.solve(a @ a.T, tip - b - a @ centre)
+        star = minimiser(robot, q[-1], centre)
         ax.scatter(*star, color="gold", edgecolor="k", marker="*", s=220, label="minimiser $q^*$")
     points = np.vstack([line, q])
     ax.set_box_aspect(np.maximum(np.ptp(points, axis=0), 1e-3))

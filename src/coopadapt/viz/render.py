@@ -99,7 +99,7 @@ class MujocoRenderer:
         spec = mj.MjSpec()
         spec.visual.global_.offwidth = self.width
         spec.visual.global_.offheight = self.height
-        spec.visual.quality.offsamples = 4
+        spec.visual.quality.offsamples = 0  # 4x MSAA costs Mesa 5x the time
         spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
         spec.visual.headlight.diffuse = [0.55, 0.55, 0.55]
         spec.visual.headlight.specular = [0.1, 0.1, 0.1]
@@ -224,11 +224,7 @@ class MujocoRenderer:
             half_w, half_h = 0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])
             camera.distance = 1.08 * max(half_h, half_w / aspect) / tan + 0.1
             return camera
-        # from the side the load is on, as seen from the robots' bases, turned by 35 deg
-        bases = np.array([r.model.jointPlacements[1].translation for r in scene.robots])
-        ahead = scene.x[0, :2] - bases[:, :2].mean(axis=0)
-        heading = np.degrees(np.arctan2(ahead[1], ahead[0])) if np.linalg.norm(ahead) > 0.05 else 0
-        camera.azimuth = heading + 180.0 + 35.0
+        camera.azimuth = scene.camera_heading() + 180.0  # MuJoCo's azimuth: where it looks
         camera.elevation = -25.0
         radius = 0.5 * np.linalg.norm(hi - lo)
         camera.distance = 0.78 * radius / tan
@@ -331,6 +327,8 @@ class MujocoRenderer:
         for i, (p, colour) in enumerate(zip(grasps, scene.colours, strict=True)):
             self._add_geom(sphere, [0.018] * 3, p, np.eye(3), colour + (1.0,))
             if self.forces and self._force_scale > 0.0:  # the arrow ends where it acts
+                if scene.planar:  # in front of the links, which lie along the force
+                    p = p + np.array([0.0, 0.0, 2.0 * LINK_RADIUS])
                 tail = p - self._force_scale * scene.internal_force[k, i]
                 self._add_connector(mj.mjtGeom.mjGEOM_ARROW, 0.012, tail, p, FORCE_COLOUR + (1.0,))
 

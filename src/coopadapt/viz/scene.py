@@ -190,6 +190,17 @@ class RunScene:
         reach = self.load.extent
         return stacked.min(axis=0) - reach, stacked.max(axis=0) + reach
 
+    def camera_heading(self) -> float:
+        """Horizontal direction (deg from +x) to look at the scene from: in front of the load.
+
+        From the robots' bases towards the load, turned by 35 deg for depth; 35 deg from +x
+        when the load sits among the bases (robots all around it).
+        """
+        bases = np.array([r.model.jointPlacements[1].translation for r in self.robots])
+        ahead = self.x[0, :2] - bases[:, :2].mean(axis=0)
+        heading = np.degrees(np.arctan2(ahead[1], ahead[0])) if np.linalg.norm(ahead) > 0.05 else 0
+        return float(heading + 35.0)
+
     def force_scale(self, length: float) -> float:
         """Metres per newton so that the largest internal force is drawn ``length`` long."""
         peak = float(np.max(np.linalg.norm(self.internal_force, axis=2), initial=0.0))

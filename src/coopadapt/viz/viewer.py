@@ -15,6 +15,8 @@ force (magenta) and the whole wrench's force part (grey) at each grasp.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import socket
 import threading
 import time
@@ -71,8 +73,13 @@ class RunViewer:
         import viser
 
         self.scene = scene
-        self.port = free_port() if port is None else int(port)
-        self.server = viser.ViserServer(host=_HOST, port=self.port, verbose=False)
+        with contextlib.redirect_stdout(
+            io.StringIO()
+        ):  # viser prints a banner: the library doesn't
+            self.server = viser.ViserServer(
+                host=_HOST, port=free_port() if port is None else int(port), verbose=False
+            )
+        self.port = int(self.server.get_port())  # viser moves to the next port if it is taken
         self._index, self._times = frame_samples(scene.t, fps)
         self._fps = fps
         self._lock = threading.Lock()
@@ -98,8 +105,11 @@ class RunViewer:
             camera.position = tuple(centre + np.array([0.0, 0.0, 2.4 * radius]))
             camera.up = (0.0, 1.0, 0.0)
         else:
-            camera.position = tuple(centre + 1.1 * radius * np.array([1.0, -0.9, 0.6]))
+            heading = np.radians(self.scene.camera_heading())
+            ahead = np.array([np.cos(heading), np.sin(heading), 0.5])
+            camera.position = tuple(centre + 1.5 * radius * ahead / np.linalg.norm(ahead))
             camera.up = (0.0, 0.0, 1.0)
+        self._robots = api.add_frame("/robots", show_axes=False)
         self._part_frames = []
         for i, (parts, colour) in enumerate(zip(scene.parts, scene.colours, strict=True)):
             name = scene.names[i]
@@ -239,6 +249,10 @@ class RunViewer:
                 bool(self.show_forces.value) if hasattr(self, "show_forces") else True
             )
 
+    def set_robots_visible(self, visible: bool) -> None:
+        """Show or hide every robot (the load, frames and paths stay)."""
+        self._robots.visible = bool(visible)
+
     def play_forever(self) -> None:
         """Advance the slider while ``play`` is ticked, until interrupted (Ctrl-C)."""
         speeds = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0}
@@ -256,4 +270,5 @@ class RunViewer:
 
     def stop(self) -> None:
         """Stop the server (it closes its port)."""
-        self.server.stop()
+        with contextlib.redirect_stdout(io.StringIO()):
+            self.server.stop()
