@@ -29,10 +29,12 @@ def _row(name: str, label: str, result) -> str:
     p_r = result["P_r_hat"]
     drift = float(np.linalg.norm(p_r[-1] - p_r[0]) / np.linalg.norm(p_r[0]))
     torque = float(np.abs(result["tau_applied"]).max())
-    return (f"| {name} | {label} | {'yes: ' + str(round(s['duration_s'], 2)) + ' s' if s['failure'] else 'no'} "
-            f"| {s['mean_error_second_half']:.2e} | {s['final_internal_force_error_N']:.3g} "
-            f"| {s['final_load_mass_estimate_kg']:.2f} / {s['load_mass_kg']:.2f} "
-            f"| {drift:.3f} | {torque:.1f} |")
+    return (
+        f"| {name} | {label} | {'yes: ' + str(round(s['duration_s'], 2)) + ' s' if s['failure'] else 'no'} "
+        f"| {s['mean_error_second_half']:.2e} | {s['final_internal_force_error_N']:.3g} "
+        f"| {s['final_load_mass_estimate_kg']:.2f} / {s['load_mass_kg']:.2f} "
+        f"| {drift:.3f} | {torque:.1f} |"
+    )
 
 
 def main() -> None:
@@ -40,17 +42,27 @@ def main() -> None:
     rows = [HEADER]
     for path in sorted((ROOT / "scenarios" / "faults").glob("*.toml")):
         scenario = ca.load_scenario(path)
-        remedy = ", ".join(f"{k} = {v}" for k, v in scenario.controller.robust.model_dump().items()
-                           if v not in ("none", 0.0) and k != "box_margin")
-        plain = scenario.model_copy(update={"controller": scenario.controller.model_copy(
-            update={"robust": type(scenario.controller.robust)()})})
+        remedy = ", ".join(
+            f"{k} = {v}"
+            for k, v in scenario.controller.robust.model_dump().items()
+            if v not in ("none", 0.0) and k != "box_margin"
+        )
+        plain = scenario.model_copy(
+            update={
+                "controller": scenario.controller.model_copy(
+                    update={"robust": type(scenario.controller.robust)()}
+                )
+            }
+        )
         rows.append(_row(path.stem, "none (the paper's law)", ca.simulate(plain)))
         rows.append(_row(path.stem, remedy, ca.simulate(scenario)))
         print(rows[-2])
         print(rows[-1])
-    text = ("# Faults and remedies\n\nProduced by `python docs/experiments/faults_table.py` "
-            "(two planar 4R arms, 5 cm circle, 6 s at 500 Hz; one scenario per fault in "
-            "`scenarios/faults/`).\n\n" + "\n".join(rows) + "\n")
+    text = (
+        "# Faults and remedies\n\nProduced by `python docs/experiments/faults_table.py` "
+        "(two planar 4R arms, 5 cm circle, 6 s at 500 Hz; one scenario per fault in "
+        "`scenarios/faults/`).\n\n" + "\n".join(rows) + "\n"
+    )
     (ROOT / "docs" / "faults.md").write_text(text)
     print("wrote docs/faults.md")
 

@@ -37,16 +37,33 @@ RUNS = {
 def main(duration: float = 12.0, period: float = 1e-3) -> None:
     system, q, pose = two_planar_arms(4)
     costs = [QuadraticCost(q[s]) for s in system.slices]
-    gains = Gains(gamma=3.0, k_r=10.0, k_o=50.0, adaptation_robot=0.02, adaptation_load=0.5,
-                  null_space_gain=3.0)
+    gains = Gains(
+        gamma=3.0,
+        k_r=10.0,
+        k_o=50.0,
+        adaptation_robot=0.02,
+        adaptation_load=0.5,
+        null_space_gain=3.0,
+    )
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    print(f"{'weighting':38s} {'diverged at (s)':>16s} {'max |e| 5 s..end (m, rad)':>26s}"
-          f" {'wall (s)':>9s}")
+    print(
+        f"{'weighting':38s} {'diverged at (s)':>16s} {'max |e| 5 s..end (m, rad)':>26s}"
+        f" {'wall (s)':>9s}"
+    )
     for label, weighting in RUNS.items():
         start = time.time()
-        log, _ = run_loop(system, q, pose, trajectory=Circle(pose, 0.05, 4.0, ramp=1.0),
-                          duration=duration, period=period, estimates=wrong_estimates(system),
-                          gains=gains, costs=costs, weighting=weighting)
+        log, _ = run_loop(
+            system,
+            q,
+            pose,
+            trajectory=Circle(pose, 0.05, 4.0, ramp=1.0),
+            duration=duration,
+            period=period,
+            estimates=wrong_estimates(system),
+            gains=gains,
+            costs=costs,
+            weighting=weighting,
+        )
         t = log.array("t")
         e = np.linalg.norm(log.array("e"), axis=1)
         late = e[t >= 5.0].max() if (t >= 5.0).any() else float("nan")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["is_figure1", "figure1_panel", "minimiser"]
+__all__ = ["is_figure1", "figure1_panel", "minimiser", "write_figure1"]
 
 
 def is_figure1(scenario) -> bool:
@@ -65,3 +65,26 @@ def figure1_panel(ax, scenario, robots, data: dict, colours, index: int) -> None
     ax.set_zlabel("$q_3$ (m)")
     ax.set_title(f"Figure 1, {robot.name}: joint space of a PPP robot", fontsize=10)
     ax.legend(fontsize=7, loc="upper left")
+
+
+def write_figure1(path, scenario, robots, data: dict, colours) -> None:
+    """Figure 1 alone (one 3-D panel a robot) as a PNG at ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    robots = list(robots)
+    fig = plt.figure(figsize=(5.2 * len(robots), 4.6))
+    for i in range(len(robots)):
+        figure1_panel(
+            fig.add_subplot(1, len(robots), i + 1, projection="3d"),
+            scenario,
+            robots,
+            data,
+            colours,
+            i,
+        )
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)

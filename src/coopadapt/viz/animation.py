@@ -12,9 +12,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from coopadapt.errors import ParameterError
 from coopadapt.viz.fallback import FallbackRenderer
-from coopadapt.viz.overlay import annotate
+from coopadapt.viz.overlay import annotate, legend_height
 from coopadapt.viz.render import RenderUnavailable, open_renderer
 from coopadapt.viz.scene import (
     ACTUAL_COLOUR,
@@ -26,7 +28,7 @@ from coopadapt.viz.scene import (
 )
 from coopadapt.viz.video import VIDEO_FORMATS, write_video
 
-__all__ = ["write_animation", "AnimationInfo", "DEFAULT_FPS", "DEFAULT_SIZE"]
+__all__ = ["write_animation", "render_still", "AnimationInfo", "DEFAULT_FPS", "DEFAULT_SIZE"]
 
 _log = logging.getLogger("coopadapt.viz.animation")
 
@@ -56,7 +58,7 @@ def _legend(scene: RunScene, forces: bool) -> list:
         else (f"r {load.size[0]:.3g}, l {2 * load.size[1]:.3g}")
     )
     entries.append((LOAD_COLOUR, f"load ({load.kind} {dims} m)"))
-    entries.append((DESIRED_COLOUR, "desired load path / pose"))
+    entries.append((DESIRED_COLOUR, "desired load path"))
     entries.append((ACTUAL_COLOUR, "actual load path"))
     if forces:
         peak = scene.force_scale(1.0)
@@ -67,6 +69,29 @@ def _legend(scene: RunScene, forces: bool) -> list:
             )
         )
     return entries
+
+
+def _open(scene: RunScene, width: int, height: int, forces: bool):
+    """The MuJoCo renderer, or the labelled fallback with one notice; and the frames' note."""
+    try:
+        return open_renderer(scene, width, height, forces), ""
+    except RenderUnavailable as err:
+        _log.info("%s; drew a simplified matplotlib animation instead", err)
+        return FallbackRenderer(scene, width, height, forces), "simplified drawing"
+
+
+def render_still(
+    scene: RunScene, time_s: float, size: tuple[int, int] = DEFAULT_SIZE, forces: bool = False
+):
+    """One annotated frame (h, w, 3) uint8 at the sample nearest ``time_s`` (s): a still."""
+    legend = _legend(scene, forces)
+    width, height = int(size[0]), int(size[1])
+    renderer, note = _open(scene, width, height - legend_height(height, len(legend)), forces)
+    k = int(np.argmin(np.abs(scene.t - time_s)))
+    try:
+        return annotate(renderer.frame(k), scene.title, scene.t[k], legend, height, note)
+    finally:
+        renderer.close()
 
 
 def write_animation(
@@ -96,17 +121,13 @@ def write_animation(
     index, times = frame_samples(scene.t, fps)
     if max_frames is not None:
         index, times = index[:max_frames], times[:max_frames]
-    try:
-        renderer = open_renderer(scene, width, height, forces)
-        note = ""
-    except RenderUnavailable as err:
-        _log.info("%s; drew a simplified matplotlib animation instead", err)
-        renderer = FallbackRenderer(scene, width, height, forces)
-        note = "simplified drawing"
     legend = _legend(scene, forces)
+    strip = legend_height(height, len(legend))
+    strip += strip % 2  # the picture's height stays even
+    renderer, note = _open(scene, width, height - strip, forces)
     try:
         frames = (
-            annotate(renderer.frame(k), scene.title, t, legend, note)
+            annotate(renderer.frame(k), scene.title, t, legend, height, note)
             for k, t in zip(index, times, strict=True)
         )
         count = write_video(frames, path, fps)

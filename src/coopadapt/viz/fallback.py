@@ -95,8 +95,7 @@ class FallbackRenderer:
             ax.set_zlim(self.lo[2], self.hi[2])
             ax.set_zlabel("z (m)")
             ax.set_box_aspect(self.hi - self.lo)
-        ax.legend(loc="upper right", fontsize=7)
-        ax.set_title(f"{scene.title}   t = {scene.t[k]:.2f} s\n{FALLBACK_NOTE}", fontsize=9)
+        ax.set_title(FALLBACK_NOTE, fontsize=9, color="firebrick")  # the legend is added below
         self.fig.canvas.draw()
         return np.asarray(self.fig.canvas.buffer_rgba())[:, :, :3].copy()
 

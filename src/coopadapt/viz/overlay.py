@@ -20,40 +20,50 @@ def _font(size: int):
         return ImageFont.load_default()
 
 
+def _metrics(height: int) -> tuple[int, int, int]:
+    """Font size, line height and padding (pixels) for a picture ``height`` pixels tall."""
+    size = max(10, height // 32)
+    return size, int(size * 1.35), size // 2
+
+
+def legend_height(height: int, entries: int) -> int:
+    """Pixels of the legend strip under a picture of total ``height``: two entries a row."""
+    _, line, pad = _metrics(height)
+    return 2 * pad + line * ((entries + 1) // 2)
+
+
 def annotate(
     frame: np.ndarray,
     title: str,
     time_s: float,
     legend: list[tuple[tuple[float, float, float], str]],
+    total: int,
     note: str = "",
 ) -> np.ndarray:
-    """``frame`` (h, w, 3) with a title, the time, a legend and an optional note.
+    """The rendered ``frame`` (h, w, 3) with a title, the time, a legend strip below and a note.
 
-    The title is at the top left, ``t = ... s`` at the top right, the legend (a colour
-    swatch and a label an entry) at the bottom left, the note at the bottom right.
+    The title is at the top left, ``t = ... s`` at the top right; the legend (a colour
+    swatch and a label an entry, two a row) fills a white strip under the picture, so it
+    never hides the scene; the note is at the strip's right end. The result is ``total``
+    pixels tall: render the frame ``total - legend_height(total, len(legend))`` tall.
     """
     from PIL import Image, ImageDraw
 
-    image = Image.fromarray(frame)
-    draw = ImageDraw.Draw(image, "RGBA")
     height, width = frame.shape[:2]
-    size = max(10, height // 32)
+    image = Image.new("RGB", (width, total), (255, 255, 255))
+    image.paste(Image.fromarray(frame), (0, 0))
+    draw = ImageDraw.Draw(image, "RGBA")
+    size, line, pad = _metrics(total)
     font, small = _font(size), _font(max(9, int(size * 0.85)))
-    pad = size // 2
     draw.text((pad, pad), title, fill=(20, 20, 20), font=font)
     stamp = f"t = {time_s:5.2f} s"
     draw.text((width - pad, pad), stamp, fill=(20, 20, 20), font=font, anchor="ra")
-    line = int(size * 1.35)
-    top = height - pad - line * len(legend)
-    box_w = max(draw.textlength(label, font=small) for _, label in legend) + 2.6 * size
-    draw.rectangle(
-        (pad // 2, top - pad // 2, pad + box_w, height - pad // 2), fill=(255, 255, 255, 200)
-    )
+    column = width // 2
     for n, (colour, label) in enumerate(legend):
-        y = top + n * line
+        x, y = pad + (n % 2) * column, height + pad + (n // 2) * line
         rgb = tuple(int(255 * c) for c in colour[:3])
-        draw.rectangle((pad, y + 2, pad + size, y + size - 2), fill=rgb)
-        draw.text((pad + 1.5 * size, y), label, fill=(20, 20, 20), font=small)
+        draw.rectangle((x, y + 2, x + size, y + size - 2), fill=rgb)
+        draw.text((x + 1.5 * size, y), label, fill=(20, 20, 20), font=small)
     if note:
-        draw.text((width - pad, height - pad), note, fill=(150, 20, 20), font=small, anchor="rd")
+        draw.text((width - pad, total - pad), note, fill=(150, 20, 20), font=small, anchor="rd")
     return np.asarray(image)

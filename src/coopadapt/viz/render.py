@@ -277,55 +277,64 @@ class MujocoRenderer:
         )
 
     def _decorate(self, k: int):
-        mj, scene = self.mj, self.scene
-        capsule, sphere, box = (
-            mj.mjtGeom.mjGEOM_CAPSULE,
-            mj.mjtGeom.mjGEOM_SPHERE,
-            mj.mjtGeom.mjGEOM_BOX,
-        )
-        # the desired path (whole run) and the actual path so far, as lines (pixels wide):
-        # capsules cost the software rasteriser 0.5 ms each
-        line, width = mj.mjtGeom.mjGEOM_LINE, max(2.0, self.height / 160)
+        """The scene geoms of sample k: paths, base discs or links, grasps, forces."""
+        self._draw_paths(k)
+        for i, colour in enumerate(self.scene.colours):
+            if self.scene.parts[i]:
+                self._draw_base_disc(i, colour)
+            else:
+                self._draw_links(k, i, colour)
+        self._draw_grasps(k)
+
+    def _draw_paths(self, k: int):
+        """The desired path (whole run) and the actual one so far, as lines (pixels wide).
+
+        Capsules would cost the software rasteriser about 0.5 ms each.
+        """
+        line, width = self.mj.mjtGeom.mjGEOM_LINE, max(2.0, self.height / 160)
         path = self._path_index
-        desired, actual = scene.x_des[path, :3], scene.x[path[path <= k], :3]
+        desired, actual = self.scene.x_des[path, :3], self.scene.x[path[path <= k], :3]
         for a, b in zip(desired[:-1], desired[1:], strict=True):
             self._add_connector(line, width, a, b, DESIRED_COLOUR + (1.0,))
         for a, b in zip(actual[:-1], actual[1:], strict=True):
             self._add_connector(line, 0.6 * width, a, b, ACTUAL_COLOUR + (1.0,))
-        for i, colour in enumerate(scene.colours):
-            robot = scene.robots[i]
-            if scene.parts[i]:
-                base = robot.model.jointPlacements[1].translation.copy()
-                base[2] = max(self._floor_z, self._lowest[i] or self._floor_z) + 0.002
-                self._add_geom(
-                    mj.mjtGeom.mjGEOM_CYLINDER, [0.14, 0.002, 0.0], base, np.eye(3), colour + (1.0,)
-                )
+
+    def _draw_base_disc(self, i: int, colour):
+        """A disc in the robot's colour on the floor under its first joint."""
+        base = self.scene.robots[i].model.jointPlacements[1].translation.copy()
+        base[2] = max(self._floor_z, self._lowest[i] or self._floor_z) + 0.002
+        self._add_geom(
+            self.mj.mjtGeom.mjGEOM_CYLINDER, [0.14, 0.002, 0.0], base, np.eye(3), colour + (1.0,)
+        )
+
+    def _draw_links(self, k: int, i: int, colour):
+        """A code-built robot: capsule links, flat bars for prismatic joints, joints, base."""
+        mj = self.mj
+        points, prismatic = self.scene.robot_links(k, i)
+        for a, b, slides in zip(points[:-1], points[1:], prismatic, strict=True):
+            if slides:
+                self._add_slider(a, b, colour)
             else:
-                points, prismatic = scene.robot_links(k, i)
-                for a, b, slides in zip(points[:-1], points[1:], prismatic, strict=True):
-                    kind = box if slides else capsule
-                    if slides:
-                        self._add_slider(a, b, colour)
-                    else:
-                        self._add_connector(kind, LINK_RADIUS, a, b, colour + (1.0,))
-                for p in points[:-1]:
-                    self._add_geom(
-                        sphere,
-                        [1.25 * LINK_RADIUS] * 3,
-                        p,
-                        np.eye(3),
-                        tuple(0.55 * np.array(colour)) + (1.0,),
-                    )
-                self._add_geom(
-                    box,
-                    [2.2 * LINK_RADIUS, 1.2 * LINK_RADIUS, LINK_RADIUS],
-                    points[0] - [0, 1.2 * LINK_RADIUS, 0],
-                    np.eye(3),
-                    (0.3, 0.3, 0.3, 1),
-                )
-        grasps = scene.grasp_points(k)
-        for i, (p, colour) in enumerate(zip(grasps, scene.colours, strict=True)):
-            self._add_geom(sphere, [0.018] * 3, p, np.eye(3), colour + (1.0,))
+                self._add_connector(mj.mjtGeom.mjGEOM_CAPSULE, LINK_RADIUS, a, b, colour + (1.0,))
+        joint_colour = tuple(0.55 * np.array(colour)) + (1.0,)
+        for p in points[:-1]:
+            self._add_geom(
+                mj.mjtGeom.mjGEOM_SPHERE, [1.25 * LINK_RADIUS] * 3, p, np.eye(3), joint_colour
+            )
+        block = [2.2 * LINK_RADIUS, 1.2 * LINK_RADIUS, LINK_RADIUS]
+        self._add_geom(
+            mj.mjtGeom.mjGEOM_BOX,
+            block,
+            points[0] - [0, block[1], 0],
+            np.eye(3),
+            (0.3, 0.3, 0.3, 1.0),
+        )
+
+    def _draw_grasps(self, k: int):
+        """A sphere in each robot's colour at its grasp; with forces, the internal force."""
+        mj, scene = self.mj, self.scene
+        for i, (p, colour) in enumerate(zip(scene.grasp_points(k), scene.colours, strict=True)):
+            self._add_geom(mj.mjtGeom.mjGEOM_SPHERE, [0.018] * 3, p, np.eye(3), colour + (1.0,))
             if self.forces and self._force_scale > 0.0:  # the arrow ends where it acts
                 if scene.planar:  # in front of the links, which lie along the force
                     p = p + np.array([0.0, 0.0, 2.0 * LINK_RADIUS])

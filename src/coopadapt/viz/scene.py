@@ -19,14 +19,15 @@ from coopadapt.viz.robot_geometry import Part, link_segments, part_placements, u
 
 __all__ = ["RunScene", "LoadShape", "ROBOT_COLOURS", "frame_samples"]
 
-# one colour a robot (matplotlib's tab10, colour-blind friendly order)
+# one colour a robot (from matplotlib's tab10), none close to the load's gold, the desired
+# path's green or the forces' magenta
 ROBOT_COLOURS = (
     (0.12, 0.47, 0.71),
     (0.84, 0.15, 0.16),
-    (0.17, 0.63, 0.17),
     (0.58, 0.40, 0.74),
-    (1.00, 0.50, 0.05),
+    (0.55, 0.34, 0.29),
     (0.09, 0.75, 0.81),
+    (0.50, 0.50, 0.50),
 )
 LOAD_COLOUR = (0.93, 0.69, 0.13)
 DESIRED_COLOUR = (0.10, 0.65, 0.30)
@@ -63,7 +64,7 @@ class LoadShape:
     @property
     def extent(self) -> float:
         """Half the body's largest dimension (m): the scale of the scene checks."""
-        return float(np.max(self.size)) if self.kind == "box" else float(np.max(self.size))
+        return float(np.max(self.size))
 
     def contains(self, point_load: np.ndarray, tolerance: float) -> bool:
         """Whether a point (load frame, m) lies in the body grown by ``tolerance`` (m)."""

@@ -245,9 +245,7 @@ class RunViewer:
             grasps = scene.grasp_points(k)
             tails = grasps - self._force_scale * scene.internal_force[k]
             self._forces.points = np.stack([tails, grasps], axis=1)
-            self._forces.visible = (
-                bool(self.show_forces.value) if hasattr(self, "show_forces") else True
-            )
+            self._forces.visible = bool(self.show_forces.value)
 
     def set_robots_visible(self, visible: bool) -> None:
         """Show or hide every robot (the load, frames and paths stay)."""
