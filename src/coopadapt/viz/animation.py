@@ -72,12 +72,12 @@ def _legend(scene: RunScene, forces: bool) -> list:
 
 
 def _open(scene: RunScene, width: int, height: int, forces: bool):
-    """The MuJoCo renderer, or the labelled fallback with one notice; and the frames' note."""
+    """The MuJoCo renderer, or the labelled fallback drawing with one notice."""
     try:
-        return open_renderer(scene, width, height, forces), ""
+        return open_renderer(scene, width, height, forces)
     except RenderUnavailable as err:
         _log.info("%s; drew a simplified matplotlib animation instead", err)
-        return FallbackRenderer(scene, width, height, forces), "simplified drawing"
+        return FallbackRenderer(scene, width, height, forces)
 
 
 def render_still(
@@ -86,10 +86,10 @@ def render_still(
     """One annotated frame (h, w, 3) uint8 at the sample nearest ``time_s`` (s): a still."""
     legend = _legend(scene, forces)
     width, height = int(size[0]), int(size[1])
-    renderer, note = _open(scene, width, height - legend_height(height, len(legend)), forces)
+    renderer = _open(scene, width, height - legend_height(height, len(legend)), forces)
     k = int(np.argmin(np.abs(scene.t - time_s)))
     try:
-        return annotate(renderer.frame(k), scene.title, scene.t[k], legend, height, note)
+        return annotate(renderer.frame(k), scene.title, scene.t[k], legend, height)
     finally:
         renderer.close()
 
@@ -124,10 +124,10 @@ def write_animation(
     legend = _legend(scene, forces)
     strip = legend_height(height, len(legend))
     strip += strip % 2  # the picture's height stays even
-    renderer, note = _open(scene, width, height - strip, forces)
+    renderer = _open(scene, width, height - strip, forces)
     try:
         frames = (
-            annotate(renderer.frame(k), scene.title, t, legend, height, note)
+            annotate(renderer.frame(k), scene.title, t, legend, height)
             for k, t in zip(index, times, strict=True)
         )
         count = write_video(frames, path, fps)

@@ -1,8 +1,8 @@
 """The simpler drawing used where no OpenGL renderer works: matplotlib, clearly labelled.
 
-Each robot is its chain of joint origins (base to grasp) as thick lines, the load its
-outline, with equal axes, the robots' names and the time; frames carry the note
-"simplified drawing (no OpenGL renderer)".
+Each robot is its chain of joint origins (base link to grasp) as thick lines, the load its
+outline, the paths and forces, with equal axes; the title of every frame says
+"simplified drawing (no OpenGL renderer)", and the legend strip is the renderer's.
 """
 
 from __future__ import annotations
@@ -77,6 +77,9 @@ class FallbackRenderer:
 
         for i, colour in enumerate(scene.colours):
             points, _ = scene.robot_links(k, i)
+            base = [p.placement.translation for p in scene.parts[i] if p.joint == 0]
+            if base:  # a URDF robot: start at its base link, not at its first joint
+                points = np.vstack([base[0], points])
             plot(points, "-o", color=colour, lw=4, ms=4, label=scene.names[i])
         for line in _load_outline(scene, k):
             plot(line, color=LOAD_COLOUR, lw=2)

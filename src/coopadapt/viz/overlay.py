@@ -38,13 +38,12 @@ def annotate(
     time_s: float,
     legend: list[tuple[tuple[float, float, float], str]],
     total: int,
-    note: str = "",
 ) -> np.ndarray:
-    """The rendered ``frame`` (h, w, 3) with a title, the time, a legend strip below and a note.
+    """The rendered ``frame`` (h, w, 3) with a title, the time and a legend strip below.
 
     The title is at the top left, ``t = ... s`` at the top right; the legend (a colour
     swatch and a label an entry, two a row) fills a white strip under the picture, so it
-    never hides the scene; the note is at the strip's right end. The result is ``total``
+    never hides the scene. The result is ``total``
     pixels tall: render the frame ``total - legend_height(total, len(legend))`` tall.
     """
     from PIL import Image, ImageDraw
@@ -64,6 +63,4 @@ def annotate(
         rgb = tuple(int(255 * c) for c in colour[:3])
         draw.rectangle((x, y + 2, x + size, y + size - 2), fill=rgb)
         draw.text((x + 1.5 * size, y), label, fill=(20, 20, 20), font=small)
-    if note:
-        draw.text((width - pad, total - pad), note, fill=(150, 20, 20), font=small, anchor="rd")
     return np.asarray(image)

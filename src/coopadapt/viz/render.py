@@ -12,6 +12,7 @@ and adds the paths, the links of code-built robots and the force arrows as scene
 
 from __future__ import annotations
 
+import ctypes.util
 import os
 
 import numpy as np
@@ -44,6 +45,10 @@ def _context(width: int, height: int):
     order = [wanted] if wanted in ("egl", "osmesa", "glfw") else ["egl", "osmesa"]
     reasons = []
     for backend in order:
+        library = {"egl": "EGL", "osmesa": "OSMesa"}.get(backend)
+        if library and ctypes.util.find_library(library) is None:
+            reasons.append(f"{backend}: lib{library} is not installed")
+            continue  # a context made without its library fails noisily on deletion
         try:
             if backend == "egl":
                 from mujoco.egl import GLContext
