@@ -110,7 +110,7 @@ def test_view_page_shows_the_robots_in_chromium(viewer, tmp_path):
             viewer.set_robots_visible(True)
             browser.close()
     scene_area = np.ones(shown.shape[:2], dtype=bool)
-    scene_area[:230, 455:] = False  # viser's control panel (top right)
+    scene_area[:260, 455:] = False  # viser's control panel (top right)
     scene_area[:150, :320] = False  # the browser's software-rendering notice (top left)
     changed = (np.abs(shown - hidden).sum(axis=2) > 40) & scene_area
     # measured at 800 x 600: the two Pandas change 6 % of the picture over 400 px of its

@@ -75,7 +75,9 @@ def write_report(
         for i in range(min(k, 2)):
             ax = fig.add_subplot(grid[rows - 1, i], projection="3d")
             figure1_panel(ax, scenario, list(robots), data, colours, i)
-    fig.suptitle(_title(title, summary, scenario), fontsize=13)
+    fig.suptitle(
+        _title(title, summary, scenario), fontsize=13, y=1.0 - 0.1 / fig.get_figheight(), va="top"
+    )
     bottom = (0.25 * len(claims) + 0.3) / fig.get_figheight()
     for n, (status, line) in enumerate(claims):
         fig.text(
@@ -87,7 +89,14 @@ def write_report(
             color=_STATUS_COLOURS.get(status, "dimgray"),
         )
     title_lines = _title(title, summary, scenario).count("\n") + 1
-    top = 1.0 - (0.35 + 0.3 * title_lines) / fig.get_figheight()
-    fig.tight_layout(rect=(0, bottom, 1, top))
+    height = fig.get_figheight()  # inches: the margins below are inches too
+    fig.subplots_adjust(
+        left=0.06,
+        right=0.98,
+        top=1.0 - (0.45 + 0.25 * title_lines) / height,
+        bottom=bottom + 0.55 / height,
+        hspace=0.45,
+        wspace=0.2,
+    )
     fig.savefig(path, dpi=80)
     plt.close(fig)

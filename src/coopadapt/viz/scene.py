@@ -111,6 +111,7 @@ class RunScene:
     x: np.ndarray  # (N, 7) load pose, xyz + quaternion xyzw
     x_des: np.ndarray  # (N, 7)
     internal_force: np.ndarray  # (N, k, 3) force part of F_I at each grasp, world (N)
+    grasp_force: np.ndarray  # (N, k, 3) force part of F_e, each robot's whole wrench (N)
     slices: list[slice]
     datas: list = field(default_factory=list)
 
@@ -125,6 +126,7 @@ class RunScene:
         edges = np.cumsum([0] + n_i)
         k = len(robots)
         f_i = np.asarray(data["F_I"], dtype=float).reshape(len(data["t"]), k, 6)[:, :, :3]
+        f_e = np.asarray(data["F_e"], dtype=float).reshape(len(data["t"]), k, 6)[:, :, :3]
         return cls(
             title=scenario.name,
             robots=robots,
@@ -138,6 +140,7 @@ class RunScene:
             x=np.asarray(data["x"], dtype=float),
             x_des=np.asarray(data["x_des"], dtype=float),
             internal_force=f_i,
+            grasp_force=f_e,
             slices=[slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)],
         )
 
@@ -202,7 +205,8 @@ class RunScene:
         heading = np.degrees(np.arctan2(ahead[1], ahead[0])) if np.linalg.norm(ahead) > 0.05 else 0
         return float(heading + 35.0)
 
-    def force_scale(self, length: float) -> float:
-        """Metres per newton so that the largest internal force is drawn ``length`` long."""
-        peak = float(np.max(np.linalg.norm(self.internal_force, axis=2), initial=0.0))
+    def force_scale(self, length: float, whole: bool = False) -> float:
+        """Metres per newton so that the largest internal (or whole) force is ``length`` long."""
+        forces = self.grasp_force if whole else self.internal_force
+        peak = float(np.max(np.linalg.norm(forces, axis=2), initial=0.0))
         return length / peak if peak > 1e-9 else 0.0

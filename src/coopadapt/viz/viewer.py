@@ -9,8 +9,9 @@ buttons, checkboxes) and its mesh upload from arrays.
 The server binds 127.0.0.1 only (the page is for the person at this machine; an SSH tunnel
 reaches it from elsewhere). The scene shows each robot's meshes (code-built robots as thick
 lines), a disc in the robot's colour under its base, the load as its box or cylinder, the
-actual (bright axes) and desired (thin axes) load frames, the desired path, and the internal
-force (magenta) and the whole wrench's force part (grey) at each grasp.
+actual (thick axes) and desired (thin axes) load frames, the desired path, and at each grasp
+the internal force (magenta; the longest 0.15 m) and, when ticked, the force part of the
+robot's whole wrench ``F_e`` (grey; the longest 0.25 m), each ending where it acts.
 """
 
 from __future__ import annotations
@@ -102,7 +103,7 @@ class RunViewer:
         camera = self.server.initial_camera
         camera.look_at = tuple(centre)
         if scene.planar:
-            camera.position = tuple(centre + np.array([0.0, 0.0, 2.4 * radius]))
+            camera.position = tuple(centre + np.array([0.0, 0.0, 1.8 * radius]))
             camera.up = (0.0, 1.0, 0.0)
         else:
             heading = np.radians(self.scene.camera_heading())
@@ -175,6 +176,15 @@ class RunViewer:
             head_radius=0.014,
             head_length=0.03,
         )
+        self._wrenches = api.add_arrows(
+            "/wrenches/whole",
+            np.zeros((k, 2, 3)),
+            (110, 110, 110),
+            shaft_radius=0.005,
+            head_radius=0.012,
+            head_length=0.025,
+        )
+        self._whole_scale = scene.force_scale(0.25, whole=True)
 
     def _add_part(self, node: str, part) -> None:
         api = self.server.scene
@@ -214,8 +224,10 @@ class RunViewer:
         self.playing = gui.add_checkbox("play", initial_value=False)
         self.speed = gui.add_dropdown("speed", ("0.25x", "0.5x", "1x", "2x"), initial_value="1x")
         self.show_forces = gui.add_checkbox("internal forces", initial_value=True)
+        self.show_wrenches = gui.add_checkbox("grasp forces F_e", initial_value=False)
         self.slider.on_update(lambda _: self.show(self._frame_at(self.slider.value)))
-        self.show_forces.on_update(lambda _: self.show(self._frame_at(self.slider.value)))
+        for box in (self.show_forces, self.show_wrenches):
+            box.on_update(lambda _: self.show(self._frame_at(self.slider.value)))
 
     def _frame_at(self, time_s: float) -> int:
         return int(
@@ -246,6 +258,9 @@ class RunViewer:
             tails = grasps - self._force_scale * scene.internal_force[k]
             self._forces.points = np.stack([tails, grasps], axis=1)
             self._forces.visible = bool(self.show_forces.value)
+            tails = grasps - self._whole_scale * scene.grasp_force[k]
+            self._wrenches.points = np.stack([tails, grasps], axis=1)
+            self._wrenches.visible = bool(self.show_wrenches.value)
 
     def set_robots_visible(self, visible: bool) -> None:
         """Show or hide every robot (the load, frames and paths stay)."""
