@@ -89,10 +89,14 @@ def _package_dirs(path: Path) -> list[str]:
 
 
 @functools.lru_cache(maxsize=32)
-def _reduced_geometry(path: str, locked: tuple, kind: str):
+def _reduced_geometry(path: str, locked: tuple, moving: tuple, kind: str):
     """Full model, reduced model, reduced geometry and each part's joint before the reduction.
 
-    Cached per process: loading the meshes into Pinocchio costs 0.1-2 s a robot.
+    Every joint the robot does not move is locked: at its listed position (``locked``,
+    from ``Robot.source``), else at its neutral (the joints of several coordinates that the
+    source does not list). Where the robot's joint names are not all the URDF's, only the
+    listed joints are locked. Cached per process: loading the meshes into Pinocchio costs
+    0.1-2 s a robot.
     """
     geometry_type = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
     try:
@@ -101,18 +105,30 @@ def _reduced_geometry(path: str, locked: tuple, kind: str):
         )
     except (RuntimeError, ValueError) as err:
         raise ModelError(f"cannot load the {kind} geometry of {path!r}: {err}") from err
+    values = dict(locked)
+    names = list(full.names)
+    if all(name in names for name in moving):
+        lock_ids = [j for j in range(1, full.njoints) if names[j] not in moving]
+    else:
+        lock_ids = [full.getJointId(name) for name in values]
     q = pin.neutral(full)
-    ids = []
-    for name, value in locked:
-        joint = full.getJointId(name)
-        ids.append(joint)
-        q[full.idx_qs[joint]] = value
+    for joint in lock_ids:
+        if names[joint] in values:
+            q[full.idx_qs[joint]] = values[names[joint]]
     parents = {obj.name: obj.parentJoint for obj in geometry.geometryObjects}
-    if ids:
-        reduced, reduced_geometry = pin.buildReducedModel(full, geometry, ids, q)
+    if lock_ids:
+        reduced, reduced_geometry = pin.buildReducedModel(full, geometry, lock_ids, q)
     else:
         reduced, reduced_geometry = full, geometry
     return full, reduced, reduced_geometry, parents
+
+
+def _loaded(robot: Robot, kind: str):
+    """:func:`_reduced_geometry` for one robot."""
+    source = robot.source
+    return _reduced_geometry(
+        str(source.path), tuple(source.locked_joints), tuple(robot.joint_names), kind
+    )
 
 
 def _joint_map(robot: Robot, reduced: pin.Model) -> list[int]:
@@ -172,9 +188,7 @@ def machine_keys(robots: list[Robot]) -> list[tuple | None]:
         if robot.source is None:
             out.append(None)
             continue
-        _, reduced, _, _ = _reduced_geometry(
-            str(robot.source.path), tuple(robot.source.locked_joints), "collision"
-        )
+        _, reduced, _, _ = _loaded(robot, "collision")
         out.append(_machine_key(robot, reduced, _joint_map(robot, reduced)))
     return out
 
@@ -186,9 +200,7 @@ def urdf_parts(robots: list[Robot], kind: str = "visual") -> list[list[Part]]:
     for i, robot in enumerate(robots):
         if robot.source is None:
             continue
-        full, reduced, geometry, parents = _reduced_geometry(
-            str(robot.source.path), tuple(robot.source.locked_joints), kind
-        )
+        full, reduced, geometry, parents = _loaded(robot, kind)
         joint_map = _joint_map(robot, reduced)
         base = _base(robot, reduced, joint_map)
         loaded[i] = (full, geometry, parents, joint_map, base, set(list(reduced.names)[1:]))
