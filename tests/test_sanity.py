@@ -93,3 +93,21 @@ def test_body_containment_uses_the_tolerance_from_the_body_size():
     assert cylinder.contains([0.15 * np.cos(1.0), 0.15 * np.sin(1.0), 0.0], 0.0)
     assert not cylinder.contains([0.21, 0.0, 0.0], 0.0)
     assert not cylinder.contains([0.0, 0.0, 0.02], 0.0)
+
+
+def test_a_urdf_whose_meshes_are_missing_is_checked_as_its_chain(tmp_path, caplog):
+    from coopadapt.model.library import robot_data_path
+    from coopadapt.viz.robot_geometry import urdf_parts
+
+    text = (robot_data_path() / "panda_description/urdf/panda.urdf").read_text()
+    copy = tmp_path / "panda.urdf"  # meshes named by a package nobody has
+    copy.write_text(text.replace("package://example-robot-data/", "package://nowhere/"))
+    data = load_scenario(ROOT / "scenarios" / "default.toml").resolved()
+    for robot in data["robots"]:
+        robot["model"] = str(copy)
+        robot["grasp_frame"] = "panda_hand_tcp"
+        robot["locked_joints"] = ["panda_finger_joint1", "panda_finger_joint2"]
+    with caplog.at_level(logging.INFO, logger="coopadapt"):
+        built = build(load_scenario(data))
+    assert urdf_parts(list(built.system.robots)) == [[], []]
+    assert any("chain of joints" in r.getMessage() for r in caplog.records)

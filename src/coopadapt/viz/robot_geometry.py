@@ -18,6 +18,7 @@ gives the chain of its joint origins, drawn as solid links.
 from __future__ import annotations
 
 import functools
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,6 +36,8 @@ __all__ = [
     "machine_keys",
     "LINK_RADIUS",
 ]
+
+_log = logging.getLogger("coopadapt.viz.robot_geometry")
 
 LINK_RADIUS = 0.025  # m, the drawn (and checked) half-width of a code-built robot's links
 
@@ -80,12 +83,19 @@ class Part:
 
 
 def _package_dirs(path: Path) -> list[str]:
-    """Folders where the URDF's ``package://NAME/...`` URIs are looked up: its ancestors.
+    """Folders where the URDF's ``package://NAME/...`` URIs are looked up.
 
-    example-robot-data's URDFs name ``package://example-robot-data/robots/...``, found
-    from ``share/`` four levels above the URDF.
+    Its ancestors, and example-robot-data's ``share/`` folder: its URDFs name
+    ``package://example-robot-data/robots/...``, also from a copy elsewhere.
     """
-    return [str(folder) for folder in list(path.resolve().parents)[:5]]
+    from coopadapt.model.library import robot_data_path
+
+    folders = [str(folder) for folder in list(path.resolve().parents)[:5]]
+    try:
+        folders.append(str(robot_data_path().parent.parent))
+    except ModelError:
+        pass  # example-robot-data is missing: the URDF's own folders only
+    return folders
 
 
 @functools.lru_cache(maxsize=32)
@@ -185,11 +195,14 @@ def machine_keys(robots: list[Robot]) -> list[tuple | None]:
     """Per robot, (URDF path, base) or None for a code-built robot: equal keys, one machine."""
     out = []
     for robot in robots:
-        if robot.source is None:
-            out.append(None)
-            continue
-        _, reduced, _, _ = _loaded(robot, "collision")
-        out.append(_machine_key(robot, reduced, _joint_map(robot, reduced)))
+        key = None
+        if robot.source is not None:
+            try:
+                _, reduced, _, _ = _loaded(robot, "collision")
+                key = _machine_key(robot, reduced, _joint_map(robot, reduced))
+            except ModelError:
+                pass  # its geometry cannot be loaded: drawn as its chain of joints
+        out.append(key)
     return out
 
 
@@ -200,8 +213,12 @@ def urdf_parts(robots: list[Robot], kind: str = "visual") -> list[list[Part]]:
     for i, robot in enumerate(robots):
         if robot.source is None:
             continue
-        full, reduced, geometry, parents = _loaded(robot, kind)
-        joint_map = _joint_map(robot, reduced)
+        try:
+            full, reduced, geometry, parents = _loaded(robot, kind)
+            joint_map = _joint_map(robot, reduced)
+        except ModelError as err:
+            _log.info("robot %r: %s; drawn and checked as its chain of joints", robot.name, err)
+            continue
         base = _base(robot, reduced, joint_map)
         loaded[i] = (full, geometry, parents, joint_map, base, set(list(reduced.names)[1:]))
         groups.setdefault(_machine_key(robot, reduced, joint_map), []).append(i)
