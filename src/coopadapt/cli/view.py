@@ -36,5 +36,7 @@ def view(folder: str, port: int, fps: float) -> None:
     click.echo(f"coopadapt: viewing {folder} at {viewer.url} (Ctrl-C stops)", err=True)
     try:
         viewer.play_forever()
+    except KeyboardInterrupt:  # the way to stop it: not an interruption of work
+        click.echo("coopadapt: viewer stopped", err=True)
     finally:
         viewer.stop()
