@@ -35,6 +35,7 @@ from coopadapt.model.start import find_start
 from coopadapt.model.system import CooperativeSystem, check_redundancy
 from coopadapt.plant import NoiseModel, Plant, PlantState, Sensors
 from coopadapt.plant.faults import PlantFaults
+from coopadapt.scenario.sanity import check_scene
 from coopadapt.scenario.schema import (
     ControllerSpec,
     LoadSpec,
@@ -357,6 +358,7 @@ def build(scenario: Scenario) -> Built:
         system, load, step=sim.plant_step or period, backend=sim.backend, faults=plant_faults
     )
     state = _initial_state(plant, load_pose, q_guess, scenario)
+    check_scene(scenario, system, state.q)  # warnings only: grasps off the body, collisions
     c = scenario.controller
     m = system.task.dim
     gains = Gains(
