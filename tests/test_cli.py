@@ -16,6 +16,7 @@ import pytest
 import tomli_w
 
 from coopadapt import cli
+from coopadapt.cli.verify import STATUS_LABELS
 from coopadapt.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -87,11 +88,11 @@ def _check_folder(out, n_joints, k, task_dim, n_samples):
 def _verify_agrees_with_summary(out):
     verify = _run_cli("verify", out)
     summary = json.loads((out / "summary.json").read_text())
-    any_failed = any(c["passed"] is False for c in summary["claims"].values())
+    any_failed = any(c["status"] == "fails" for c in summary["claims"].values())
     assert verify.returncode == (1 if any_failed else 0), verify.stdout + verify.stderr
     for name, claim in summary["claims"].items():
-        verdict = {True: "pass", False: "FAIL", None: "n/a"}[claim["passed"]]
-        assert f"{name:13s} {verdict}" in verify.stdout
+        assert claim["passed"] == {"holds": True, "fails": False}.get(claim["status"])
+        assert f"{name:13s} {STATUS_LABELS[claim['status']]}" in verify.stdout
     assert "warning" not in verify.stderr
 
 

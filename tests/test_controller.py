@@ -79,9 +79,7 @@ def test_corollary1_velocity_errors_decay_at_rate_lambda_with_exponential_weight
         weighting=Weighting("exponential", rate),
     )
     assert log.failure is None
-    claim = analysis.corollary1_rate(
-        log.array("t"), log.array("s_r"), log.array("s_o"), rate, "exponential"
-    )
+    claim = analysis.corollary1_rate(log.array("t"), log.array("s_r"), log.array("s_o"), rate)
     assert claim.passed, claim.detail
     # rho = w s stays bounded by V(0): rho^T D rho <= 2 V(0)
     w = log.array("w")

@@ -70,14 +70,16 @@ def lyapunov_terms(
 
     ``V = 1/2 rho_r^T D rho_r + 1/2 rho_o^T M rho_o + 1/2 Pt_r^T Gamma_r Pt_r +
     1/2 Pt_o^T Gamma_o Pt_o`` and ``rho_r^T K_r rho_r + rho_o^T K_o rho_o``, rho = w s.
-    Parameters that do not adapt (zero rate) are left out of V.
+    Parameters that do not adapt (zero rate) are left out of V. The velocity errors are the
+    plant's true velocities less the controller's references, ``s_r = qdot - v_r`` and
+    ``s_o = xdot - v_o`` (not the controller's own s, which sees the sensors).
     """
     gamma_r, gamma_o = controller.adaptation_weights  # Gamma, zero where nothing adapts
     k_r, k_o = controller.velocity_gains
     value, dissipation = lyapunov_value(
         out.weight,
-        out.joint_velocity_error,
-        out.load_velocity_error,
+        state.qdot - out.reference_velocity,
+        plant.load_twist(state) - out.load_reference_velocity,
         plant.mass_matrix_upper(state),
         plant.load_rotation(state),
         plant.load.body_mass_matrix,
@@ -153,7 +155,7 @@ def run_closed_loop(
             err = max_abs(out.error)
             if err > DIVERGENCE_ERROR_LIMIT:
                 raise DivergenceError(state.t, f"the load error reached {err:.3g} m or rad")
-            row = _sample_row(plant, controller, state, meas, out, estimates)
+            row = _sample_row(plant, state, meas, out, estimates, tau_prev)
             if record_lyapunov:
                 v, rate = lyapunov_terms(plant, controller, state, out, estimates)
                 if last_rate is not None:
@@ -195,7 +197,7 @@ def run_closed_loop(
     return log
 
 
-def _sample_row(plant, controller, state, meas, out, estimates) -> dict[str, object]:
+def _sample_row(plant, state, meas, out, estimates, tau_prev) -> dict[str, object]:
     system = plant.system
     task = system.task
     desired = out.desired
@@ -214,6 +216,7 @@ def _sample_row(plant, controller, state, meas, out, estimates) -> dict[str, obj
         "s_r": out.joint_velocity_error,
         "s_o": out.load_velocity_error,
         "F_e": meas.wrenches,
+        "F_e_true": plant.constraint_wrenches(state, tau_prev),  # the plant's, before sensors
         "F_I": out.internal_force,
         "F_I_des": out.internal_force_desired,
         "P_r_hat": estimates.robot_parameters.copy(),

@@ -18,6 +18,13 @@ __all__ = ["run"]
 
 
 def _summary_table(summary: dict) -> str:
+    commanded = summary.get("peak_torque_commanded", summary["peak_torque"])
+    torque = f"{commanded:.3g} / {summary.get('peak_torque_applied', commanded):.3g} N m"
+    if summary.get("torque_limit_max") is not None:
+        torque += (
+            f" (limits up to {summary['torque_limit_max']:.3g} N m, clipped at "
+            f"{summary.get('torque_clipped_samples', 0)} samples)"
+        )
     rows = [
         ("final tracking error", f"{summary['final_error']:.3g} m, rad"),
         ("peak tracking error", f"{summary['peak_error']:.3g} m, rad"),
@@ -26,14 +33,19 @@ def _summary_table(summary: dict) -> str:
             "load mass estimate / truth",
             f"{summary['final_load_mass_estimate_kg']:.3f} / {summary['load_mass_kg']:.3f} kg",
         ),
-        ("peak torque", f"{summary['peak_torque']:.3g} N m"),
+        ("peak torque, commanded / applied", torque),
         ("max grasp residual", f"{summary['max_grasp_residual']:.2g} m, rad"),
     ]
     if summary.get("real_time_factor"):
         rows.append(("real-time factor", f"{summary['real_time_factor']:.2f}"))
+    labels = {"holds": "holds", "fails": "FAILS", "known_not_to_hold": "known"}
     for name, claim in summary["claims"].items():
-        verdict = {True: "pass", False: "FAIL", None: "n/a"}[claim["passed"]]
-        rows.append((name, f"{verdict:4s}  {claim['detail']}"))
+        status = claim.get("status") or {True: "holds", False: "fails"}.get(claim["passed"], "")
+        rows.append((name, f"{labels.get(status, 'n/a'):5s}  {claim['detail']}"))
+        if status == "known_not_to_hold":
+            rows.append(("", f"       why: {claim['reason']} (see {claim['doc']})"))
+        elif claim.get("reason") and not claim["detail"].startswith("not applicable"):
+            rows.append(("", f"       not applicable: {claim['reason']}"))
     width = max(len(r[0]) for r in rows)
     return "\n".join(f"  {a:<{width}}  {b}" for a, b in rows)
 

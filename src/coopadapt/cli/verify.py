@@ -8,34 +8,81 @@ from pathlib import Path
 
 import click
 
-from coopadapt.cli.common import (
-    EXIT_CLAIM_FAILED,
-)
+from coopadapt.cli.common import EXIT_CLAIM_FAILED, EXIT_DIVERGED, EXIT_INPUT_ERROR
 
-__all__ = ["verify"]
+__all__ = ["verify", "STATUS_LABELS"]
+
+STATUS_LABELS = {
+    "holds": "holds",
+    "fails": "FAILS",
+    "known_not_to_hold": "known",
+    "not_applicable": "n/a",
+}
+
+
+def _partial_note(data: dict) -> tuple[str | None, bool]:
+    """A line saying the run is partial (or None), and whether it diverged."""
+    attrs = data.get("attrs", {})
+    failure = attrs.get("failure") or None
+    complete = bool(attrs.get("complete", True))
+    if complete and failure is None:
+        return None, False
+    t = data["t"]
+    why = f"it stopped: {failure}" if failure else "it did not end normally (complete = False)"
+    note = (
+        f"partial run: {len(t)} samples up to t = {float(t[-1]):.4g} s; {why}. "
+        "The claims are judged on these samples."
+    )
+    return note, failure is not None and failure != "interrupted"
 
 
 @click.command()
 @click.argument("directory", type=click.Path(file_okay=False))
-def verify(directory: str) -> None:
-    """Recompute the paper's claims from DIRECTORY/trajectory.h5; exit 1 if one fails."""
+@click.option(
+    "--literal",
+    is_flag=True,
+    default=False,
+    help="judge the paper's claims as it states them, whatever the run's conditions "
+    "(faults, noise, known limits): no 'known' or assumption-based 'n/a'",
+)
+def verify(directory: str, literal: bool) -> None:
+    """Recompute the paper's claims from DIRECTORY/trajectory.h5.
+
+    Each claim holds, FAILS, is known not to hold here (with the doc section) or does not
+    apply (with the assumption the run violates). Exit code 1 if a claim that should hold
+    under the run's conditions fails (with --literal: any claim that fails), 3 if the run
+    diverged and nothing failed, 2 if there is nothing to judge.
+    """
     from coopadapt.results import judge, read_trajectory
 
-    data = read_trajectory(Path(directory) / "trajectory.h5")
-    claims = judge(data)
+    path = Path(directory) / "trajectory.h5"
+    data = read_trajectory(path)
+    if len(data.get("t", ())) == 0:
+        click.echo(
+            f"error: {path} holds no samples (the run stopped before its first control "
+            "period): nothing to judge",
+            err=True,
+        )
+        sys.exit(EXIT_INPUT_ERROR)
+    note, diverged = _partial_note(data)
+    if note:
+        click.echo(note)
+    claims = judge(data, literal=literal)
     failed = False
     for name, claim in claims.items():
-        verdict = {True: "pass", False: "FAIL", None: "n/a"}[claim.passed]
-        click.echo(f"{name:13s} {verdict:4s}  {claim.detail}")
-        failed |= claim.passed is False
+        click.echo(f"{name:13s} {STATUS_LABELS[claim.status]:5s}  {claim.detail}")
+        if claim.reason and claim.status == "known_not_to_hold":
+            click.echo(f"{'':13s} {'':5s}  why: {claim.reason} (see {claim.doc})")
+        elif claim.reason and not claim.detail.startswith("not applicable"):
+            click.echo(f"{'':13s} {'':5s}  not applicable: {claim.reason}")
+        failed |= claim.status == "fails"
     summary_path = Path(directory) / "summary.json"
-    if summary_path.is_file():
-        recorded = json.loads(summary_path.read_text())["claims"]
+    if summary_path.is_file() and not literal:
+        recorded = json.loads(summary_path.read_text()).get("claims", {})
         for name, claim in claims.items():
-            if name in recorded and recorded[name]["passed"] != claim.passed:
-                click.echo(
-                    f"warning: summary.json says {name} "
-                    f"{recorded[name]['passed']}, recomputed {claim.passed}",
-                    err=True,
-                )
-    sys.exit(EXIT_CLAIM_FAILED if failed else 0)
+            old = recorded.get(name, {})
+            said = old.get("status", old.get("passed"))
+            now = claim.status if "status" in old else claim.passed
+            if name in recorded and said != now:
+                click.echo(f"warning: summary.json says {name} {said}, recomputed {now}", err=True)
+    sys.exit(EXIT_CLAIM_FAILED if failed else EXIT_DIVERGED if diverged else 0)

@@ -88,7 +88,7 @@ class Plant:
         self._projector = GraspProjector(system)
         self._stacked = system.stacked_model()
         self._stacked_data = self._stacked.model.createData()
-        self._observed: tuple | None = None  # (state, p, R, twist) of the last observe
+        self._observed: tuple | None = None  # (state, p, R, twist, F_e) of the last observe
         self._residual: tuple[bytes, float] | None = None  # (q, residual) of the last check
         #: the true robot parameters, stacked (the robots are immutable)
         self.robot_parameters = np.concatenate([r.parameters for r in system.robots])
@@ -175,7 +175,7 @@ class Plant:
         else:
             position, rotation = chain.last_load_position, chain.last_load_rotation
             twist = chain.last_load_twist
-        self._observed = (state, position, rotation, twist)
+        self._observed = (state, position, rotation, twist, wrenches)
         return position, rotation, twist, wrenches
 
     def _applied_torque(self, tau: np.ndarray) -> np.ndarray:
@@ -266,6 +266,16 @@ class Plant:
         if self._observed is not None and self._observed[0] is state:
             return self._observed[2]
         return self.load_pose(state).rotation
+
+    def constraint_wrenches(self, state: PlantState, tau: np.ndarray) -> np.ndarray:
+        """The true grasp wrenches F_e (m k,) at a state under ``tau``, before any sensor.
+
+        Those of the last :meth:`observe` if it was at this state (the sensors' sample),
+        else a new closed-chain solve.
+        """
+        if self._observed is not None and self._observed[0] is state:
+            return self._observed[4]
+        return self.accelerations(state, tau).wrenches
 
     def load_twist(self, state: PlantState) -> np.ndarray:
         """Load twist ``[v; w]`` of the load frame origin, world axes, task rows."""

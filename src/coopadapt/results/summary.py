@@ -5,48 +5,44 @@ from __future__ import annotations
 import numpy as np
 
 from coopadapt import analysis
+from coopadapt.analysis.verdicts import final_internal_force_error
 
 __all__ = ["judge", "summarize"]
 
 
-def judge(data: dict) -> dict[str, analysis.Claim]:
-    """The paper's claims on a run's data (from memory or from ``read_trajectory``)."""
-    t = np.asarray(data["t"])
-    claims = {}
-    attrs = data.get("attrs", {})
-    if "V" in data and len(t) > 1:
-        change = float(attrs.get("load_change_time", -1.0))
-        claims["theorem1"] = analysis.theorem1_balance(
-            t,
-            np.asarray(data["V"]),
-            np.asarray(data["V_balance"]),
-            until=change if change >= 0.0 else None,
-        )
-    claims["corollary1"] = analysis.corollary1_rate(
-        t,
-        np.asarray(data["s_r"]),
-        np.asarray(data["s_o"]),
-        float(attrs.get("weighting_rate", 0)),
-        str(attrs.get("weighting", "constant")),
-    )
-    claims["theorem2"] = analysis.theorem2_internal_force(
-        np.asarray(data["F_I"]), np.asarray(data["F_I_des"])
-    )
-    claims["proposition5"] = analysis.proposition5_posture(
-        np.asarray(data["null_grad"]), t, np.asarray(data["x_des"])
-    )
-    return claims
+def judge(data: dict, literal: bool = False) -> dict[str, analysis.Claim]:
+    """The paper's claims on a run's data (from memory or from ``read_trajectory``).
+
+    See :func:`coopadapt.analysis.judge_claims`; ``literal``: the claims as the paper
+    states them, whatever the run's conditions.
+    """
+    return analysis.judge_claims(data, literal=literal)
+
+
+def _torques(data: dict) -> dict:
+    """Peak commanded and applied torques, the limits and how often they clipped."""
+    tau = np.abs(np.asarray(data["tau"]))
+    applied = np.abs(np.asarray(data.get("tau_applied", data["tau"])))
+    conditions = analysis.read_conditions(data) or {}
+    limits = (conditions.get("faults") or {}).get("torque_limits")
+    clipped = np.abs(np.asarray(data["tau"]) - np.asarray(data.get("tau_applied", data["tau"])))
+    return {
+        "peak_torque": float(tau.max()),  # commanded (kept for older readers)
+        "peak_torque_commanded": float(tau.max()),
+        "peak_torque_applied": float(applied.max()),
+        "torque_limit_max": None if limits is None else float(np.max(limits)),
+        "torque_clipped_samples": int(np.sum(clipped.max(axis=1) > 0.0)),
+    }
 
 
 def summarize(data: dict, wall_time: float | None = None) -> dict:
-    """summary.json: errors, rates and the claims, as plain data."""
+    """summary.json: errors, rates, torques and the claims, as plain data."""
     t = np.asarray(data["t"])
     e = np.asarray(data["e"])
     norm = np.linalg.norm(e, axis=1)
     attrs = data.get("attrs", {})
     task_dim = int(attrs.get("task_dim", e.shape[1]))
     pos = np.linalg.norm(e[:, : 3 if task_dim == 6 else 2], axis=1)  # the translation rows
-    f_err = np.linalg.norm(np.asarray(data["F_I_des"]) - np.asarray(data["F_I"]), axis=1)
     half = t >= 0.5 * t[-1]
     claims = judge(data)
     summary = {
@@ -59,8 +55,8 @@ def summarize(data: dict, wall_time: float | None = None) -> dict:
         "final_position_error_m": float(pos[-1]),
         "mean_error_second_half": float(norm[half].mean()),
         "error_decay_rate_per_s": analysis.decay_rate(t, norm, 0.0, t[-1]),
-        "final_internal_force_error_N": float(f_err[-1]),
-        "peak_torque": float(np.abs(np.asarray(data["tau"])).max()),
+        "final_internal_force_error_N": final_internal_force_error(data),
+        **_torques(data),
         "final_load_mass_estimate_kg": float(np.asarray(data["P_o_hat"])[-1, 0]),
         "load_mass_kg": float(np.asarray(data["P_o_true"])[-1, 0]),
         "max_grasp_residual": float(np.max(data["grasp_residual"])),

@@ -13,6 +13,8 @@ x, x_des            (N, 7)       load frame pose: position (m) and quaternion x,
 xd, xd_des          (N, 6)       load twist [v; w], world axes (m/s, rad/s)
 e                   (N, m)       task error (m, rad); m = task_dim
 F_e, F_I, F_I_des   (N, 6k)      wrench by each robot on the load at its grasp, world (N, N m)
+F_e_true            (N, 6k)      the plant's own constraint wrenches F_e, before the sensors
+v_r, v_o            (N, n), (N, m) the controller's reference velocities (Eqs. 33-34)
 P_r_hat             (N, p)       robot parameter estimates; p = 10 per moving body
 P_o_hat, P_o_true   (N, 10)      load parameter estimate and truth
 P_r_true            (p,)         true robot parameters
@@ -26,17 +28,23 @@ s_r, s_o            (N, n), (N, m) joint and load velocity errors qdot - v_r, xd
 Attributes: ``robot_names``, ``joint_names`` (one string per joint, prefixed by the robot
 name), ``n_i``, ``task_dim``, ``task``, ``control_period``, ``weighting``, ``weighting_rate``,
 ``base_placements`` and ``grasp_placements`` (k, 7: position and quaternion x, y, z, w),
-``coopadapt_version``, ``complete`` (False until the run ended normally) and ``failure``.
+``coopadapt_version``, ``complete`` (False until the run ended normally), ``failure`` and
+``conditions`` (JSON: the gains, weighting, costs, desired internal wrenches, faults, sensors
+and remedies of the run, :func:`coopadapt.analysis.run_conditions`; what ``verify`` reads to
+decide which claims apply). Files older than ``F_e_true``, ``v_r``, ``v_o`` and
+``conditions`` still read; the claims then fall back to the controller's own signals.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pinocchio as pin
 
+from coopadapt.analysis import run_conditions
 from coopadapt.errors import CoopAdaptError
 
 __all__ = ["TrajectoryWriter", "read_trajectory", "DATASETS"]
@@ -66,6 +74,9 @@ DATASETS = (
     "s_r",
     "s_o",
     "tau_applied",
+    "F_e_true",
+    "v_r",
+    "v_o",
 )
 
 
@@ -117,6 +128,7 @@ class TrajectoryWriter:
         from coopadapt import __version__
 
         f.attrs["coopadapt_version"] = __version__
+        f.attrs["conditions"] = json.dumps(run_conditions(self.built))
         f.create_dataset("P_r_true", data=np.concatenate([r.parameters for r in system.robots]))
 
     def append(self, row: dict) -> None:
@@ -128,7 +140,7 @@ class TrajectoryWriter:
     def _block(self, name: str) -> np.ndarray:
         """One dataset's buffered rows as an array, wrenches embedded in 6 rows a grasp."""
         block = np.asarray([row[name] for row in self._buffer], dtype=float)
-        if name in ("F_e", "F_I", "F_I_des") and not self.task.is_full:
+        if name in ("F_e", "F_e_true", "F_I", "F_I_des") and not self.task.is_full:
             k = block.shape[1] // self.task.dim
             full = np.zeros((block.shape[0], k, 6))
             full[:, :, list(self.task.rows)] = block.reshape(-1, k, self.task.dim)

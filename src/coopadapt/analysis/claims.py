@@ -1,0 +1,201 @@
+"""The numeric checks of the paper's claims, each on arrays, each giving a :class:`Claim`.
+
+These functions say only whether the recorded numbers satisfy a claim (``holds`` or
+``fails``, with the figure and its tolerance); whether the claim applies to the run at all
+is decided in :mod:`coopadapt.analysis.verdicts`. Each tolerance is derived from a measured
+margin, written beside it.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "Claim",
+    "STATUSES",
+    "decay_rate",
+    "held_since",
+    "theorem1_balance",
+    "corollary1_rate",
+    "theorem2_internal_force",
+    "proposition5_posture",
+    "THEOREM1_TOLERANCE",
+    "THEOREM1_ENERGY_FLOOR",
+    "COROLLARY1_FRACTION",
+    "THEOREM2_TOLERANCE",
+    "THEOREM2_FORCE_FLOOR",
+    "PROPOSITION5_TOLERANCE",
+]
+
+STATUSES = ("holds", "fails", "known_not_to_hold", "not_applicable")
+
+# Theorem 1: the balance mismatch is first order in the control period (tests/test_theorem1
+# measures the ratio at T and T/2). Over the shipped scenarios where the theorem applies the
+# largest mismatch is 6.5e-3 of max V (figure1_ppp.toml: stiff gains at 500 Hz); the
+# tolerance 2e-2 leaves a factor 3. A sign-flipped adaptation law gives 0.4 and more on the
+# same runs (tests/test_verify.py).
+THEOREM1_TOLERANCE = 2e-2
+# Below a micro-joule the balance measures the zero-order hold, not the theorem: with exact
+# parameters V rises from 0 to 2.3e-7 J on the planar arms and to 3e-8 J on two Pandas from
+# sampling alone (tests/test_verdicts.py); the figure is divided by at least
+# THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE = 5e-5 J, so a mismatch under 1e-6 J passes.
+THEOREM1_ENERGY_FLOOR = 1e-6  # J
+# Corollary 1: the fitted rate of ||s|| over the second half against lambda; the planar
+# test run measures 1.6 lambda (tests/test_controller.py), 0.9 allows for the fit.
+COROLLARY1_FRACTION = 0.9
+# Theorem 2: final ||e_f|| relative to max(1 N, ||F_Id||). With exact parameters the planar
+# arms end below 1e-3 N with a 10 N squeeze (1e-4); with wrong parameters 0.1 to 0.6.
+THEOREM2_TOLERANCE = 5e-2
+THEOREM2_FORCE_FLOOR = 1.0  # N
+# Proposition 5: the final ||P_J grad H|| relative to its peak over the run. The shipped
+# held-pose scenarios end at 2.5e-3 (figure1_ppp.toml) and 2.0e-3 (baxter_box.toml); 1e-2
+# leaves a factor 4. A posture that does not settle stays at O(1).
+PROPOSITION5_TOLERANCE = 1e-2
+
+
+class Claim(NamedTuple):
+    """A claim of the paper judged on one run (the contract of ``summary.json``).
+
+    ``status`` is one of :data:`STATUSES`; ``reason`` says why a claim does not apply or is
+    known not to hold here, ``doc`` where the docs explain it.
+    """
+
+    name: str
+    status: str
+    figure: float
+    tolerance: float | None
+    detail: str
+    reason: str | None = None
+    doc: str | None = None
+
+    @property
+    def passed(self) -> bool | None:
+        """True for holds, False for fails, None otherwise (for older readers)."""
+        return {"holds": True, "fails": False}.get(self.status)
+
+    def relabel(self, status: str, reason: str, doc: str | None = None) -> Claim:
+        """The same figure under another status, with the reason (and the doc section)."""
+        return self._replace(status=status, reason=reason, doc=doc)
+
+    def as_dict(self) -> dict:
+        """JSON-ready form: status, passed, figure, tolerance, detail, reason, doc."""
+        return {
+            "status": self.status,
+            "passed": self.passed,
+            "figure": float(self.figure),
+            "tolerance": None if self.tolerance is None else float(self.tolerance),
+            "detail": self.detail,
+            "reason": self.reason,
+            "doc": self.doc,
+        }
+
+
+def _verdict(ok: bool) -> str:
+    return "holds" if ok else "fails"
+
+
+def decay_rate(t: np.ndarray, values: np.ndarray, start: float, stop: float) -> float:
+    """Least-squares slope of ``-log(values)`` on [start, stop]: the exponential decay rate."""
+    sel = (t >= start) & (t <= stop) & (values > 0.0)
+    if sel.sum() < 3:
+        return float("nan")
+    slope = np.polyfit(t[sel], np.log(values[sel]), 1)[0]
+    return float(-slope)
+
+
+def held_since(t: np.ndarray, x_des: np.ndarray) -> float:
+    """The time from which the desired pose stays still (to 1e-9 m and quaternion units)."""
+    moving = np.nonzero(np.abs(x_des - x_des[-1]).max(axis=1) > 1e-9)[0]
+    return float(t[moving[-1] + 1]) if moving.size else float(t[0])
+
+
+def theorem1_balance(
+    t: np.ndarray, v: np.ndarray, v_balance: np.ndarray, until: float | None = None
+) -> Claim:
+    """Theorem 1 (Eq. 58): ``V + int rho^T K rho`` stays equal to V(0).
+
+    The figure is ``max |V + int - V(0)|`` over ``max(max V, THEOREM1_ENERGY_FLOOR /
+    THEOREM1_TOLERANCE)``: relative to the largest V, with an absolute floor where V itself
+    is the sampling error. ``until`` (s) ends the check (a payload change: V jumps there).
+    """
+    if until is not None:
+        keep = t < until
+        t, v, v_balance = t[keep], v[keep], v_balance[keep]
+    if t.size < 2:
+        return Claim("theorem1", "not_applicable", float("nan"), THEOREM1_TOLERANCE,
+                     "fewer than two samples", "fewer than two samples to judge")  # fmt: skip
+    v0, v_end = float(v[0]), float(v[-1])
+    mismatch = float(np.max(np.abs(v_balance - v0)))
+    floor = THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE
+    figure = mismatch / max(float(np.max(np.abs(v))), floor)
+    trend = "rose" if v_end > v0 else "fell" if v_end < v0 else "stayed"
+    return Claim(
+        "theorem1",
+        _verdict(figure < THEOREM1_TOLERANCE),
+        figure,
+        THEOREM1_TOLERANCE,
+        f"max |V + int rho^T K rho - V(0)| = {mismatch:.3g} J, {figure:.3g} of max(max V, "
+        f"{floor:.2g} J) (tolerance {THEOREM1_TOLERANCE:g}); V {trend} from {v0:.4g} J to "
+        f"{v_end:.4g} J by t = {float(t[-1]):.4g} s",
+    )
+
+
+def corollary1_rate(t: np.ndarray, s_r: np.ndarray, s_o: np.ndarray, rate: float) -> Claim:
+    """Corollary 1: ``s_r`` and ``s_o`` decay at least as ``exp(-lambda t)``.
+
+    The figure is the decay rate of ``||[s_r; s_o]||`` fitted over the run's second half;
+    it holds at ``COROLLARY1_FRACTION lambda`` or faster.
+    """
+    norms = np.sqrt(np.sum(s_r**2, axis=1) + np.sum(s_o**2, axis=1))
+    fitted = decay_rate(t, norms, 0.5 * t[-1], t[-1])
+    ok = bool(np.isfinite(fitted) and fitted >= COROLLARY1_FRACTION * rate)
+    return Claim(
+        "corollary1",
+        _verdict(ok),
+        fitted,
+        COROLLARY1_FRACTION * rate,
+        f"decay rate of ||s|| over the second half {fitted:.3g} 1/s against lambda = "
+        f"{rate:g} 1/s (holds from {COROLLARY1_FRACTION:g} lambda)",
+    )
+
+
+def theorem2_internal_force(f_internal: np.ndarray, f_internal_desired: np.ndarray) -> Claim:
+    """Theorem 2: the internal-force error ``e_f = F_Id - F_I`` goes to zero.
+
+    The figure is the final ``||e_f||`` (N) relative to ``max(1 N, ||F_Id||)``.
+    """
+    final = float(np.linalg.norm(f_internal_desired[-1] - f_internal[-1]))
+    scale = max(THEOREM2_FORCE_FLOOR, float(np.linalg.norm(f_internal_desired[-1])))
+    ratio = final / scale
+    return Claim(
+        "theorem2",
+        _verdict(ratio < THEOREM2_TOLERANCE),
+        ratio,
+        THEOREM2_TOLERANCE,
+        f"final ||e_f|| = {final:.3g} N, {ratio:.3g} of max(1 N, ||F_Id|| = "
+        f"{float(np.linalg.norm(f_internal_desired[-1])):.3g} N) (tolerance "
+        f"{THEOREM2_TOLERANCE:g})",
+    )
+
+
+def proposition5_posture(null_grad: np.ndarray) -> Claim:
+    """Proposition 5: the posture settles where ``P_J grad H = 0`` on the self-motion manifold.
+
+    ``null_grad`` (N, k'): ``||P_J grad H_i||`` of the robots the claim is about. The figure
+    is the largest final value relative to its peak over the run.
+    """
+    null_grad = np.asarray(null_grad, dtype=float)
+    final, peak = null_grad[-1], null_grad.max(axis=0)
+    ratios = np.where(peak > 0.0, final / np.where(peak > 0.0, peak, 1.0), 0.0)
+    figure = float(ratios.max())
+    worst = int(np.argmax(ratios))
+    return Claim(
+        "proposition5",
+        _verdict(figure < PROPOSITION5_TOLERANCE),
+        figure,
+        PROPOSITION5_TOLERANCE,
+        f"final ||P_J grad H|| = {float(final[worst]):.3g}, {figure:.3g} of its peak "
+        f"{float(peak[worst]):.3g} (tolerance {PROPOSITION5_TOLERANCE:g})",
+    )
