@@ -7,7 +7,15 @@ import pytest
 from scipy.optimize import minimize
 
 from coopadapt import analysis
-from coopadapt.control import AdaptiveController, Gains, QuadraticCost, Weighting
+from coopadapt.analysis import independent
+from coopadapt.control import (
+    AdaptiveController,
+    CostSum,
+    Gains,
+    JointLimitCost,
+    QuadraticCost,
+    Weighting,
+)
 from coopadapt.model.system import CooperativeSystem, pose_error_world
 from coopadapt.plant import Plant, Sensors
 from coopadapt.spatial import se3
@@ -31,37 +39,89 @@ def _step_target(pose):
     return pose * se3((0.05, 0.03, 0.0), rpy=(0.0, 0.0, 0.1))
 
 
-def _balance(period, system, q, pose, duration=1.0):
-    log, _ = run_loop(
+def _squeeze(system, newtons):
+    """Push each grasp towards the load frame origin (load-frame axes), (m k,)."""
+    m = system.task.dim
+    out = np.zeros(m * system.n_robots)
+    for i, g in enumerate(system.transform_grasp_to_load):
+        direction = -g.translation / np.linalg.norm(g.translation)
+        out[i * m : i * m + 2] = newtons * direction[:2]
+    return out
+
+
+RICH_GAINS = Gains(
+    gamma=3.0, k_r=10.0, k_o=50.0, k_f=0.5, adaptation_robot=0.2, adaptation_load=2.0,
+    null_space_gain=2.0,
+)  # fmt: skip
+RICH_WEIGHTING = Weighting("capped", 1.5, 2.5)  # lambda = 1.5/s until the cap at t = 0.61 s
+
+
+def _rich_balance(system, q, pose, period, duration):
+    """Theorem 1's mismatch ``max |V + int rho^T K rho - V(0)|`` (J) in rich conditions.
+
+    A moving target (translation and rotation), the capped weighting on both sides of its
+    cap (lambda != 0, then 0), a quadratic plus joint-limit cost with k_H = 2, a 10 N
+    squeeze with K_f = 0.5, fast adaptation, wrong estimates. The dissipation is rebuilt
+    from the recorded velocities, references, the weighting law and the gains
+    (:mod:`coopadapt.analysis.independent`), V from the plant's truth.
+    """
+    turn = (0.1, -0.1, 0.2) if system.task.is_full else (0.0, 0.0, 0.2)
+    target = pose * se3((0.04, -0.03, 0.03 if system.task.is_full else 0.0), rpy=turn)
+    costs = [
+        CostSum((QuadraticCost(q[s] + 0.2), JointLimitCost(q[s] - 2.5, q[s] + 2.5, 0.1)))
+        for s in system.slices
+    ]
+    log, controller = run_loop(
         system,
         q,
         pose,
-        trajectory=Hold(_step_target(pose)),
+        trajectory=Waypoints((0.0, duration), (pose, target)),
         duration=duration,
         period=period,
         estimates=wrong_estimates(system),
-        gains=PLANAR_GAINS,
-        weighting=Weighting("constant"),
+        gains=RICH_GAINS,
+        weighting=RICH_WEIGHTING,
+        costs=costs,
+        internal_force=_squeeze(system, 10.0),
     )
-    assert log.failure is None
-    return log, analysis.theorem1_balance(log.array("t"), log.array("V"), log.array("V_balance"))
+    assert log.failure is None, log.failure
+    t, rows = log.array("t"), list(system.task.rows)
+    w, _ = independent.weighting_law(t, "capped", RICH_WEIGHTING.rate, RICH_WEIGHTING.w_max)
+    s_r = log.array("qd") - log.array("v_r")
+    s_o = log.array("xd")[:, rows] - log.array("v_o")
+    dissipated = independent.cumulative_integral(
+        t, independent.dissipation_rate(w, s_r, s_o, *controller.velocity_gains)
+    )
+    v = log.array("V")
+    return float(np.max(np.abs(v + dissipated - v[0]))), v, dissipated
 
 
-def test_theorem1_lyapunov_balance_holds_and_its_mismatch_falls_with_the_step():
-    system, q, pose = two_planar_arms(4)
-    coarse_log, coarse = _balance(2e-3, system, q, pose)
-    _, fine = _balance(1e-3, system, q, pose)
-    assert coarse.passed and fine.passed
-    assert fine.figure < 0.75 * coarse.figure  # first order in the sampling period
-    v = coarse_log.array("V")
-    assert v[-1] < 0.95 * v[0]  # the estimates moved: V really fell, it was not constant
+@pytest.mark.parametrize(
+    ("name", "duration", "per_period"),
+    [
+        # measured mismatch / T: 0.894 J/s (planar, T = 2 ms), 1.03 J/s (Pandas); the bound
+        # is 1.5 times that. The ratio at T and T/2 measured 2.05 on both.
+        pytest.param("planar", 1.2, 1.35, id="planar"),
+        pytest.param("pandas", 0.4, 1.55, id="pandas"),
+    ],
+)
+def test_theorem1_balance_is_first_order_in_the_period_in_rich_conditions(
+    name, duration, per_period
+):
+    """Theorem 1 holds to first order in T: the mismatch halves with the period.
 
-
-def test_theorem1_lyapunov_balance_holds_for_two_pandas():
-    system, q, pose = two_pandas()
-    log, claim = _balance(2e-3, system, q, pose, duration=0.4)
-    assert claim.passed, claim.detail
-    assert log.array("V")[-1] < log.array("V")[0]
+    A bug in any term of the loop (lambda, w^2, grad H, the references, the regressors, the
+    update laws, the plant) adds a mismatch that does not shrink with T: with the
+    dissipated energy at 0.2 J, an error of 1e-3 of it breaks the ratio.
+    """
+    system, q, pose = two_planar_arms(4) if name == "planar" else two_pandas()
+    coarse, v, dissipated = _rich_balance(system, q, pose, 2e-3, duration)
+    fine, _, _ = _rich_balance(system, q, pose, 1e-3, duration)
+    assert 1.8 < coarse / fine < 2.3, (coarse, fine)
+    assert coarse < per_period * 2e-3, coarse
+    # not a trivial balance: V moved and the estimates' term changed by much more
+    assert dissipated[-1] > 50 * coarse
+    assert abs(v[-1] - v[0]) > 50 * coarse
 
 
 def test_corollary1_velocity_errors_decay_at_rate_lambda_with_exponential_weighting():
@@ -215,16 +275,6 @@ def test_without_null_space_control_the_posture_does_not_settle_at_the_minimiser
         assert np.linalg.norm(log.array("e")[-1]) < 1e-2
 
 
-def _squeeze(system, newtons):
-    """Push each grasp towards the load frame origin (load-frame axes), (m k,)."""
-    m = system.task.dim
-    out = np.zeros(m * system.n_robots)
-    for i, g in enumerate(system.transform_grasp_to_load):
-        direction = -g.translation / np.linalg.norm(g.translation)
-        out[i * m : i * m + 2] = newtons * direction[:2]
-    return out
-
-
 def _final_internal_force_error(system, q, pose, k_f, estimates, variant="adaptive"):
     gains = Gains(
         gamma=3.0,
@@ -249,7 +299,19 @@ def _final_internal_force_error(system, q, pose, k_f, estimates, variant="adapti
         variant=variant,
         record_lyapunov=False,
     )
-    return log, analysis.theorem2_internal_force(log.array("F_I"), log.array("F_I_des"))
+    return log, analysis.theorem2_internal_force(*_plant_internal_forces(system, log))
+
+
+def _plant_internal_forces(system, log):
+    """F_I from the plant's own constraint wrenches and F_Id, both with an independent G."""
+    k, rows = system.n_robots, list(system.task.rows)
+    embedded = np.zeros((len(log), k, 6))
+    embedded[:, :, rows] = log.array("F_e_true").reshape(len(log), k, len(rows))
+    points = system.grasp_points.T
+    pose = log.array("x")
+    f_i = independent.internal_wrenches(embedded.reshape(len(log), 6 * k), pose, points, rows)
+    f_id = independent.desired_internal_wrenches(_squeeze(system, 10.0), pose, points, rows)
+    return f_i, f_id
 
 
 @pytest.mark.parametrize("k_f", [0.0, 0.5])
