@@ -127,7 +127,7 @@ def test_theorem1_balance_is_first_order_in_the_period_in_rich_conditions(
 def test_corollary1_velocity_errors_decay_at_rate_lambda_with_exponential_weighting():
     system, q, pose = two_planar_arms(4)
     rate = 1.0
-    log, _ = run_loop(
+    log, controller = run_loop(
         system,
         q,
         pose,
@@ -139,12 +139,21 @@ def test_corollary1_velocity_errors_decay_at_rate_lambda_with_exponential_weight
         weighting=Weighting("exponential", rate),
     )
     assert log.failure is None
-    claim = analysis.corollary1_rate(log.array("t"), log.array("s_r"), log.array("s_o"), rate)
-    assert claim.passed, claim.detail
-    # rho = w s stays bounded by V(0): rho^T D rho <= 2 V(0)
-    w = log.array("w")
-    rho = w[:, None] * log.array("s_r")
-    assert np.max(np.linalg.norm(rho, axis=1)) < 10 * np.max(np.linalg.norm(rho[:50], axis=1))
+    gamma_r, gamma_o = controller.adaptation_weights
+    truth_r = np.concatenate([r.parameters for r in system.robots])
+    parameter_energy = 0.5 * (
+        np.sum(gamma_r * (log.array("P_r_hat") - truth_r) ** 2, axis=1)
+        + np.sum(gamma_o * (log.array("P_o_hat") - log.array("P_o_true")) ** 2, axis=1)
+    )
+    v = log.array("V")
+    s_r = log.array("qd") - log.array("v_r")
+    s_o = log.array("xd")[:, list(system.task.rows)] - log.array("v_o")
+    claim = analysis.corollary1_rate(log.array("t"), v - parameter_energy, v[0], s_r, s_o, rate)
+    assert claim.passed, claim.detail  # measured 0.010 of V(0): most of V(0) is parameters
+    # and ||s|| decays at least at lambda: fitted 1.6 lambda over the second half
+    norms = np.sqrt(np.sum(s_r**2, axis=1) + np.sum(s_o**2, axis=1))
+    t = log.array("t")
+    assert analysis.decay_rate(t, norms, 1.5, 3.0) > 0.9 * rate
 
 
 def test_with_exact_parameters_the_error_decays_at_rate_gamma():

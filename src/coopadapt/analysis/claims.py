@@ -23,7 +23,6 @@ __all__ = [
     "proposition5_posture",
     "THEOREM1_TOLERANCE",
     "THEOREM1_ENERGY_FLOOR",
-    "COROLLARY1_FRACTION",
     "THEOREM2_TOLERANCE",
     "THEOREM2_FORCE_FLOOR",
     "PROPOSITION5_TOLERANCE",
@@ -42,9 +41,6 @@ THEOREM1_TOLERANCE = 2e-2
 # sampling alone (tests/test_verdicts.py); the figure is divided by at least
 # THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE = 5e-5 J, so a mismatch under 1e-6 J passes.
 THEOREM1_ENERGY_FLOOR = 1e-6  # J
-# Corollary 1: the fitted rate of ||s|| over the second half against lambda; the planar
-# test run measures 1.6 lambda (tests/test_controller.py), 0.9 allows for the fit.
-COROLLARY1_FRACTION = 0.9
 # Theorem 2: final ||e_f|| relative to max(1 N, ||F_Id||). With exact parameters the planar
 # arms end below 1e-3 N with a 10 N squeeze (1e-4); with wrong parameters 0.1 to 0.6.
 THEOREM2_TOLERANCE = 5e-2
@@ -142,22 +138,31 @@ def theorem1_balance(
     )
 
 
-def corollary1_rate(t: np.ndarray, s_r: np.ndarray, s_o: np.ndarray, rate: float) -> Claim:
-    """Corollary 1: ``s_r`` and ``s_o`` decay at least as ``exp(-lambda t)``.
+def corollary1_rate(
+    t: np.ndarray, v_kinetic: np.ndarray, v0: float, s_r: np.ndarray, s_o: np.ndarray, rate: float
+) -> Claim:
+    """Corollary 1: with ``w = exp(lambda t)``, ``s_r`` and ``s_o`` decay as ``exp(-lambda t)``.
 
-    The figure is the decay rate of ``||[s_r; s_o]||`` fitted over the run's second half;
-    it holds at ``COROLLARY1_FRACTION lambda`` or faster.
+    What the proof gives is ``1/2 rho^T D rho <= V(0)`` with ``rho = w s``, i.e.
+    ``||s(t)||_D <= sqrt(2 V(0)) exp(-lambda t)``. The figure is the largest kinetic part of V
+    (``v_kinetic``: V less its parameter terms, with the true D and M) over ``max(V(0),
+    THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE)``; it holds up to ``1 + THEOREM1_TOLERANCE``
+    (the sampling mismatch of Theorem 1). The fitted decay rate of ``||s||`` over the second
+    half is reported beside it.
     """
+    floor = THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE
+    figure = float(np.max(v_kinetic)) / max(float(v0), floor)
     norms = np.sqrt(np.sum(s_r**2, axis=1) + np.sum(s_o**2, axis=1))
     fitted = decay_rate(t, norms, 0.5 * t[-1], t[-1])
-    ok = bool(np.isfinite(fitted) and fitted >= COROLLARY1_FRACTION * rate)
+    limit = 1.0 + THEOREM1_TOLERANCE
     return Claim(
         "corollary1",
-        _verdict(ok),
-        fitted,
-        COROLLARY1_FRACTION * rate,
-        f"decay rate of ||s|| over the second half {fitted:.3g} 1/s against lambda = "
-        f"{rate:g} 1/s (holds from {COROLLARY1_FRACTION:g} lambda)",
+        _verdict(bool(np.isfinite(figure) and figure <= limit)),
+        figure,
+        limit,
+        f"max 1/2 (w s)^T D (w s) = {figure:.3g} of max(V(0), {floor:.2g} J) (holds up to "
+        f"{limit:g}): ||s|| <= sqrt(2 V(0)) exp(-lambda t) with lambda = {rate:g} 1/s; fitted "
+        f"decay rate of ||s|| over the second half {fitted:.3g} 1/s",
     )
 
 

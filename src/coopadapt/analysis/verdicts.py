@@ -84,6 +84,20 @@ def _signals(data: dict, cond: dict | None, rows) -> dict:
     return out
 
 
+def _parameter_energy(data: dict, cond: dict) -> np.ndarray:
+    """``1/2 Pt^T Gamma Pt`` per sample, Gamma = 1 / rate where the rate is positive (J)."""
+    out = 0.0
+    for hat, truth, rate in (
+        ("P_r_hat", "P_r_true", "adaptation_robot"),
+        ("P_o_hat", "P_o_true", "adaptation_load"),
+    ):
+        rate = np.asarray(cond[rate], dtype=float)
+        weight = np.where(rate > 0.0, 1.0 / np.where(rate > 0.0, rate, 1.0), 0.0)
+        error = np.asarray(data[hat]) - np.asarray(data[truth])
+        out = out + 0.5 * np.sum(weight * error**2, axis=1)
+    return out
+
+
 def _failed_run(data: dict) -> str | None:
     failure = data.get("attrs", {}).get("failure") or None
     return None if failure == "interrupted" else failure
@@ -146,12 +160,19 @@ def _corollary1(data, cond, sig, violated, literal) -> Claim:
     rate, why = _exponential_until(data, cond)
     if rate is None:
         return _not_applicable("corollary1", why)
-    claim = corollary1_rate(np.asarray(data["t"]), sig["s_r"], sig["s_o"], rate)
+    if "V" not in data:
+        return _not_applicable("corollary1", "V was not recorded in this run")
+    v = np.asarray(data["V"])
+    kinetic = v - _parameter_energy(data, cond) if cond is not None else v
+    claim = corollary1_rate(
+        np.asarray(data["t"]), kinetic, float(v[0]), sig["s_r"], sig["s_o"], rate
+    )
     if literal:
         return claim
     if violated:
         return claim.relabel("not_applicable", "; ".join(violated.values()), DOCS["assumptions"])
-    if claim.status == "fails" and _failed_run(data):
+    exponential = (cond or {}).get("weighting", {}).get("kind") == "exponential"
+    if claim.status == "fails" and _failed_run(data) and exponential:
         return claim.relabel(
             "known_not_to_hold",
             "the sampled loop diverged: the adaptation gain grows as exp(2 lambda t)",
