@@ -18,9 +18,9 @@ from its law. The rules (:mod:`coopadapt.analysis.verdicts`), for the run's cond
 =========== ============================================ ===================================
 claim       figure                                       tolerance
 =========== ============================================ ===================================
-Theorem 1   max |V + int rho^T K rho - V(0)| over        2e-2 (a mismatch under 1e-6 J
-            max(max V, 5e-5 J), before a payload change  always passes)
-Corollary 1 max 1/2 (w s)^T D (w s) over max(V(0), 5e-5 J)  1 + 2e-2 (the Theorem 1 mismatch)
+Theorem 1   max |V + int rho^T K rho - V(0)| (J), before a  the largest of 2e-2 max V and 2e-2
+            payload change                               of the run's sampling budget (J)
+Corollary 1 max 1/2 (w s)^T D (w s) (J)                  V(0) + the Theorem-1 tolerance
 Theorem 2   final ||F_Id - F_I|| over max(1 N, ||F_Id||) 5e-2
 Prop. 5     final ||P_J grad H|| over its peak (robots   1e-2
             with n_i > m, a cost and k_H > 0)
@@ -53,6 +53,7 @@ explains each rule with the measured figures.
 from coopadapt.analysis.claims import (
     PROPOSITION5_TOLERANCE,
     STATUSES,
+    THEOREM1_BUDGET_FRACTION,
     THEOREM1_ENERGY_FLOOR,
     THEOREM1_TOLERANCE,
     THEOREM2_TOLERANCE,
@@ -90,6 +91,7 @@ __all__ = [
     "proposition5_posture",
     "THEOREM1_TOLERANCE",
     "THEOREM1_ENERGY_FLOOR",
+    "THEOREM1_BUDGET_FRACTION",
     "THEOREM2_TOLERANCE",
     "PROPOSITION5_TOLERANCE",
 ]

@@ -23,6 +23,8 @@ __all__ = [
     "proposition5_posture",
     "THEOREM1_TOLERANCE",
     "THEOREM1_ENERGY_FLOOR",
+    "THEOREM1_BUDGET_FRACTION",
+    "theorem1_tolerance",
     "THEOREM2_TOLERANCE",
     "THEOREM2_FORCE_FLOOR",
     "PROPOSITION5_TOLERANCE",
@@ -30,19 +32,25 @@ __all__ = [
 
 STATUSES = ("holds", "fails", "known_not_to_hold", "not_applicable")
 
-# Theorem 1: the balance mismatch is first order in the control period (tests/test_theorem1
-# measures the ratio at T and T/2). Over the shipped scenarios where the theorem applies the
-# largest mismatch is 6.5e-3 of max V (figure1_ppp.toml: stiff gains at 500 Hz); the
-# tolerance 2e-2 leaves a factor 3. A sign-flipped adaptation law gives 0.4 and more on the
-# same runs (tests/test_verify.py).
+# Theorem 1: the balance mismatch is first order in the control period (tests/test_controller
+# measures the ratio at T and T/2: 2.05). Its tolerance (J) is the largest of three:
+# - THEOREM1_TOLERANCE of max V: over the shipped scenarios where the theorem applies the
+#   largest mismatch is 6.5e-3 of max V (figure1_ppp.toml, stiff gains at 500 Hz): factor 3;
+# - THEOREM1_BUDGET_FRACTION of the run's own first-order sampling budget (see
+#   coopadapt.analysis.independent.sampling_budget): measured 1.7e-3 to 5.1e-3 of it on 10
+#   runs (the five spatial and planar shipped scenarios with exact and wrong parameters),
+#   which covers exact parameters where V itself is the sampling error (V rises from 0 to
+#   4.7e-7 J on the planar arms and the mismatch is 8 max V; 2.9 % of max V on
+#   figure1_ppp.toml and 6.3 % on baxter_box.toml); factor 4. A sign-flipped adaptation law
+#   measures 0.038 to 112 of it with exact parameters (and 1.1 to 2 of max V). Granted to
+#   exact-parameter runs only (coopadapt.analysis.verdicts: a broken law inflates it);
+# - THEOREM1_ENERGY_FLOOR, for a run where nothing moves.
 THEOREM1_TOLERANCE = 2e-2
-# Below a micro-joule the balance measures the zero-order hold, not the theorem: with exact
-# parameters V rises from 0 to 2.3e-7 J on the planar arms and to 3e-8 J on two Pandas from
-# sampling alone (tests/test_verdicts.py); the figure is divided by at least
-# THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE = 5e-5 J, so a mismatch under 1e-6 J passes.
-THEOREM1_ENERGY_FLOOR = 1e-6  # J
-# Theorem 2: final ||e_f|| relative to max(1 N, ||F_Id||). With exact parameters the planar
-# arms end below 1e-3 N with a 10 N squeeze (1e-4); with wrong parameters 0.1 to 0.6.
+THEOREM1_BUDGET_FRACTION = 2e-2
+THEOREM1_ENERGY_FLOOR = 1e-9  # J
+# Theorem 2: final ||e_f|| relative to max(1 N, ||F_Id||). With exact parameters the shipped
+# scenarios end at 1.3e-4 to 7.6e-3 of it (figure1_ppp.toml, no squeeze: 7.6e-3 N): factor
+# 6.6; with wrong parameters 0.1 to 0.6 (known not to hold); a flipped squeeze gives 2.
 THEOREM2_TOLERANCE = 5e-2
 THEOREM2_FORCE_FLOOR = 1.0  # N
 # Proposition 5: the final ||P_J grad H|| relative to its peak over the run. The shipped
@@ -107,62 +115,79 @@ def held_since(t: np.ndarray, x_des: np.ndarray) -> float:
     return float(t[moving[-1] + 1]) if moving.size else float(t[0])
 
 
+def theorem1_tolerance(v: np.ndarray, budget: float) -> float:
+    """The Theorem-1 tolerance (J) for a run with these V and this sampling budget (J)."""
+    return max(
+        THEOREM1_TOLERANCE * float(np.max(np.abs(v))),
+        THEOREM1_BUDGET_FRACTION * budget,
+        THEOREM1_ENERGY_FLOOR,
+    )
+
+
 def theorem1_balance(
-    t: np.ndarray, v: np.ndarray, v_balance: np.ndarray, until: float | None = None
+    t: np.ndarray,
+    v: np.ndarray,
+    v_balance: np.ndarray,
+    until: float | None = None,
+    budget: float = 0.0,
 ) -> Claim:
     """Theorem 1 (Eq. 58): ``V + int rho^T K rho`` stays equal to V(0).
 
-    The figure is ``max |V + int - V(0)|`` over ``max(max V, THEOREM1_ENERGY_FLOOR /
-    THEOREM1_TOLERANCE)``: relative to the largest V, with an absolute floor where V itself
-    is the sampling error. ``until`` (s) ends the check (a payload change: V jumps there).
+    The figure is ``max |V + int - V(0)|`` (J), the tolerance :func:`theorem1_tolerance`
+    with the run's first-order sampling ``budget`` (J). ``until`` (s) ends the check (a
+    payload change: V jumps there).
     """
     if until is not None:
         keep = t < until
         t, v, v_balance = t[keep], v[keep], v_balance[keep]
     if t.size < 2:
-        return Claim("theorem1", "not_applicable", float("nan"), THEOREM1_TOLERANCE,
+        return Claim("theorem1", "not_applicable", float("nan"), None,
                      "fewer than two samples", "fewer than two samples to judge")  # fmt: skip
     v0, v_end = float(v[0]), float(v[-1])
     mismatch = float(np.max(np.abs(v_balance - v0)))
-    floor = THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE
-    figure = mismatch / max(float(np.max(np.abs(v))), floor)
+    tolerance = theorem1_tolerance(v, budget)
     trend = "rose" if v_end > v0 else "fell" if v_end < v0 else "stayed"
     return Claim(
         "theorem1",
-        _verdict(figure < THEOREM1_TOLERANCE),
-        figure,
-        THEOREM1_TOLERANCE,
-        f"max |V + int rho^T K rho - V(0)| = {mismatch:.3g} J, {figure:.3g} of max(max V, "
-        f"{floor:.2g} J) (tolerance {THEOREM1_TOLERANCE:g}); V {trend} from {v0:.4g} J to "
-        f"{v_end:.4g} J by t = {float(t[-1]):.4g} s",
+        _verdict(bool(mismatch <= tolerance)),
+        mismatch,
+        tolerance,
+        f"max |V + int rho^T K rho - V(0)| = {mismatch:.3g} J against {tolerance:.3g} J "
+        f"(the largest of {THEOREM1_TOLERANCE:g} max V and {THEOREM1_BUDGET_FRACTION:g} of the "
+        f"sampling budget {budget:.3g} J); V {trend} from {v0:.4g} J to {v_end:.4g} J by "
+        f"t = {float(t[-1]):.4g} s",
     )
 
 
 def corollary1_rate(
-    t: np.ndarray, v_kinetic: np.ndarray, v0: float, s_r: np.ndarray, s_o: np.ndarray, rate: float
+    t: np.ndarray,
+    v_kinetic: np.ndarray,
+    v: np.ndarray,
+    s_r: np.ndarray,
+    s_o: np.ndarray,
+    rate: float,
+    budget: float = 0.0,
 ) -> Claim:
     """Corollary 1: with ``w = exp(lambda t)``, ``s_r`` and ``s_o`` decay as ``exp(-lambda t)``.
 
     What the proof gives is ``1/2 rho^T D rho <= V(0)`` with ``rho = w s``, i.e.
     ``||s(t)||_D <= sqrt(2 V(0)) exp(-lambda t)``. The figure is the largest kinetic part of V
-    (``v_kinetic``: V less its parameter terms, with the true D and M) over ``max(V(0),
-    THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE)``; it holds up to ``1 + THEOREM1_TOLERANCE``
-    (the sampling mismatch of Theorem 1). The fitted decay rate of ``||s||`` over the second
-    half is reported beside it.
+    (``v_kinetic``: V less its parameter terms, with the true D and M, J); it holds up to
+    ``V(0)`` plus the Theorem-1 tolerance (the sampling mismatch). The fitted decay rate of
+    ``||s||`` over the second half is reported beside it.
     """
-    floor = THEOREM1_ENERGY_FLOOR / THEOREM1_TOLERANCE
-    figure = float(np.max(v_kinetic)) / max(float(v0), floor)
+    figure = float(np.max(v_kinetic))
+    limit = float(v[0]) + theorem1_tolerance(v, budget)
     norms = np.sqrt(np.sum(s_r**2, axis=1) + np.sum(s_o**2, axis=1))
     fitted = decay_rate(t, norms, 0.5 * t[-1], t[-1])
-    limit = 1.0 + THEOREM1_TOLERANCE
     return Claim(
         "corollary1",
         _verdict(bool(np.isfinite(figure) and figure <= limit)),
         figure,
         limit,
-        f"max 1/2 (w s)^T D (w s) = {figure:.3g} of max(V(0), {floor:.2g} J) (holds up to "
-        f"{limit:g}): ||s|| <= sqrt(2 V(0)) exp(-lambda t) with lambda = {rate:g} 1/s; fitted "
-        f"decay rate of ||s|| over the second half {fitted:.3g} 1/s",
+        f"max 1/2 (w s)^T D (w s) = {figure:.3g} J against V(0) + the Theorem-1 tolerance = "
+        f"{limit:.3g} J: ||s|| <= sqrt(2 V(0)) exp(-lambda t) with lambda = {rate:g} 1/s; "
+        f"fitted decay rate of ||s|| over the second half {fitted:.3g} 1/s",
     )
 
 

@@ -11,7 +11,9 @@ own constraint wrenches ``F_e_true``, the recorded references and the run's cond
   projected the same way;
 * the weighting ``w(t)`` and ``lambda(t)`` from its law (Eq. 36);
 * the dissipation rate ``w^2 (s_r^T K_r s_r + s_o^T K_o s_o)`` of Eq. (58), with
-  ``s_r = qdot - v_r`` and ``s_o = xdot - v_o`` from the recorded velocities and references.
+  ``s_r = qdot - v_r`` and ``s_o = xdot - v_o`` from the recorded velocities and references;
+* the first-order sampling budget of a run, the scale of what a zero-order hold and an
+  explicit estimate update may add to V (:func:`sampling_budget`).
 
 None of this imports the controller, the kernels or Pinocchio.
 """
@@ -28,6 +30,7 @@ __all__ = [
     "weighting_law",
     "dissipation_rate",
     "cumulative_integral",
+    "sampling_budget",
 ]
 
 
@@ -142,3 +145,27 @@ def cumulative_integral(t: np.ndarray, rate: np.ndarray) -> np.ndarray:
     t, rate = np.asarray(t, dtype=float), np.asarray(rate, dtype=float)
     steps = 0.5 * np.diff(t) * (rate[1:] + rate[:-1])
     return np.concatenate([[0.0], np.cumsum(steps)])
+
+
+def sampling_budget(
+    w: np.ndarray,
+    s_r: np.ndarray,
+    tau: np.ndarray,
+    estimates: tuple[np.ndarray, ...],
+    weights: tuple[np.ndarray, ...],
+) -> float:
+    """The run's first-order sampling budget (J): what the sampled loop may add to V.
+
+    The continuous-time proof of Theorem 1 assumes the torque of each instant; the loop
+    holds ``tau_k`` over a period, so V's rate differs by ``w^2 s_r^T (tau_k - tau(t))``,
+    about ``1/2 w_k^2 |s_r,k^T (tau_k+1 - tau_k)|`` over period k; the explicit update of the
+    estimates adds ``1/2 dPhat^T Gamma dPhat`` per period. Both sums are first order in the
+    period. ``estimates`` (N, p_j) and ``weights`` (Gamma diagonals, p_j) per parameter group.
+    """
+    w, s_r, tau = np.asarray(w), np.asarray(s_r), np.asarray(tau)
+    hold = 0.5 * np.sum(w[:-1] ** 2 * np.abs(np.sum(s_r[:-1] * np.diff(tau, axis=0), axis=1)))
+    update = sum(
+        0.5 * float(np.sum(np.asarray(g) * np.diff(np.asarray(p), axis=0) ** 2))
+        for p, g in zip(estimates, weights, strict=True)
+    )
+    return float(hold + update)

@@ -84,18 +84,44 @@ def _signals(data: dict, cond: dict | None, rows) -> dict:
     return out
 
 
+_GROUPS = (("P_r_hat", "P_r_true", "adaptation_robot"), ("P_o_hat", "P_o_true", "adaptation_load"))
+
+
+def _gamma(cond: dict, key: str) -> np.ndarray:
+    """Gamma's diagonal: 1 / rate where the rate is positive, else 0 (left out of V)."""
+    rate = np.asarray(cond[key], dtype=float)
+    return np.where(rate > 0.0, 1.0 / np.where(rate > 0.0, rate, 1.0), 0.0)
+
+
 def _parameter_energy(data: dict, cond: dict) -> np.ndarray:
-    """``1/2 Pt^T Gamma Pt`` per sample, Gamma = 1 / rate where the rate is positive (J)."""
+    """``1/2 Pt^T Gamma Pt`` per sample (J)."""
     out = 0.0
-    for hat, truth, rate in (
-        ("P_r_hat", "P_r_true", "adaptation_robot"),
-        ("P_o_hat", "P_o_true", "adaptation_load"),
-    ):
-        rate = np.asarray(cond[rate], dtype=float)
-        weight = np.where(rate > 0.0, 1.0 / np.where(rate > 0.0, rate, 1.0), 0.0)
+    for hat, truth, rate in _GROUPS:
         error = np.asarray(data[hat]) - np.asarray(data[truth])
-        out = out + 0.5 * np.sum(weight * error**2, axis=1)
+        out = out + 0.5 * np.sum(_gamma(cond, rate) * error**2, axis=1)
     return out
+
+
+def _budget(data: dict, cond: dict | None, sig: dict, until: float | None) -> float:
+    """The run's sampling budget (J) up to ``until``, granted to exact-parameter runs only.
+
+    With exact parameters V is the sampling error itself, so its own scale says nothing; with
+    wrong ones the parameter term dominates V and 2e-2 of max V is the measured scale. The
+    budget grows with the torque's changes, which a broken law inflates too (a sign-flipped
+    adaptation law on figure1_ppp.toml: V rose to 1e4 J with a budget of 1e8 J), so it is
+    not granted where the estimates start wrong, nor to a diverged run.
+    """
+    if cond is None or _failed_run(data) or not all(parameters_exact(data)):
+        return 0.0
+    t = np.asarray(data["t"])
+    keep = slice(None) if until is None else t < until
+    return independent.sampling_budget(
+        sig["w"][keep],
+        sig["s_r"][keep],
+        np.asarray(data["tau"])[keep],
+        tuple(np.asarray(data[hat])[keep] for hat, _, _ in _GROUPS),
+        tuple(_gamma(cond, rate) for _, _, rate in _GROUPS),
+    )
 
 
 def _failed_run(data: dict) -> str | None:
@@ -113,7 +139,8 @@ def _theorem1(data, cond, sig, violated, literal) -> Claim:
         if until is None:
             until = float(data["attrs"]["load_change_time"])
     t = np.asarray(data["t"])
-    claim = theorem1_balance(t, np.asarray(data["V"]), sig["V_balance"], until=until)
+    budget = _budget(data, cond, sig, until)
+    claim = theorem1_balance(t, np.asarray(data["V"]), sig["V_balance"], until, budget)
     if until is not None and claim.status != "not_applicable":
         claim = claim._replace(detail=claim.detail + " (judged before the payload change)")
     if literal or claim.status == "not_applicable":
@@ -164,9 +191,8 @@ def _corollary1(data, cond, sig, violated, literal) -> Claim:
         return _not_applicable("corollary1", "V was not recorded in this run")
     v = np.asarray(data["V"])
     kinetic = v - _parameter_energy(data, cond) if cond is not None else v
-    claim = corollary1_rate(
-        np.asarray(data["t"]), kinetic, float(v[0]), sig["s_r"], sig["s_o"], rate
-    )
+    budget = _budget(data, cond, sig, None)
+    claim = corollary1_rate(np.asarray(data["t"]), kinetic, v, sig["s_r"], sig["s_o"], rate, budget)
     if literal:
         return claim
     if violated:
