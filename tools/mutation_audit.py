@@ -1,0 +1,238 @@
+"""Mutation audit: whether the default test suite catches realistic one-line bugs.
+
+Not run by pytest. Each mutant replaces one line of the controller, the kernels, the plant,
+the weighting, the costs or the recorder; for each, the repository is copied (with its
+compiled Numba cache: coopadapt's cache stamp covers every kernels/*.py, so a mutant there
+recompiles the kernels and nothing stale runs), the mutant is applied to the copy and the
+suite runs with ``-x``, the strongest fast tests first. A mutant is caught when a test
+fails; the first failing test is reported.
+
+    python tools/mutation_audit.py                 # every mutant, a table at the end
+    python tools/mutation_audit.py control-a_r-lambda weighting-rate-twice   # some
+    python tools/mutation_audit.py --list
+
+Takes about a minute per kernel mutant on 2 cores (the recompilation), less for the others.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+ROOT = Path(__file__).resolve().parents[1]
+KERNELS = "src/coopadapt/kernels/"
+
+
+class Mutant(NamedTuple):
+    """One bug: replace ``old`` (found exactly once) by ``new`` in ``path``."""
+
+    name: str
+    path: str
+    old: str
+    new: str
+    what: str
+
+
+MUTANTS = [
+    # the controller's arithmetic (kernels/control.py)
+    Mutant("control-a_o-lambda-sign", KERNELS + "control.py",
+           "a_o6[row] = vdot_o6[row] - weight_rate * s_o[j]",
+           "a_o6[row] = vdot_o6[row] + weight_rate * s_o[j]", "lambda's sign in a_o (Eq. 42)"),
+    Mutant("control-a_r-lambda", KERNELS + "control.py",
+           "a_r = vdot_r - weight_rate * s_r  # Eq. (41)", "a_r = vdot_r  # Eq. (41)",
+           "lambda dropped from a_r (Eq. 41)"),
+    Mutant("control-w-not-squared", KERNELS + "control.py",
+           "w2 = weight * weight", "w2 = weight", "w instead of w^2 in the update laws"),
+    Mutant("control-null-space-sign", KERNELS + "control.py",
+           "v_r[a + j] = v0 - kh * grad_p", "v_r[a + j] = v0 + kh * grad_p",
+           "ascends grad H in v_r (Eq. 33)"),
+    Mutant("control-hessian-dropped", KERNELS + "control.py",
+           "grad_p_rate = -(pinv_rate_z + pinv_jd_x[j, 2]) + proj_terms[j, 3]",
+           "grad_p_rate = -(pinv_rate_z + pinv_jd_x[j, 2])",
+           "Hess H qdot dropped from vdot_r"),
+    Mutant("control-pinv-rate-term", KERNELS + "control.py",
+           "vdot0 = -pinv_jd_x[j, 0] + proj_terms[j, 0] + jt_lam[j, 2]",
+           "vdot0 = -pinv_jd_x[j, 0] + jt_lam[j, 2]",
+           "the P Jdot^T (J J^T)^-1 term of d(J^+)/dt dropped"),
+    Mutant("control-rdot-dropped", KERNELS + "control.py",
+           "lin_rate = vdot_o6[:3] + cross3(w_o_rate, r) + cross3(w_o, r_dot)",
+           "lin_rate = vdot_o6[:3] + cross3(w_o_rate, r)", "rdot_i = w x r_i dropped"),
+    Mutant("control-k_f-sign", KERNELS + "control.py",
+           "+ f_id + k_f * (f_id - f_i)  # Eq. (44)", "+ f_id + k_f * (f_i - f_id)  # Eq. (44)",
+           "K_f feedback sign (Eq. 44)"),
+    Mutant("control-f_id-dropped", KERNELS + "control.py",
+           "wrench_cmd = matvec(g_pinv, load_wrench) + f_id + k_f",
+           "wrench_cmd = matvec(g_pinv, load_wrench) + k_f", "F_Id feed-forward dropped"),
+    Mutant("control-xdot_d-dropped", KERNELS + "control.py",
+           "v_o6[i] = desired_twist[i] - gamma * e6[i]", "v_o6[i] = -gamma * e6[i]",
+           "xdot_d dropped from v_o (Eq. 34)"),
+    Mutant("control-xddot_d-dropped", KERNELS + "control.py",
+           "vdot_o6[i] = desired_acceleration[i] - gamma * edot6[i]",
+           "vdot_o6[i] = -gamma * edot6[i]", "xddot_d dropped from vdot_o"),
+    Mutant("control-f_id-transposed", KERNELS + "control.py",
+           "f_world6[6 * i : 6 * i + 3] = matvec3(rotation, internal_force_load[i, :3])",
+           "f_world6[6 * i : 6 * i + 3] = matvec3(rotation.T, internal_force_load[i, :3])",
+           "R^T instead of R for the requested squeeze"),
+    Mutant("control-load-rate-sign", KERNELS + "control.py",
+           "rate_o = -w2 * load_rate_gains", "rate_o = w2 * load_rate_gains",
+           "load update law's sign (Eq. 46)"),
+    # shared kernels: load regressor, grasp matrix, V
+    Mutant("geometry-gravity-sign", KERNELS + "geometry.py",
+           "y[0, 0], y[1, 0], y[2, 0] = -px, -py, -pz", "y[0, 0], y[1, 0], y[2, 0] = px, py, pz",
+           "the load regressor's mass column sign"),
+    Mutant("geometry-grasp-moment", KERNELS + "geometry.py",
+           "full[3, c + 1], full[3, c + 2] = -rz, ry", "full[3, c + 1], full[3, c + 2] = rz, ry",
+           "one S(r_i) entry of the grasp matrix"),
+    Mutant("lyapunov-load-w2", KERNELS + "lyapunov.py",
+           "+ weight * weight * np.sum(s_o * k_o * s_o)", "+ np.sum(s_o * k_o * s_o)",
+           "w^2 dropped from the load's dissipation in V's rate"),
+    # the plant
+    Mutant("plant-mass-lower", KERNELS + "closed_chain.py",
+           "mass[j, i] = mass_upper[i, j]", "mass[j, i] = mass_upper[j, i]",
+           "D's lower triangle read from where Pinocchio leaves nothing"),
+    Mutant("plant-centripetal", KERNELS + "closed_chain.py",
+           "c6[:3] = cross3(w, cross3(w, offsets[i]))", "c6[:3] = cross3(w, offsets[i])",
+           "the grasp point's centripetal acceleration"),
+    Mutant("plant-rk4-weight", KERNELS + "integrate.py",
+           "(k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])",
+           "(k1v[i] + 2.0 * k2v[i] + k3v[i] + k4v[i])", "an RK4 weight"),
+    Mutant("plant-friction-sign", "src/coopadapt/plant/faults.py",
+           "        return -(\n", "        return (\n", "friction pushes along the motion"),
+    # weighting, costs, regressor
+    Mutant("weighting-cap-rate", "src/coopadapt/control/weighting.py",
+           "            return self.w_max, 0.0", "            return self.w_max, self.rate",
+           "lambda not zero once capped"),
+    Mutant("weighting-rate-twice", "src/coopadapt/control/weighting.py",
+           "return (math.exp(exponent) if", "return (math.exp(2.0 * exponent) if",
+           "w = exp(2 lambda t)"),
+    Mutant("weighting-cap-compare", "src/coopadapt/control/weighting.py",
+           "exponent >= self._log_w_max", "exponent >= self.w_max",
+           "the cap compared with w_max, not log w_max"),
+    Mutant("controller-hessian-off", "src/coopadapt/control/adaptive.py",
+           "qdot[sl] if self._k_h[i] != 0.0 else None", "None",
+           "Hess H qdot never evaluated"),
+    Mutant("cost-joint-limit-hessian", "src/coopadapt/control/redundancy.py",
+           "return c * 2.0 * (p + (a - b) ** 2) / p**3 * v",
+           "return c * (p + (a - b) ** 2) / p**3 * v",
+           "joint-limit Hessian factor 2"),
+    Mutant("regressor-gravity-twice", "src/coopadapt/model/robot.py",
+           "pin.computeJointTorqueRegressor(weightless, data, q, half_difference, zero)",
+           "pin.computeJointTorqueRegressor(model, data, q, half_difference, zero)",
+           "the polarised regressor's second pass with gravity (cancels it)"),
+    # the recorder and the loop
+    Mutant("sim-tau-previous", "src/coopadapt/sim.py",
+           '"tau": out.tau,', '"tau": tau_prev,', "the row records the previous torque"),
+    Mutant("sim-estimate-update-sign", "src/coopadapt/sim.py",
+           "estimates.robot_parameters + control_period * out.robot_parameter_rate",
+           "estimates.robot_parameters - control_period * out.robot_parameter_rate",
+           "the loop integrates the robot estimates backwards"),
+    Mutant("sim-dissipation-rectangle", "src/coopadapt/sim.py",
+           "dissipated += 0.5 * control_period * (rate + last_rate)",
+           "dissipated += control_period * rate", "V_balance by a one-sided rectangle rule"),
+    Mutant("writer-wrench-rows", "src/coopadapt/results/trajectory_file.py",
+           "full[:, :, list(self.task.rows)] = block.reshape",
+           "full[:, :, : self.task.dim] = block.reshape",
+           "planar wrenches written to rows 0-2 instead of the task rows"),
+]  # fmt: skip
+
+FIRST = [
+    "tests/test_controller_oracle.py",
+    "tests/test_lyapunov.py",
+    "tests/test_verdicts.py",
+    "tests/test_controller.py",
+    "tests/test_reference.py",
+    "tests/test_plant.py",
+    "tests/test_plant_oracle.py",
+    "tests/test_kernels.py",
+    "tests/test_load.py",
+    "tests/test_faults.py",
+    "tests/test_redundancy.py",
+    "tests",
+]
+IGNORE = shutil.ignore_patterns(".git", ".venv", "runs", ".pytest_cache", "*.h5")
+
+
+def _apply(root: Path, mutant: Mutant) -> None:
+    path = root / mutant.path
+    source = path.read_text()
+    count = source.count(mutant.old)
+    if count != 1:
+        raise SystemExit(f"mutant {mutant.name}: {mutant.old!r} found {count} times in {path}")
+    path.write_text(source.replace(mutant.old, mutant.new))
+
+
+def run_one(mutant: Mutant | None, timeout: float) -> dict:
+    """Copy the repository, apply the mutant, run the suite with -x; what failed first."""
+    with tempfile.TemporaryDirectory(prefix="mutant-") as tmp:
+        root = Path(tmp) / "repo"
+        shutil.copytree(ROOT, root, ignore=IGNORE)
+        if mutant is not None:
+            _apply(root, mutant)
+        env = dict(os.environ, PYTHONPATH=str(root / "src"))
+        env.pop("NUMBA_CACHE_DIR", None)
+        start = time.perf_counter()
+        try:
+            proc = subprocess.run(
+                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *FIRST],
+                cwd=root, env=env, capture_output=True, text=True, timeout=timeout,
+            )  # fmt: skip
+            output, code = proc.stdout + proc.stderr, proc.returncode
+        except subprocess.TimeoutExpired:
+            output, code = "timed out", -1
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", output, flags=re.M)
+    return {
+        "mutant": None if mutant is None else mutant.name,
+        "caught": code not in (0, -1) and bool(failed),
+        "by": failed[0] if failed else None,
+        "exit": code,
+        "seconds": round(time.perf_counter() - start, 1),
+        "tail": output[-600:] if not failed else "",
+    }
+
+
+def main() -> None:
+    """Run the chosen mutants and print the table."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", help="mutants to run (default: all)")
+    parser.add_argument("--list", action="store_true", help="list the mutants and stop")
+    parser.add_argument("--baseline", action="store_true", help="also run the unmutated suite")
+    parser.add_argument("--timeout", type=float, default=1200.0, help="seconds per mutant")
+    parser.add_argument("--json", type=Path, default=None, help="write the results here")
+    args = parser.parse_args()
+    if args.list:
+        for m in MUTANTS:
+            print(f"{m.name:28s} {m.path}: {m.what}")
+        return
+    chosen = [m for m in MUTANTS if not args.names or m.name in args.names]
+    results = []
+    if args.baseline:
+        base = run_one(None, args.timeout)
+        print(f"baseline: exit {base['exit']} in {base['seconds']} s", flush=True)
+        if base["exit"] != 0:
+            raise SystemExit(f"the unmutated suite fails: {base['by']}\n{base['tail']}")
+    for mutant in chosen:
+        result = run_one(mutant, args.timeout)
+        results.append(result)
+        verdict = f"caught by {result['by']}" if result["caught"] else "SURVIVED"
+        print(f"{mutant.name:28s} {verdict} ({result['seconds']} s)", flush=True)
+        if args.json:
+            args.json.write_text(json.dumps(results, indent=1))
+    print("\n| mutant | what | caught by |\n|---|---|---|")
+    for m, r in zip(chosen, results, strict=True):
+        print(f"| {m.name} | {m.what} | {r['by'] if r['caught'] else '**survived**'} |")
+    survivors = [r["mutant"] for r in results if not r["caught"]]
+    print(f"\n{len(results) - len(survivors)} of {len(results)} caught")
+    sys.exit(1 if survivors else 0)
+
+
+if __name__ == "__main__":
+    main()
