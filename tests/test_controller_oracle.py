@@ -217,5 +217,6 @@ def test_reference_rates_are_the_time_derivatives_of_the_controllers_own_referen
         fd = richardson(
             lambda h, v=value: getattr(controller.compute(moved(h), estimates), v), 1e-3
         )
-        # measured 3e-11 (planar) and 2e-10 (Pandas) relative; tolerance 1e-8
-        assert _relative(getattr(out, rate), fd) < 1e-8, rate
+        # measured 3.7e-12 (planar) and 2.8e-12 (Pandas) relative for vdot_r, 3e-13 and
+        # 2e-13 for vdot_o; tolerance 1e-10
+        assert _relative(getattr(out, rate), fd) < 1e-10, rate

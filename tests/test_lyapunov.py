@@ -117,7 +117,7 @@ def test_lyapunov_kernel_matches_the_plain_formula(name, seed):
     s_o6 = np.zeros(6)
     s_o6[rows] = s_o
     expected = _expected_v(system, load, q, w, s_r, s_o6, rotation, p_err_r, gam_r, p_err_o, gam_o)
-    # measured 4e-16 relative; 1e-12 allowed
+    # measured 2.7e-16 relative (10 samples); 1e-12 allowed
     assert value == pytest.approx(expected, rel=1e-12)
     assert dissipation == pytest.approx(
         w**2 * (np.sum(k_r * s_r**2) + np.sum(k_o * s_o**2)), rel=1e-12

@@ -156,8 +156,8 @@ FIRST = [
     "tests/test_load.py",
     "tests/test_faults.py",
     "tests/test_redundancy.py",
-    "tests",
-]
+    "tests/test_recorder.py",
+]  # then the rest of the suite, if none of these failed
 IGNORE = shutil.ignore_patterns(".git", ".venv", "runs", ".pytest_cache", "*.h5")
 
 
@@ -180,14 +180,18 @@ def run_one(mutant: Mutant | None, timeout: float) -> dict:
         env = dict(os.environ, PYTHONPATH=str(root / "src"))
         env.pop("NUMBA_CACHE_DIR", None)
         start = time.perf_counter()
-        try:
-            proc = subprocess.run(
-                [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *FIRST],
-                cwd=root, env=env, capture_output=True, text=True, timeout=timeout,
-            )  # fmt: skip
-            output, code = proc.stdout + proc.stderr, proc.returncode
-        except subprocess.TimeoutExpired:
-            output, code = "timed out", -1
+        output, code = "", 0
+        for args in (FIRST, ["tests", *(f"--ignore={f}" for f in FIRST)]):
+            try:
+                proc = subprocess.run(
+                    [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *args],
+                    cwd=root, env=env, capture_output=True, text=True, timeout=timeout,
+                )  # fmt: skip
+                output, code = output + proc.stdout + proc.stderr, proc.returncode
+            except subprocess.TimeoutExpired:
+                output, code = output + "timed out", -1
+            if code != 0:
+                break
     failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", output, flags=re.M)
     return {
         "mutant": None if mutant is None else mutant.name,
