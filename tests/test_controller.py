@@ -148,8 +148,8 @@ def test_corollary1_velocity_errors_decay_at_rate_lambda_with_exponential_weight
     v = log.array("V")
     s_r = log.array("qd") - log.array("v_r")
     s_o = log.array("xd")[:, list(system.task.rows)] - log.array("v_o")
-    claim = analysis.corollary1_rate(log.array("t"), v - parameter_energy, v[0], s_r, s_o, rate)
-    assert claim.passed, claim.detail  # measured 0.010 of V(0): most of V(0) is parameters
+    claim = analysis.corollary1_rate(log.array("t"), v - parameter_energy, v, s_r, s_o, rate)
+    assert claim.passed, claim.detail  # max kinetic part measured 0.010 V(0): V(0) is mostly P~
     # and ||s|| decays at least at lambda: fitted 1.6 lambda over the second half
     norms = np.sqrt(np.sum(s_r**2, axis=1) + np.sum(s_o**2, axis=1))
     t = log.array("t")
