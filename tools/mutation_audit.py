@@ -96,9 +96,12 @@ MUTANTS = [
            "+ weight * weight * np.sum(s_o * k_o * s_o)", "+ np.sum(s_o * k_o * s_o)",
            "w^2 dropped from the load's dissipation in V's rate"),
     # the plant
-    Mutant("plant-mass-lower", KERNELS + "closed_chain.py",
-           "mass[j, i] = mass_upper[i, j]", "mass[j, i] = mass_upper[j, i]",
-           "D's lower triangle read from where Pinocchio leaves nothing"),
+    # (D's lower triangle read instead of its upper one is equivalent on pin 4.1, whose
+    # Python crba fills both triangles: no test can catch it, so it is not listed)
+    Mutant("plant-load-inertia-transposed", KERNELS + "closed_chain.py",
+           "load_mass6 = matmul(matmul(x, load_mass_body), x.T)",
+           "load_mass6 = matmul(matmul(x.T, load_mass_body), x)",
+           "the load's M(R) = X M X^T with X transposed"),
     Mutant("plant-centripetal", KERNELS + "closed_chain.py",
            "c6[:3] = cross3(w, cross3(w, offsets[i]))", "c6[:3] = cross3(w, offsets[i])",
            "the grasp point's centripetal acceleration"),
