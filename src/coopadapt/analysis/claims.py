@@ -147,15 +147,19 @@ def theorem1_balance(
     mismatch = float(np.max(np.abs(v_balance - v0)))
     tolerance = theorem1_tolerance(v, budget)
     trend = "rose" if v_end > v0 else "fell" if v_end < v0 else "stayed"
+    scale = (
+        f"the largest of {THEOREM1_TOLERANCE:g} max V and {THEOREM1_BUDGET_FRACTION:g} of the "
+        f"sampling budget {budget:.3g} J"
+        if budget > 0.0
+        else f"{THEOREM1_TOLERANCE:g} max V"
+    )
     return Claim(
         "theorem1",
         _verdict(bool(mismatch <= tolerance)),
         mismatch,
         tolerance,
         f"max |V + int rho^T K rho - V(0)| = {mismatch:.3g} J against {tolerance:.3g} J "
-        f"(the largest of {THEOREM1_TOLERANCE:g} max V and {THEOREM1_BUDGET_FRACTION:g} of the "
-        f"sampling budget {budget:.3g} J); V {trend} from {v0:.4g} J to {v_end:.4g} J by "
-        f"t = {float(t[-1]):.4g} s",
+        f"({scale}); V {trend} from {v0:.4g} J to {v_end:.4g} J by t = {float(t[-1]):.4g} s",
     )
 
 
