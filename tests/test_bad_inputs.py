@@ -292,7 +292,8 @@ def test_ints_for_floats_run_end_to_end_and_metrics_are_the_summary_numbers(tmp_
         for key, value in summary.items()
         if isinstance(value, int | float) and not isinstance(value, bool)
     }
-    assert numbers == set(METRICS)  # a sweep refuses exactly the names a run does not write
+    unset = {key for key, value in summary.items() if value is None}  # e.g. no torque limits
+    assert numbers == set(METRICS) - unset  # a sweep refuses exactly the names a run never writes
 
 
 def test_a_python_caller_may_pass_tuples_and_numpy_values():

@@ -7,7 +7,31 @@ import numpy as np
 from coopadapt import analysis
 from coopadapt.analysis.verdicts import final_internal_force_error
 
-__all__ = ["judge", "summarize"]
+__all__ = ["judge", "summarize", "SUMMARY_METRICS"]
+
+#: the numeric keys of summary.json (what a sweep can tabulate); ``torque_limit_max`` is
+#: None when the run has no torque limits, ``wall_time_s`` and ``real_time_factor`` are
+#: written when the run was timed
+SUMMARY_METRICS = (
+    "samples",
+    "duration_s",
+    "final_error",
+    "peak_error",
+    "final_position_error_m",
+    "mean_error_second_half",
+    "error_decay_rate_per_s",
+    "final_internal_force_error_N",
+    "peak_torque",
+    "peak_torque_commanded",
+    "peak_torque_applied",
+    "torque_limit_max",
+    "torque_clipped_samples",
+    "final_load_mass_estimate_kg",
+    "load_mass_kg",
+    "max_grasp_residual",
+    "wall_time_s",
+    "real_time_factor",
+)
 
 
 def judge(data: dict, literal: bool = False) -> dict[str, analysis.Claim]:

@@ -23,6 +23,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from coopadapt.errors import CoopAdaptError, shown
+from coopadapt.results.summary import SUMMARY_METRICS
 from coopadapt.scenario.loading import read_toml
 from coopadapt.scenario.messages import first_problem, more_problems
 from coopadapt.scenario.schema import NAME_LIMIT, KeyedValueError, Real, ScenarioError
@@ -48,23 +49,7 @@ DEFAULT_METRICS = (
     "peak_torque",
     "max_grasp_residual",
 )
-# the numeric keys of summary.json (results.summary.summarize) a sweep can tabulate
-METRICS = (
-    "samples",
-    "duration_s",
-    "final_error",
-    "peak_error",
-    "final_position_error_m",
-    "mean_error_second_half",
-    "error_decay_rate_per_s",
-    "final_internal_force_error_N",
-    "peak_torque",
-    "final_load_mass_estimate_kg",
-    "load_mass_kg",
-    "max_grasp_residual",
-    "wall_time_s",
-    "real_time_factor",
-)
+METRICS = SUMMARY_METRICS  # the numeric keys of summary.json a sweep can tabulate
 MAX_CASES = 100_000  # cases of one sweep
 
 
