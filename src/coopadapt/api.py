@@ -1,66 +1,123 @@
 """The Python API of the main job: ``simulate(scenario) -> Result``, optionally writing a folder.
 
 The results folder holds ``scenario.toml`` (the resolved scenario, defaults filled in),
-``trajectory.h5`` (see :mod:`coopadapt.results`), ``summary.json``, ``report.png`` and, on
-request, ``animation.gif``.
+``trajectory.h5`` (see :mod:`coopadapt.results.trajectory_file`), ``summary.json``,
+``report.png`` and, on request, ``animation.gif``; every file in it comes from one run
+(the rules: :mod:`coopadapt.results.folder`). The samples stream to the file as the run
+goes and the summary is computed from the file, so memory does not grow with the duration;
+without a folder the file lives in a temporary folder that goes away with the ``Result``.
 """
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 import time
+import weakref
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
-from coopadapt.results import Result, TrajectoryWriter, judge, summarize
+from coopadapt.interrupts import orderly_interrupts
+from coopadapt.results import (
+    Result,
+    ResultsFolder,
+    ResultsFolderError,
+    TrajectoryData,
+    TrajectoryWriter,
+    judge,
+    summarize,
+)
+from coopadapt.results.result import summary_text
+from coopadapt.results.trajectory_file import INTERRUPTED
 from coopadapt.scenario import Scenario, build, load_scenario
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "REPORT_SAMPLES"]
+
+REPORT_SAMPLES = 4000  # report.png draws every k-th sample of a longer run (and the last)
 
 
 def simulate(
     scenario: Scenario | str | Path | Mapping[str, Any],
     out: str | Path | None = None,
     *,
+    force: bool = False,
     progress=None,
     report: bool | None = None,
     animate: bool | None = None,
 ) -> Result:
     """Run a scenario; write the results folder ``out`` if given.
 
-    ``progress`` is called with the simulated time (s) after each control period. A
-    divergence stops the run and keeps the data so far (``Result.failure``); an interrupt
-    (KeyboardInterrupt) leaves a valid partial ``trajectory.h5`` and propagates.
+    ``out`` must not hold files unless ``force`` (then it is replaced as a whole when the
+    run ends). ``progress`` is called with the simulated time (s) after each control
+    period. A divergence stops the run and keeps the data so far (``Result.failure``); an
+    interrupt (KeyboardInterrupt) closes the partial ``trajectory.h5`` cleanly, keeps the
+    folder and propagates (in the main thread a second Ctrl-C waits until the file is
+    closed). A folder that cannot be written raises :class:`ResultsFolderError` and keeps
+    nothing of the run.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    folder = None if out is None else ResultsFolder(out, force=force)  # checks, creates nothing
     built = build(scenario)
-    built.warm_up()  # loads the compiled kernels, before anything is written or timed
-    out_dir = None if out is None else Path(out)
-    if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "scenario.toml").write_text(tomli_w.dumps(scenario.resolved()))
-    writer = TrajectoryWriter(None if out_dir is None else out_dir / "trajectory.h5", built)
-    start = time.perf_counter()
+    with orderly_interrupts():
+        built.warm_up()  # loads the compiled kernels, before anything is written or timed
+        if folder is not None:
+            return _run(built, folder, progress, report, animate)
+        work = Path(tempfile.mkdtemp(prefix="coopadapt-run-"))
+        try:
+            result = _run(built, ResultsFolder(work), progress, False, False)
+        except BaseException:
+            shutil.rmtree(work, ignore_errors=True)
+            raise
+        weakref.finalize(result.data, shutil.rmtree, work, True)  # goes with the Result
+        result.out_dir = None
+        return result
+
+
+def _run(built, folder: ResultsFolder, progress, report, animate) -> Result:
+    """The closed loop streamed into ``folder``, then the summary and pictures from the file."""
+    from coopadapt.sim import SimulationLog
+
+    scenario = built.scenario
     try:
-        log = built.run(progress=progress, on_sample=writer.append)
-    except BaseException:
-        writer.close(failure="interrupted", complete=False)
-        raise
-    wall = time.perf_counter() - start
-    data = writer.close(failure=log.failure, complete=log.failure is None)
-    summary = summarize(data, wall_time=wall)
-    result = Result(data, summary, out_dir, log.failure, judge(data))
-    if out_dir is not None:
-        result.write_summary(out_dir / "summary.json")
-        if scenario.outputs.report if report is None else report:
-            from coopadapt.report import write_report
+        with folder.writing():
+            folder.write("scenario.toml", tomli_w.dumps(scenario.resolved()))
+            writer = TrajectoryWriter(folder.file("trajectory.h5"), built)
+            start = time.perf_counter()
+            try:
+                log = built.run(
+                    progress=progress, on_sample=writer.append, log=SimulationLog(keep_rows=False)
+                )
+            except KeyboardInterrupt:
+                writer.close(failure=INTERRUPTED)
+                raise
+            except BaseException:
+                writer.discard()
+                raise
+            wall = time.perf_counter() - start
+            writer.close(failure=log.failure, complete=log.failure is None)
+            with TrajectoryData(folder.file("trajectory.h5")) as data:
+                summary = summarize(data, wall_time=wall)
+                folder.write("summary.json", summary_text(summary))
+                drawable = data.n_samples >= 2  # a picture needs two samples at least
+                if drawable and (scenario.outputs.report if report is None else report):
+                    from coopadapt.report import write_report
 
-            write_report(data, summary, out_dir / "report.png", title=scenario.name)
-        if scenario.outputs.animate if animate is None else animate:
-            from coopadapt.report import write_animation
+                    shown = data.decimated(REPORT_SAMPLES)
+                    folder.write(
+                        "report.png",
+                        lambda p: write_report(shown, summary, p, title=scenario.name),
+                    )
+                if drawable and (scenario.outputs.animate if animate is None else animate):
+                    from coopadapt.report import write_animation
 
-            write_animation(built, data, out_dir / "animation.gif")
-    return result
+                    shown = data.decimated(REPORT_SAMPLES)
+                    folder.write("animation.gif", lambda p: write_animation(built, shown, p))
+    except OSError as err:
+        raise ResultsFolderError.from_os_error(folder.path, err) from err
+    data = TrajectoryData(folder.path / "trajectory.h5")
+    claims = judge(data) if data.n_samples else {}
+    return Result(data, summary, folder.path, log.failure, claims)

@@ -28,26 +28,36 @@ from coopadapt.plant.sensors import Sensors
 __all__ = ["SimulationLog", "run_closed_loop", "lyapunov_terms"]
 
 DIVERGENCE_ERROR_LIMIT = 10.0  # m or rad: a task error beyond this is a divergence
+# what Python and NumPy raise on numbers they cannot handle (overflow, a singular solve)
+_NUMERICAL_ERRORS = (ArithmeticError, np.linalg.LinAlgError)
 
 
 @dataclass
 class SimulationLog:
-    """Every recorded signal, one row (a dict) per control sample.
+    """Every recorded signal, one row (a dict) per control sample, and how the run ended.
 
     The names are those of :data:`coopadapt.results.DATASETS` and the few the loop adds
-    (``dissipation``); :meth:`array` gives one signal over the run.
+    (``dissipation``); :meth:`array` gives one signal over the run. With ``keep_rows`` False
+    the rows are only counted (they go to ``on_sample``, e.g. a file), so memory does not
+    grow with the run.
     """
 
     rows: list[dict[str, object]] = field(default_factory=list)
     failure: str | None = None  # the diagnosis when the run stopped early
     final_state: PlantState | None = None
+    keep_rows: bool = True
+    count: int = 0
 
     def append(self, row: dict[str, object]) -> None:
         """Add one sample."""
-        self.rows.append(row)
+        self.count += 1
+        if self.keep_rows:
+            self.rows.append(row)
 
     def array(self, name: str) -> np.ndarray:
         """One signal as an array, samples first."""
+        if not self.keep_rows:
+            raise ValueError("this log only counts its rows (keep_rows=False); read the file")
         return np.asarray([row[name] for row in self.rows])
 
     @property
@@ -56,7 +66,7 @@ class SimulationLog:
         return {name: [row[name] for row in self.rows] for name in (self.rows[:1] or [{}])[0]}
 
     def __len__(self) -> int:
-        return len(self.rows)
+        return self.count
 
 
 def lyapunov_terms(
@@ -185,10 +195,12 @@ def run_closed_loop(
         if isinstance(err.__cause__, KeyboardInterrupt):
             raise KeyboardInterrupt from err
         raise
-    except NonFiniteError:
-        log.failure = str(DivergenceError(state.t, "the closed-chain state became non-finite"))
+    except NonFiniteError as err:
+        log.failure = str(DivergenceError(state.t, str(err)))
     except CoopAdaptError as err:
         log.failure = str(err)
+    except _NUMERICAL_ERRORS as err:  # a backend's numerical failure: a diagnosis, not a crash
+        log.failure = str(DivergenceError(state.t, f"{type(err).__name__}: {err}"))
     log.final_state = state
     if timings is not None:
         timings.update(zip(("sensors", "controller", "record", "plant"), spent, strict=True))

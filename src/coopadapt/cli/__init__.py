@@ -20,6 +20,7 @@ from coopadapt.cli.show import show
 from coopadapt.cli.sweep import sweep
 from coopadapt.cli.verify import verify
 from coopadapt.errors import CoopAdaptError
+from coopadapt.interrupts import interrupted, orderly_interrupts
 
 __all__ = ["cli", "main"]
 
@@ -35,7 +36,25 @@ for _command in (run, verify, show, robots, sweep, bench):
 
 
 def main() -> None:
-    """Entry point: our errors become one line on stderr and exit code 2."""
+    """Entry point: our errors become one line on stderr and exit code 2.
+
+    A Ctrl-C anywhere (also while starting up) ends with one line and exit code 130, and
+    never goes unnoticed: a run that finished although a SIGINT arrived exits 130 too.
+    """
+    with orderly_interrupts():
+        try:
+            _main()
+        except BaseException as err:
+            if not interrupted() or getattr(err, "code", None) == EXIT_INTERRUPTED:
+                raise
+            click.echo("interrupted", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+    if interrupted():
+        click.echo("interrupted", err=True)
+        sys.exit(EXIT_INTERRUPTED)
+
+
+def _main() -> None:
     configure_logging()
     try:
         cli.main(standalone_mode=False)

@@ -45,12 +45,20 @@ def _summary_table(summary: dict) -> str:
     "out",
     type=click.Path(file_okay=False),
     default=None,
-    help="results folder (default: runs/<scenario file name>)",
+    help="results folder (default: runs/<scenario file name>); it must not hold files",
+)
+@click.option(
+    "--force",
+    is_flag=True,
+    default=False,
+    help="replace a results folder that holds files (as a whole, when the run ends)",
 )
 @click.option("--animate", is_flag=True, default=False, help="also write animation.gif")
 @click.option("--no-report", is_flag=True, default=False, help="skip report.png")
 @click.option("--quiet", is_flag=True, default=False, help="no progress bar")
-def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet: bool) -> None:
+def run(
+    file: str | None, out: str | None, force: bool, animate: bool, no_report: bool, quiet: bool
+) -> None:
     """Run FILE (a scenario TOML), or the embedded default scenario."""
     from tqdm import tqdm
 
@@ -68,10 +76,8 @@ def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet
         bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]",
     )
     last = [0.0]
-    started = [False]  # whether the closed loop (and its trajectory.h5) has begun
 
     def progress(t: float) -> None:
-        started[0] = True
         t = min(t, bar.total)  # the last period can overshoot the total by round-off
         bar.update(t - last[0])
         last[0] = t
@@ -80,21 +86,39 @@ def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet
         result = simulate(
             scenario,
             out_dir,
+            force=force,
             progress=progress,
             report=False if no_report else None,
             animate=True if animate else None,
         )
     except KeyboardInterrupt:
         bar.close()
-        if started[0]:
-            message = f"interrupted: the partial trajectory is in {out_dir / 'trajectory.h5'}"
-        else:
-            message = f"interrupted before the first control period ended: no samples in {out_dir}"
-        click.echo(message, err=True)
+        click.echo(_interrupted_message(out_dir), err=True)
         sys.exit(EXIT_INTERRUPTED)
     bar.close()
     click.echo(f"{scenario.name}: results in {out_dir}/")
-    click.echo(_summary_table(result.summary))
+    if result.summary["samples"]:
+        click.echo(_summary_table(result.summary))
     if result.failure:
         click.echo(f"diverged: {result.failure}; the data up to then are in {out_dir}/", err=True)
         sys.exit(EXIT_DIVERGED)
+
+
+def _interrupted_message(out_dir: Path) -> str:
+    """One line: what an interrupted run left behind."""
+    from coopadapt.errors import CoopAdaptError
+    from coopadapt.results import trajectory_status
+
+    path = out_dir / "trajectory.h5"
+    try:
+        status = trajectory_status(path)
+    except CoopAdaptError:
+        return "interrupted before the run started: nothing written"
+    if status.failure != "interrupted":  # the folder holds an earlier run (--force)
+        return f"interrupted before the run started: {out_dir} is as it was"
+    held = (
+        f"{status.samples} samples up to t = {status.last_time:.4g} s"
+        if status.samples
+        else ("no samples yet")
+    )
+    return f"interrupted: {path} holds the partial run ({held})"

@@ -19,8 +19,13 @@ __all__ = ["verify"]
 @click.argument("directory", type=click.Path(file_okay=False))
 def verify(directory: str) -> None:
     """Recompute the paper's claims from DIRECTORY/trajectory.h5; exit 1 if one fails."""
-    from coopadapt.results import judge, read_trajectory
+    from coopadapt.results import judge, read_trajectory, trajectory_status
 
+    status = trajectory_status(Path(directory) / "trajectory.h5")
+    if status.state != "complete":
+        click.echo(status.describe())
+    if not status.samples:
+        sys.exit(EXIT_CLAIM_FAILED)  # nothing to judge
     data = read_trajectory(Path(directory) / "trajectory.h5")
     claims = judge(data)
     failed = False

@@ -19,7 +19,7 @@ so every pose, Jacobian and gravity term is in world axes.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
@@ -97,6 +97,8 @@ class Robot:
     source : UrdfSource or None
         The URDF and the locked joints this robot was loaded from; None for a model built
         in code (the planar and PPP robots).
+    base : pinocchio.SE3
+        The base placement in the world (already folded into ``model``; kept for replays).
     """
 
     name: str
@@ -105,6 +107,7 @@ class Robot:
     grasp_frame: str
     task: TaskSpace
     source: UrdfSource | None = None
+    base: pin.SE3 = field(default_factory=pin.SE3.Identity)
 
     def __post_init__(self):
         object.__setattr__(self, "_lower", np.tril_indices(self.model.nv, -1))
@@ -212,7 +215,12 @@ class Robot:
         g = np.asarray(task.default_gravity if gravity is None else gravity, dtype=float)
         model.gravity = pin.Motion(as_vector("gravity", g, 3), np.zeros(3))
         return cls(
-            name=name, model=model, grasp_frame_id=frame_id, grasp_frame=grasp_frame, task=task
+            name=name,
+            model=model,
+            grasp_frame_id=frame_id,
+            grasp_frame=grasp_frame,
+            task=task,
+            base=pin.SE3(base),
         )
 
     def with_parameters(self, parameters: np.ndarray) -> Robot:
@@ -224,8 +232,9 @@ class Robot:
                 raise ParameterError(f"mass of body {body} of {self.name!r}", chunk[0], "positive")
             model.inertias[body] = pin.Inertia.FromDynamicParameters(chunk)
         return Robot(
-            self.name, model, self.grasp_frame_id, self.grasp_frame, self.task, self.source
-        )
+            self.name, model, self.grasp_frame_id, self.grasp_frame, self.task, self.source,
+            self.base,
+        )  # fmt: skip
 
     def create_data(self) -> pin.Data:
         """Scratch data for the computations of this robot."""

@@ -3,19 +3,32 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Result"]
+from coopadapt.results.folder import write_atomic
+
+__all__ = ["Result", "summary_text"]
+
+
+def summary_text(summary: dict) -> str:
+    """The text of ``summary.json``."""
+    return json.dumps(summary, indent=2, allow_nan=True) + "\n"
 
 
 @dataclass
 class Result:
-    """A finished (or stopped) run: the recorded signals, the claims and where it was written."""
+    """A finished (or stopped) run: the recorded signals, the claims and where it was written.
 
-    data: dict
+    ``data`` maps each dataset of ``trajectory.h5`` to its array, read from the file when
+    asked (:class:`~coopadapt.results.TrajectoryData`); ``result["e"]`` is
+    ``np.asarray(result.data["e"])``.
+    """
+
+    data: Mapping
     summary: dict
     out_dir: Path | None = None
     failure: str | None = None
@@ -25,5 +38,5 @@ class Result:
         return np.asarray(self.data[name])
 
     def write_summary(self, path: Path) -> None:
-        """Write summary.json."""
-        Path(path).write_text(json.dumps(self.summary, indent=2, allow_nan=True) + "\n")
+        """Write summary.json (whole or not at all)."""
+        write_atomic(path, summary_text(self.summary))

@@ -39,11 +39,19 @@ def judge(data: dict) -> dict[str, analysis.Claim]:
 
 
 def summarize(data: dict, wall_time: float | None = None) -> dict:
-    """summary.json: errors, rates and the claims, as plain data."""
+    """summary.json: errors, rates and the claims, as plain data (``data``: name -> array)."""
     t = np.asarray(data["t"])
+    attrs = data.get("attrs", {})
+    if t.size == 0:  # stopped before its first sample: nothing to measure or judge
+        return {
+            "samples": 0,
+            "duration_s": 0.0,
+            "complete": False,
+            "failure": attrs.get("failure", "") or None,
+            "claims": {},
+        }
     e = np.asarray(data["e"])
     norm = np.linalg.norm(e, axis=1)
-    attrs = data.get("attrs", {})
     task_dim = int(attrs.get("task_dim", e.shape[1]))
     pos = np.linalg.norm(e[:, : 3 if task_dim == 6 else 2], axis=1)  # the translation rows
     f_err = np.linalg.norm(np.asarray(data["F_I_des"]) - np.asarray(data["F_I"]), axis=1)

@@ -1,7 +1,6 @@
-"""``trajectory.h5``: the schema, the writer that appends rows as a run goes, the reader.
+"""``trajectory.h5``: the schema, the writer that streams samples to it, its version.
 
-``trajectory.h5`` holds one row per control sample (N rows), written as the run goes (so an
-interrupted run leaves a valid, readable file with the rows so far):
+One row per control sample, written as the run goes, readable at every moment (format 2):
 
 =================== ============ ==========================================================
 dataset             shape        meaning (units)
@@ -15,31 +14,71 @@ e                   (N, m)       task error (m, rad); m = task_dim
 F_e, F_I, F_I_des   (N, 6k)      wrench by each robot on the load at its grasp, world (N, N m)
 P_r_hat             (N, p)       robot parameter estimates; p = 10 per moving body
 P_o_hat, P_o_true   (N, 10)      load parameter estimate and truth
-P_r_true            (p,)         true robot parameters
 V, V_balance        (N,)         Lyapunov function (53) and V + int(rho^T K rho) (J)
 w                   (N,)         weighting w(t)
 H, null_grad        (N, k)       redundancy cost H_i and ||P_J grad H_i||
 grasp_residual      (N,)         largest grasp pose error (m, rad)
 s_r, s_o            (N, n), (N, m) joint and load velocity errors qdot - v_r, xdot - v_o
+P_r_true            (p,)         true robot parameters
+n_samples           ()           how many rows hold samples (format 2)
 =================== ============ ==========================================================
 
-Attributes: ``robot_names``, ``joint_names`` (one string per joint, prefixed by the robot
-name), ``n_i``, ``task_dim``, ``task``, ``control_period``, ``weighting``, ``weighting_rate``,
-``base_placements`` and ``grasp_placements`` (k, 7: position and quaternion x, y, z, w),
-``coopadapt_version``, ``complete`` (False until the run ended normally) and ``failure``.
+Attributes: ``format_version`` (2; files without it are format 1), ``robot_names``,
+``joint_names`` (one string per joint, prefixed by the robot name), ``n_i``, ``task_dim``,
+``task``, ``control_period``, ``weighting``, ``weighting_rate``, ``squeeze``,
+``load_change_time``, ``base_placements`` (k, 7: each robot's base in the world, position
+and quaternion x, y, z, w; format 1 stored the first joint's placement here instead),
+``grasp_placements`` (k, 7: each grasp frame in the load frame), ``planned_samples`` (the
+rows a run to its end records), ``coopadapt_version``, ``complete`` (True only for a run
+that reached its end) and ``failure`` (``""``, the diagnosis of a divergence,
+``"interrupted"``, or :data:`UNFINISHED` while the run is going or after it was killed).
+
+How it is written (so that a kill at any moment leaves a readable file). The file is made
+whole before the first sample: every per-sample dataset is allocated for the run's
+``planned_samples`` rows (contiguous, filled with NaN), ``n_samples`` = 0 and
+``failure`` = :data:`UNFINISHED`; it is built under a temporary name and renamed into
+place. HDF5 is then closed, and the samples go in as plain writes into the allocated rows,
+``flush_every`` rows at a time, each block followed by the new ``n_samples``: nothing else
+in the file changes, so HDF5's own structures are never half-written. When the run ends
+(finished, diverged, interrupted) the rows are copied into a file of exact lengths with
+``complete`` and ``failure`` set, renamed over the first. A killed run thus leaves the
+first file: every dataset ``planned_samples`` long, the first ``n_samples`` rows hold every
+sample up to the last flush, the rest NaN; :func:`coopadapt.results.read_trajectory` and
+:func:`~coopadapt.results.trajectory_status` read it so. (HDF5's SWMR mode was measured
+and rejected: after a kill, a plain reader cannot open such a file without ``h5clear``,
+and datasets flushed one by one end at different lengths.)
+
+Adding a dataset: its name goes in :data:`DATASETS`, its per-sample shape in
+:func:`sample_shapes`, and readers must tolerate its absence in older files.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.errors import CoopAdaptError
+from coopadapt.interrupts import shielded
 
-__all__ = ["TrajectoryWriter", "read_trajectory", "DATASETS"]
+__all__ = [
+    "TrajectoryWriter",
+    "DATASETS",
+    "FORMAT_VERSION",
+    "UNFINISHED",
+    "INTERRUPTED",
+    "sample_shapes",
+    "planned_samples",
+]
+
+FORMAT_VERSION = 2
+UNFINISHED = (
+    "unfinished: the run did not close this file (it is still going, or it was killed); "
+    "its first n_samples rows hold every sample up to the last flush"
+)
+INTERRUPTED = "interrupted"
 
 DATASETS = (
     "t",
@@ -67,33 +106,88 @@ DATASETS = (
     "s_o",
     "tau_applied",
 )
+_WRENCHES = ("F_e", "F_I", "F_I_des")  # recorded in task rows, stored in 6 rows a grasp
+_COPY_ROWS = 8192  # rows copied at a time when the file is closed
+
+
+def sample_shapes(system) -> dict[str, tuple[int, ...]]:
+    """The shape of one sample of each dataset of :data:`DATASETS`, for a system."""
+    n, k, m = system.nv, system.n_robots, system.task.dim
+    p = sum(r.n_parameters for r in system.robots)
+    shapes = {"t": (), "V": (), "V_balance": (), "w": (), "grasp_residual": ()}
+    shapes.update({name: (n,) for name in ("q", "qd", "tau", "tau_applied", "s_r")})
+    shapes.update({"x": (7,), "x_des": (7,), "xd": (6,), "xd_des": (6,), "e": (m,), "s_o": (m,)})
+    shapes.update({name: (6 * k,) for name in _WRENCHES})
+    shapes.update({"P_r_hat": (p,), "P_o_hat": (10,), "P_o_true": (10,), "H": (k,)})
+    shapes["null_grad"] = (k,)
+    return shapes
+
+
+def planned_samples(built) -> int:
+    """The rows a run of ``built`` records when it reaches its end: one per control period + 1."""
+    return int(round(built.scenario.simulation.duration / built.control_period)) + 1
 
 
 def _xyzquat(placement: pin.SE3) -> np.ndarray:
     return pin.SE3ToXYZQUAT(placement).copy()
 
 
+def _allocated(f: h5py.File, name: str, shape: tuple[int, ...], fill) -> None:
+    """A contiguous dataset allocated and filled at creation (its later writes touch only data)."""
+    dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+    dcpl.set_layout(h5py.h5d.CONTIGUOUS)
+    dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
+    dcpl.set_fill_time(h5py.h5d.FILL_TIME_ALLOC)
+    fill = np.asarray(fill, dtype="<i8" if isinstance(fill, int) else "<f8")
+    dcpl.set_fill_value(fill)
+    dcpl.set_obj_track_times(False)
+    space = h5py.h5s.create_simple(shape) if shape else h5py.h5s.create(h5py.h5s.SCALAR)
+    h5py.h5d.create(f.id, name.encode(), h5py.h5t.py_create(fill.dtype), space, dcpl=dcpl)
+
+
 class TrajectoryWriter:
-    """Appends recorded rows to ``trajectory.h5``, flushing every ``flush_every`` rows."""
+    """Streams samples into ``trajectory.h5`` so that the file is readable at every moment.
 
-    def __init__(self, path: Path | None, built, flush_every: int = 500):
-        self.path = None if path is None else Path(path)
+    The file is created (whole, with no samples) here; :meth:`append` buffers a row and
+    writes ``flush_every`` rows at a time; :meth:`close` gives the file its exact lengths
+    and final status. How a kill at any moment is survived: see the module docstring.
+    Memory does not grow with the run: only the rows not yet flushed are held.
+    """
+
+    def __init__(self, path: str | Path, built, flush_every: int = 250):
+        self.path = Path(path)
         self.built = built
-        self.task = built.system.task
-        self.flush_every = flush_every
-        self._buffer: list[dict] = []
-        if self.path is None:  # in memory only: the same schema, nothing on disk
-            self._file = h5py.File(f"mem-{id(self)}.h5", "w", driver="core", backing_store=False)
-        else:
-            self._file = h5py.File(self.path, "w")
-        self._rows = 0
-        self._datasets: dict = {}
-        self._write_attributes()
+        self.flush_every = int(flush_every)
+        system = built.system
+        self.capacity = planned_samples(built)
+        self._shapes = sample_shapes(system)
+        task = system.task
+        self._wrench_columns = np.array(
+            [6 * i + r for i in range(system.n_robots) for r in task.rows], dtype=np.int64
+        )
+        self._buffer: list[dict] = []  # rows not yet written (at most flush_every)
+        self._rows = 0  # rows in the file (its n_samples)
+        self._fd: int | None = None
+        self._offsets: dict[str, int] = {}
+        self._create()
 
-    def _write_attributes(self):
+    # -- the file before the first sample ---------------------------------------------------
+    def _create(self) -> None:
+        tmp = self.path.with_name(f".{self.path.name}.part")
+        with h5py.File(tmp, "w", alignment_threshold=1, alignment_interval=8) as f:
+            self._write_attributes(f)
+            for name, shape in self._shapes.items():
+                _allocated(f, name, (self.capacity, *shape), np.nan)
+            _allocated(f, "n_samples", (), 0)
+        os.replace(tmp, self.path)
+        with h5py.File(self.path, "r") as f:  # where each dataset's rows lie in the file
+            self._offsets = {name: f[name].id.get_offset() for name in (*self._shapes, "n_samples")}
+        self._fd = os.open(self.path, os.O_RDWR)
+
+    def _write_attributes(self, f: h5py.File) -> None:
         system = self.built.system
-        f = self._file
         names = [r.name for r in system.robots]
+        f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["robot_names"] = names
         f.attrs["joint_names"] = [f"{r.name}/{j}" for r in system.robots for j in r.joint_names]
         f.attrs["n_i"] = [r.nv for r in system.robots]
@@ -106,89 +200,101 @@ class TrajectoryWriter:
         f.attrs["squeeze"] = self.built.scenario.controller.squeeze
         change = self.built.scenario.load.change
         f.attrs["load_change_time"] = -1.0 if change is None else change.time
-        f.attrs["base_placements"] = np.array(
-            [_xyzquat(r.model.jointPlacements[1]) for r in system.robots]
-        )
+        f.attrs["base_placements"] = np.array([_xyzquat(r.base) for r in system.robots])
         f.attrs["grasp_placements"] = np.array(
             [_xyzquat(g) for g in system.transform_grasp_to_load]
         )
+        f.attrs["planned_samples"] = self.capacity
         f.attrs["complete"] = False
-        f.attrs["failure"] = ""
+        f.attrs["failure"] = UNFINISHED
         from coopadapt import __version__
 
         f.attrs["coopadapt_version"] = __version__
         f.create_dataset("P_r_true", data=np.concatenate([r.parameters for r in system.robots]))
 
+    # -- samples ----------------------------------------------------------------------------
     def append(self, row: dict) -> None:
-        """Buffer one row; write the buffer out every ``flush_every`` rows."""
+        """Buffer one row; write the buffer every ``flush_every`` rows."""
+        if self._rows + len(self._buffer) >= self.capacity:
+            raise ValueError(f"{self.path} was planned for {self.capacity} samples, no more")
         self._buffer.append(row)
         if len(self._buffer) >= self.flush_every:
             self.flush()
 
     def _block(self, name: str) -> np.ndarray:
-        """One dataset's buffered rows as an array, wrenches embedded in 6 rows a grasp."""
-        block = np.asarray([row[name] for row in self._buffer], dtype=float)
-        if name in ("F_e", "F_I", "F_I_des") and not self.task.is_full:
-            k = block.shape[1] // self.task.dim
-            full = np.zeros((block.shape[0], k, 6))
-            full[:, :, list(self.task.rows)] = block.reshape(-1, k, self.task.dim)
-            block = full.reshape(block.shape[0], 6 * k)
+        """One dataset's buffered rows (NaN where a row lacks it), wrenches in 6 rows a grasp."""
+        rows = self._buffer
+        shape = (len(rows), *self._shapes[name])
+        if name not in rows[0]:
+            return np.full(shape, np.nan)
+        block = np.asarray([row[name] for row in rows], dtype="<f8")
+        if name in _WRENCHES and block.shape != shape:
+            full = np.zeros(shape)
+            full[:, self._wrench_columns] = block
+            block = full
         return block
 
     def flush(self) -> None:
-        """Write the buffered rows and flush the file to disk."""
-        if not self._buffer:
+        """Write the buffered rows, then the new ``n_samples``.
+
+        Writing the same rows again is harmless, so a flush cut short (by an exception) is
+        simply done again by the next one; until ``n_samples`` is written the rows do not
+        count.
+        """
+        count = len(self._buffer)
+        if not count or self._fd is None:
             return
-        n_new = len(self._buffer)
-        for name in DATASETS:
-            if name not in self._buffer[0]:
-                continue
-            block = self._block(name)
-            ds = self._datasets.get(name)  # h5py's lookup by name costs about 1 ms
-            if ds is None:
-                self._datasets[name] = self._file.create_dataset(
-                    name,
-                    data=block,
-                    maxshape=(None, *block.shape[1:]),
-                    chunks=(256, *block.shape[1:]),
-                    compression="lzf",  # fast; gzip cost more than the simulation
-                )
-            else:
-                ds.resize(self._rows + n_new, axis=0)
-                ds[self._rows :] = block
-        self._rows += n_new
-        self._buffer.clear()
-        self._file.flush()
+        for name, shape in self._shapes.items():
+            row_bytes = 8 * int(np.prod(shape))
+            _write_all(self._fd, self._block(name), self._offsets[name] + self._rows * row_bytes)
+        _write_all(self._fd, np.array([self._rows + count], "<i8"), self._offsets["n_samples"])
+        self._rows += count
+        self._buffer = []
 
-    def close(self, failure: str | None = None, complete: bool = False) -> dict | None:
-        """Write what is left, mark the file complete or not, close it; return its contents."""
-        if self._file is None:
-            return None
-        self.flush()
-        self._file.attrs["complete"] = complete
-        self._file.attrs["failure"] = failure or ""
-        contents = _contents(self._file)
-        self._file.close()
-        self._file = None
-        return contents
+    @property
+    def samples(self) -> int:
+        """Rows recorded so far (flushed or not)."""
+        return self._rows + len(self._buffer)
+
+    # -- the end ----------------------------------------------------------------------------
+    def close(self, failure: str | None = None, complete: bool = False) -> None:
+        """Write what is left, give the file its exact lengths and its status.
+
+        ``failure`` is the diagnosis of a run that stopped early (``"interrupted"``, a
+        divergence); ``complete`` says that the run reached its end. A SIGINT arriving
+        meanwhile waits until the file is closed (see :mod:`coopadapt.interrupts`).
+        """
+        if self._fd is None:
+            return
+        with shielded():
+            self.flush()
+            os.close(self._fd)
+            self._fd = None
+            tmp = self.path.with_name(f".{self.path.name}.closing")
+            with h5py.File(self.path, "r") as src, h5py.File(tmp, "w") as dst:
+                for key, value in src.attrs.items():
+                    dst.attrs[key] = value
+                dst.attrs["complete"] = bool(complete)
+                dst.attrs["failure"] = failure or ""
+                dst.create_dataset("P_r_true", data=src["P_r_true"][()])
+                dst.create_dataset("n_samples", data=np.int64(self._rows))
+                for name, shape in self._shapes.items():
+                    out = dst.create_dataset(name, shape=(self._rows, *shape), dtype="<f8")
+                    for start in range(0, self._rows, _COPY_ROWS):
+                        stop = min(start + _COPY_ROWS, self._rows)
+                        out[start:stop] = src[name][start:stop]
+            os.replace(tmp, self.path)
+
+    def discard(self) -> None:
+        """Close without finishing (the folder that holds the file is being removed)."""
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
 
-def _contents(f: h5py.File) -> dict[str, object]:
-    data = {name: f[name][()] for name in f}
-    data["attrs"] = {
-        k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in f.attrs.items()
-    }
-    return data
-
-
-def read_trajectory(path: str | Path) -> dict[str, object]:
-    """Every dataset and attribute of a ``trajectory.h5`` (datasets as arrays)."""
-    path = Path(path)
-    if not path.is_file():
-        raise CoopAdaptError(f"no trajectory file at {str(path)!r}; give a run's output folder")
-    try:
-        with h5py.File(path, "r") as f:
-            data = _contents(f)
-    except OSError as err:
-        raise CoopAdaptError(f"{str(path)!r} is not a readable HDF5 file: {err}") from err
-    return data
+def _write_all(fd: int, array: np.ndarray, offset: int) -> None:
+    """``pwrite`` every byte of a C-contiguous array at ``offset`` (retrying short writes)."""
+    view = memoryview(np.ascontiguousarray(array)).cast("B")
+    while view:
+        written = os.pwrite(fd, view, offset)
+        view, offset = view[written:], offset + written
