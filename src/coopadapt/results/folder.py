@@ -25,6 +25,7 @@ object: :meth:`ResultsFolder.write` while the run's folder is open, or
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import tempfile
 from collections.abc import Callable, Iterator
@@ -48,13 +49,23 @@ class ResultsFolderError(CoopAdaptError):
     @classmethod
     def from_os_error(cls, path: str | Path, err: OSError) -> ResultsFolderError:
         """The error for a failed write: the system's reason, and that nothing was kept."""
-        reason = err.strerror or str(err)
         return cls(
             path,
-            f"cannot write there ({reason}); nothing of this run was kept and an earlier run "
+            f"cannot write there ({_reason(err)}); nothing of this run was kept and an earlier run "
             "in that folder is untouched",
             "free some space or choose another --out",
         )
+
+
+def _reason(err: OSError) -> str:
+    """The system's one-line reason for a failed write (HDF5's messages span lines)."""
+    code = err.errno
+    if code is None:  # h5py's errors carry it in their text
+        found = re.search(r"errno = (\d+)", str(err))
+        code = int(found.group(1)) if found else None
+    if code is not None:
+        return os.strerror(code)
+    return " ".join(str(err).split())[:200]
 
 
 def _check_location(path: Path) -> None:

@@ -55,6 +55,9 @@ Adding a dataset: its name goes in :data:`DATASETS`, its per-sample shape in
 from __future__ import annotations
 
 import os
+import re
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import h5py
@@ -174,7 +177,10 @@ class TrajectoryWriter:
     # -- the file before the first sample ---------------------------------------------------
     def _create(self) -> None:
         tmp = self.path.with_name(f".{self.path.name}.part")
-        with h5py.File(tmp, "w", alignment_threshold=1, alignment_interval=8) as f:
+        with (
+            _write_errors(tmp),
+            h5py.File(tmp, "w", alignment_threshold=1, alignment_interval=8) as f,
+        ):
             self._write_attributes(f)
             for name, shape in self._shapes.items():
                 _allocated(f, name, (self.capacity, *shape), np.nan)
@@ -271,7 +277,7 @@ class TrajectoryWriter:
             os.close(self._fd)
             self._fd = None
             tmp = self.path.with_name(f".{self.path.name}.closing")
-            with h5py.File(self.path, "r") as src, h5py.File(tmp, "w") as dst:
+            with _write_errors(tmp), h5py.File(self.path, "r") as src, h5py.File(tmp, "w") as dst:
                 for key, value in src.attrs.items():
                     dst.attrs[key] = value
                 dst.attrs["complete"] = bool(complete)
@@ -290,6 +296,24 @@ class TrajectoryWriter:
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
+
+
+@contextmanager
+def _write_errors(path: Path) -> Iterator[None]:
+    """HDF5's failed writes (h5py raises them as ValueError or RuntimeError) as ``OSError``.
+
+    The errno HDF5 puts in its message (28: no space left, 27: file too large) is kept;
+    the partial file is removed.
+    """
+    try:
+        yield
+    except (OSError, ValueError, RuntimeError) as err:
+        Path(path).unlink(missing_ok=True)
+        found = re.search(r"errno = (\d+)", str(err))
+        if isinstance(err, OSError) and err.errno is not None or found is None:
+            raise
+        code = int(found.group(1))
+        raise OSError(code, os.strerror(code), str(path)) from err
 
 
 def _write_all(fd: int, array: np.ndarray, offset: int) -> None:
