@@ -31,8 +31,13 @@ __all__ = ["sweep"]
     help="LocalCluster worker processes",
 )
 @click.option("--scheduler", default=None, help="address of an existing Dask scheduler")
-@click.option("--keep-runs", is_flag=True, default=False, help="keep each case's run folder")
-@click.option("--quiet", is_flag=True, default=False, help="no progress bar")
+@click.option(
+    "--keep-runs",
+    is_flag=True,
+    default=False,
+    help="keep each case's run folder in OUT/runs (sent back from the workers)",
+)
+@click.option("--quiet", is_flag=True, default=False, help="no progress bar, no Dask logs")
 def sweep(
     file: str, out: str, workers: int, scheduler: str | None, keep_runs: bool, quiet: bool
 ) -> None:
@@ -52,7 +57,13 @@ def sweep(
 
     try:
         rows = run_sweep(
-            spec, out, workers=workers, scheduler=scheduler, keep_runs=keep_runs, progress=progress
+            spec,
+            out,
+            workers=workers,
+            scheduler=scheduler,
+            keep_runs=keep_runs,
+            progress=progress,
+            quiet=quiet,
         )
     except KeyboardInterrupt:
         bar.close()

@@ -35,7 +35,7 @@ from pathlib import Path
 from coopadapt.errors import CoopAdaptError
 from coopadapt.interrupts import shielded
 
-__all__ = ["ResultsFolder", "ResultsFolderError", "write_atomic"]
+__all__ = ["ResultsFolder", "ResultsFolderError", "check_location", "write_atomic"]
 
 
 class ResultsFolderError(CoopAdaptError):
@@ -68,8 +68,9 @@ def _reason(err: OSError) -> str:
     return " ".join(str(err).split())[:200]
 
 
-def _check_location(path: Path) -> None:
+def check_location(path: str | Path) -> None:
     """Refuse a path that cannot become a folder we can write, without creating anything."""
+    path = Path(path)
     if path.exists() and not path.is_dir():
         raise ResultsFolderError(path, "it is a file, not a folder")
     ancestor = path
@@ -123,7 +124,7 @@ class ResultsFolder:
     def __init__(self, path: str | Path, *, force: bool = False):
         self.path = Path(path)
         self.force = force
-        _check_location(self.path)
+        check_location(self.path)
         held = sorted(p.name for p in self.path.iterdir()) if self.path.is_dir() else []
         if held and not force:
             shown = ", ".join(held[:4]) + (", ..." if len(held) > 4 else "")

@@ -30,7 +30,7 @@ from coopadapt.sweep.spec import (
     load_sweep,
     set_key,
 )
-from coopadapt.sweep.store import collect, write_table
+from coopadapt.sweep.store import collect, finished_cases, read_case, write_table
 
 __all__ = [
     "SweepError",
@@ -42,5 +42,7 @@ __all__ = [
     "run_case",
     "run_sweep",
     "collect",
+    "finished_cases",
+    "read_case",
     "write_table",
 ]

@@ -123,9 +123,13 @@ def _axis_values(axis: dict, mode: str, rng: np.random.Generator, samples: int) 
     raise SweepError(f"axis {axis.get('key')!r} needs values, range or random")
 
 
-def case_id(values: dict) -> str:
-    """A stable id of a case: a hash of its axis values."""
-    text = json.dumps(values, sort_keys=True, default=float)
+def case_id(scenario: dict) -> str:
+    """A stable id of a case: a hash of its whole scenario (base, overrides, axis values).
+
+    Editing the base scenario or the overrides changes every id, so a resumed sweep never
+    takes a case that ran with other settings for a current one.
+    """
+    text = json.dumps(scenario, sort_keys=True, default=float)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
@@ -158,7 +162,7 @@ def expand_cases(spec: dict) -> list[dict]:
             set_key(scenario, key, value)
         scenario.setdefault("outputs", {})
         scenario["outputs"]["report"] = False
-        cases.append({"id": case_id(values), "values": values, "scenario": scenario})
+        cases.append({"id": case_id(scenario), "values": values, "scenario": scenario})
     return cases
 
 
