@@ -39,9 +39,12 @@ def _energy_drift(system, q, load_pose, twist, step, duration):
 
 
 def test_energy_is_conserved_at_rest_under_gravity_and_error_falls_at_fourth_order():
+    # 0.5 s of free swing: the right arm passes within sigma_min = 1e-3 of its straight
+    # (singular) configuration at t = 0.58 s, where the plant stops (assumption A4).
+    # Measured: fine 5.7e-10, coarse / fine 15.3.
     system, q, load_pose = hanging_planar_system()
-    coarse, _ = _energy_drift(system, q, load_pose, None, 4e-3, 2.0)
-    fine, residual = _energy_drift(system, q, load_pose, None, 2e-3, 2.0)
+    coarse, _ = _energy_drift(system, q, load_pose, None, 4e-3, 0.5)
+    fine, residual = _energy_drift(system, q, load_pose, None, 2e-3, 0.5)
     assert fine < 1e-6
     assert residual < 1e-12
     # order 4: halving the step divides the error by 16; allow for the constant's variation

@@ -16,6 +16,7 @@ estimates with the rates it returns.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -29,8 +30,9 @@ from coopadapt.control.weighting import Weighting
 from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
 from coopadapt.kernels.control import reference_layout, reference_signals, torques_and_rates
 from coopadapt.kernels.geometry import frame_jacobians
+from coopadapt.kernels.linalg import max_abs
 from coopadapt.model.robot import polarised_regressor_terms
-from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
+from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 from coopadapt.plant.sensors import Measurement
 from coopadapt.trajectory import DesiredState, Trajectory
 
@@ -255,6 +257,25 @@ class AdaptiveController:
         """(K_r, K_o) as diagonals."""
         return self._k_r, self._k_o
 
+    @staticmethod
+    def _non_finite(meas: Measurement, state: ControllerState) -> NonFiniteError:
+        """The error for a sample whose torques came out non-finite: which input was."""
+        inputs = (
+            ("measured q", meas.q),
+            ("measured qdot", meas.qdot),
+            ("measured load position", meas.load_position),
+            ("measured load rotation", meas.load_rotation),
+            ("measured load twist", meas.load_twist),
+            ("measured wrenches F_e", meas.wrenches),
+            ("robot parameter estimates", state.robot_parameters),
+            ("load parameter estimates", state.load_parameters),
+        )
+        bad = [name for name, value in inputs if not np.all(np.isfinite(value))]
+        if bad:
+            verb = "holds" if len(bad) == 1 else "hold"
+            return NonFiniteError(f"the {' and '.join(bad)} {verb} NaN or inf (refused)")
+        return NonFiniteError("the torques came out non-finite from finite measurements")
+
     def _robust_rates(self, rate_r, rate_o, s_r, s_o, state):
         robust = self.robust
         if robust.dead_zone > 0.0 and np.sqrt(s_r @ s_r + s_o @ s_o) < robust.dead_zone:
@@ -325,9 +346,10 @@ class AdaptiveController:
         ShapeError
             If the measurement or the estimates do not fit the system.
         SingularJacobianError
-            If a robot's grasp Jacobian loses rank (assumption A4).
+            If a robot's grasp Jacobian is singular: its smallest singular value at or below
+            ``SINGULAR_THRESHOLD`` (assumption A4).
         NonFiniteError
-            If the measurement holds non-finite numbers where a Jacobian is formed.
+            If a measurement or an estimate holds NaN or inf (the torques would).
         """
         system = self.system
         task = system.task
@@ -373,10 +395,11 @@ class AdaptiveController:
             hess_v,
             self._k_h,
             self.variant == "computed_torque",
+            SINGULAR_BOUND,
         )
         if singular >= 0:
             if not (np.isfinite(q).all() and np.isfinite(qdot).all()):
-                raise NonFiniteError("the measured joint state holds non-finite numbers")
+                raise self._non_finite(meas, state)
             jac6 = np.empty((6, system.nv))
             frame_jacobians(
                 self._joint_jacobians, self._stacked.supports, self._starts, grasps, jac6
@@ -419,8 +442,8 @@ class AdaptiveController:
             self._joint_jacobians,
             grasps,
         )
-        if not grasp_ok:  # G G^T is positive definite for any finite grasp offsets
-            raise NonFiniteError("the grasp matrix met non-finite numbers")
+        if not (grasp_ok and math.isfinite(max_abs(torques))):  # G G^T is positive definite
+            raise self._non_finite(meas, state)  # for any finite grasp offsets
         cut = self._torque_layout
         tau, rate_r, rate_o = torques[cut[0]], torques[cut[1]], torques[cut[2]]
         f_i, f_id = torques[cut[3]], torques[cut[4]]

@@ -11,9 +11,10 @@ is solved through the Schur complement of the wrenches: with ``r_r = tau - h``,
     qdd = D^-1 (r_r - J^T F),   xdd = M^-1 (G F + r_o).
 
 The Schur matrix is symmetric positive definite when the stacked grasp Jacobian has full row
-rank (assumption A4); since each grasp block of G is invertible it can stay definite with one
-robot singular, so a failed Cholesky factorisation means the whole chain is singular, and a
-single robot's singularity is reported by the controller and the grasp projection instead.
+rank; since each grasp block of G is invertible it can stay definite with one robot
+singular, so each robot's Jacobian is tested first against assumption A4 (``sigma_min(J_i)
+> threshold``, as ``lambda_min(J_i J_i^T) > threshold^2``), the same test as the
+controller's and the grasp projection's.
 
 Array conventions as in :mod:`coopadapt.kernels.control`: robot i owns the joint columns
 ``starts[i]:starts[i + 1]``; ``jac6`` (6, n) holds the world-aligned grasp Jacobians; ``rows``
@@ -34,7 +35,15 @@ from coopadapt.kernels.geometry import (
     matvec3,
     restrict_rows,
 )
-from coopadapt.kernels.linalg import cholesky_solve, gram, matmul, matmul_tn, matvec, matvec_t
+from coopadapt.kernels.linalg import (
+    cholesky_solve,
+    eigenvalues_above,
+    gram,
+    matmul,
+    matmul_tn,
+    matvec,
+    matvec_t,
+)
 from coopadapt.kernels.so3 import log3
 
 __all__ = [
@@ -50,8 +59,12 @@ __all__ = [
 
 @njit(cache=True)
 def kkt_solve(starts, mass_matrix, bias, jacobian, drift, load_mass, load_bias, grasp,
-              rotation_drift, tau, load_wrench):  # fmt: skip
+              rotation_drift, tau, load_wrench, singular_bound):  # fmt: skip
     """``(qdd, xdd, F_e, ok)`` of the KKT system above (task rows; ``ok`` False if singular).
+
+    ``ok`` is False too when a robot's ``J_i J_i^T`` has an eigenvalue at or below
+    ``singular_bound`` (assumption A4, the same test as the controller's): the chain could
+    be solved through one robot's singularity, but the model is taken to fail there.
 
     ``mass_matrix`` D (n, n) symmetric block-diagonal and ``jacobian`` the block-diagonal
     J_e (m k, n), robot i's blocks at joints ``starts[i]:starts[i + 1]``; ``load_mass`` M
@@ -71,6 +84,8 @@ def kkt_solve(starts, mass_matrix, bias, jacobian, drift, load_mass, load_bias, 
         a, b = starts[i], starts[i + 1]
         rows_i = slice(i * m, (i + 1) * m)
         jac_i = np.ascontiguousarray(jacobian[rows_i, a:b])  # (m, n_i)
+        if not eigenvalues_above(gram(jac_i), singular_bound):
+            return np.zeros(n), np.zeros(m), np.zeros(mk), False
         rhs_i = np.empty((b - a, 1 + m))
         rhs_i[:, 0] = r_r[a:b]
         rhs_i[:, 1:] = jac_i.T
@@ -159,6 +174,7 @@ def closed_chain_accelerations(
     gravity,
     tau,
     load_wrench6,
+    singular_bound,
 ):
     """The closed chain's accelerations and wrenches from Pinocchio's per-robot terms.
 
@@ -175,7 +191,8 @@ def closed_chain_accelerations(
 
     Returns one flat array ``[qdd (n), xdd (m), F_e (m k), p (3), R (9, row-major),
     xdot (m)]`` (the last three: the load's pose and twist) and False if the chain is
-    singular or the accelerations are not finite.
+    singular, a robot is (``singular_bound``: see :func:`kkt_solve`), or the accelerations
+    are not finite.
     """
     n = bias.size
     m = rows.size
@@ -226,7 +243,7 @@ def closed_chain_accelerations(
     grasp = restrict_rows(grasp_matrix6(offsets), rows)[:, task_columns]  # G, (m, m k)
     qdd, xdd, wrenches, ok = kkt_solve(
         starts, mass, bias, jacobian, drift, load_mass, load_bias, grasp, rotation_drift, tau,
-        load_wrench,
+        load_wrench, singular_bound,
     )  # fmt: skip
     if ok and not np.isfinite(qdd.sum()):
         ok = False
@@ -274,18 +291,24 @@ def grasp_errors(rows, grasps, load_to_grasp0, grasp_to_load):
 
 
 @njit(cache=True)
-def _min_norm_step(jac, residual):
-    """``(J^T (J J^T)^-1 r, ok)``: the smallest joint change that removes the residual."""
+def _min_norm_step(jac, residual, singular_bound):
+    """``(J^T (J J^T)^-1 r, ok)``: the smallest joint change that removes the residual.
+
+    ``ok`` is False where ``J J^T`` has an eigenvalue at or below ``singular_bound`` (A4).
+    """
     m = residual.size
-    lam, ok = cholesky_solve(gram(jac), residual.reshape(m, 1))
+    gram_jac = gram(jac)
+    lam, ok = cholesky_solve(gram_jac, residual.reshape(m, 1))
+    ok = ok and eigenvalues_above(gram_jac, singular_bound)
     return matvec_t(jac, lam[:, 0]), ok
 
 
 @njit(cache=True)
-def position_steps(rows, starts, jac6, errors, tolerance):
+def position_steps(rows, starts, jac6, errors, tolerance, singular_bound):
     """Gauss-Newton steps ``dq_i = J_i^+ e_i`` where a grasp error exceeds the tolerance.
 
-    ``tolerance`` is in m and rad (task rows). Returns ``(dq (n,), moved (k,) bool, ok)``.
+    ``tolerance`` is in m and rad (task rows). Returns ``(dq (n,), moved (k,) bool, ok)``;
+    ``ok`` is False if a robot to move is singular (``singular_bound``: :func:`_min_norm_step`).
     """
     k = starts.size - 1
     n = jac6.shape[1]
@@ -295,7 +318,7 @@ def position_steps(rows, starts, jac6, errors, tolerance):
         if np.abs(errors[i]).max() <= tolerance:
             continue
         a, b = starts[i], starts[i + 1]
-        step, ok = _min_norm_step(restrict_rows(jac6[:, a:b], rows), errors[i])
+        step, ok = _min_norm_step(restrict_rows(jac6[:, a:b], rows), errors[i], singular_bound)
         if not ok:
             return dq, moved, False
         dq[a:b] = step
@@ -329,7 +352,9 @@ def velocity_mismatches(rows, starts, qdot, jac6, grasp0, load_to_grasp0, grasp_
 
 
 @njit(cache=True)
-def velocity_steps(rows, starts, qdot, jac6, grasp0, load_to_grasp0, grasp_points, tolerance):
+def velocity_steps(
+    rows, starts, qdot, jac6, grasp0, load_to_grasp0, grasp_points, tolerance, singular_bound
+):
     """Minimum-norm velocity corrections ``J_i^+ (T_i^T xdot - J_i qdot_i)``, robots 1..k-1.
 
     Only where a mismatch exceeds ``tolerance``. Returns ``(dqdot (n,), ok)``.
@@ -340,7 +365,9 @@ def velocity_steps(rows, starts, qdot, jac6, grasp0, load_to_grasp0, grasp_point
     for i in range(1, k):
         if np.abs(mismatch[i]).max() > tolerance:
             a, b = starts[i], starts[i + 1]
-            step, ok = _min_norm_step(restrict_rows(jac6[:, a:b], rows), mismatch[i])
+            step, ok = _min_norm_step(
+                restrict_rows(jac6[:, a:b], rows), mismatch[i], singular_bound
+            )
             if not ok:
                 return dqdot, False
             dqdot[a:b] = step

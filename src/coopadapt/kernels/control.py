@@ -26,7 +26,15 @@ from coopadapt.kernels.geometry import (
     matvec3,
     restrict_rows,
 )
-from coopadapt.kernels.linalg import cholesky_solve, gram, matmul, matmul_tn, matvec, matvec_t
+from coopadapt.kernels.linalg import (
+    cholesky_solve,
+    eigenvalues_above,
+    gram,
+    matmul,
+    matmul_tn,
+    matvec,
+    matvec_t,
+)
 from coopadapt.kernels.so3 import jlog3, log3
 
 __all__ = [
@@ -118,6 +126,7 @@ def reference_signals(
     hessian_qdot,
     null_space_gains,
     feedforward_measured,
+    singular_bound,
 ):
     """Load and robot reference signals of one control sample.
 
@@ -137,7 +146,8 @@ def reference_signals(
 
     Returns one flat array (its layout: :func:`reference_layout`; one array because each
     returned array costs about 1 us to hand back to Python) and the index of the first
-    robot whose ``J_e J_e^T`` is not positive definite, or -1.
+    robot whose ``J_e J_e^T`` has an eigenvalue at or below ``singular_bound`` (the
+    square of the threshold of assumption A4 on the smallest singular value), or -1.
     """
     m = rows.size
     k = starts.size - 1
@@ -196,8 +206,9 @@ def reference_signals(
             rhs[j, 0] = u6[rows[j]]
             rhs[j, 1] = jg[j]
             rhs[j, 2] = udot6[rows[j]]
-        gram_inv, ok = cholesky_solve(gram(jac), np.eye(m))  # (J J^T)^-1, (m, m)
-        if not ok:
+        gram_jac = gram(jac)  # J J^T, (m, m)
+        gram_inv, ok = cholesky_solve(gram_jac, np.eye(m))  # (J J^T)^-1, (m, m)
+        if not (ok and eigenvalues_above(gram_jac, singular_bound)):  # A4
             if singular < 0:
                 singular = i
             v_r[a:b] = np.nan

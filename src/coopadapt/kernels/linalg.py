@@ -11,6 +11,7 @@ from numba import njit
 
 __all__ = [
     "cholesky_solve",
+    "eigenvalues_above",
     "matmul",
     "matmul_tn",
     "gram",
@@ -69,6 +70,33 @@ def cholesky_solve(a, b):
         for col in range(c):
             x[i, col] *= inv
     return x, True
+
+
+@njit(cache=True)
+def eigenvalues_above(a, bound):
+    """Whether every eigenvalue of the symmetric A (m, m) exceeds ``bound`` (False if NaN).
+
+    ``A - bound I`` is positive definite exactly then, which one Cholesky factorisation
+    tells (its pivots all positive): the test of assumption A4, ``sigma_min(J) >
+    threshold``, as ``lambda_min(J J^T) > threshold^2`` without an eigen- or SVD
+    decomposition (tested against NumPy's SVD).
+    """
+    m = a.shape[0]
+    low = np.zeros((m, m))
+    for j in range(m):
+        d = a[j, j] - bound
+        for p in range(j):
+            d -= low[j, p] * low[j, p]
+        if not d > 0.0:  # also catches NaN
+            return False
+        d = np.sqrt(d)
+        low[j, j] = d
+        for i in range(j + 1, m):
+            s = a[i, j]
+            for p in range(j):
+                s -= low[i, p] * low[j, p]
+            low[i, j] = s / d
+    return True
 
 
 @njit(cache=True)

@@ -36,6 +36,7 @@ __all__ = [
 
 CLOSURE_TOLERANCE = 1e-12  # m and rad
 SINGULAR_THRESHOLD = 1e-3  # smallest singular value of J_e below which A4 is taken to fail
+SINGULAR_BOUND = SINGULAR_THRESHOLD**2  # the same on the eigenvalues of J_e J_e^T (kernels)
 
 
 def pose_error_world(target: pin.SE3, current: pin.SE3) -> np.ndarray:

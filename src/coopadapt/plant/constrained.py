@@ -19,8 +19,9 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import ModelError, NonFiniteError
+from coopadapt.kernels.linalg import eigenvalues_above, gram
 from coopadapt.model.load import RigidLoad
-from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
+from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 from coopadapt.spatial import cross
 
 __all__ = ["ConstrainedChain"]
@@ -66,6 +67,8 @@ class ConstrainedChain:
         pin.initConstraintDynamics(model, self.data, constraints, self.constraint_datas)
         self._settings = pin.ProximalSettings(1e-14, 1e-14, 0.0, 1)  # mu = 0: exact
         self._robot0_data = system.robots[0].create_data()
+        self._datas = system.create_data()
+        self._rows = np.array(system.task.rows)
         self._q = np.zeros(model.nq)
         self._v = np.zeros(model.nv)
         self._tau = np.zeros(model.nv)
@@ -74,6 +77,15 @@ class ConstrainedChain:
         self._n0 = system.robots[0].nv
         self._load_to_grasp0 = system.transform_load_to_grasp0
         self._grasp0_to_load = system.transform_grasp_to_load[0]
+
+    def _grasp_jacobians(self, q: np.ndarray) -> np.ndarray:
+        """Every robot's world-aligned grasp Jacobian, its own columns, (6, n)."""
+        jac6 = np.zeros((6, self._n))
+        for robot, data, s in zip(self.system.robots, self._datas, self.system.slices, strict=True):
+            jac6[:, s] = pin.computeFrameJacobian(
+                robot.model, data, q[s], robot.grasp_frame_id, _LWA
+            )
+        return jac6
 
     def solve(
         self,
@@ -106,6 +118,10 @@ class ConstrainedChain:
             self._tau[n:] = (load_wrench.reshape(2, 3) @ load_pose.rotation).ravel()
         else:
             self._tau[n:] = 0.0
+        jac6 = self._grasp_jacobians(q)
+        for s in self.system.slices:  # assumption A4, tested as the KKT backend does
+            if not eigenvalues_above(gram(jac6[self._rows, s]), SINGULAR_BOUND):
+                raise singular_jacobian_error(self.system, jac6)
         try:
             ddq = pin.constraintDynamics(
                 self.model,
@@ -118,13 +134,6 @@ class ConstrainedChain:
                 self._settings,
             )
         except (RuntimeError, ValueError) as err:  # name the robot closest to singular
-            jac6 = np.zeros((6, n))
-            for robot, data, s in zip(
-                self.system.robots, self.system.create_data(), self.system.slices, strict=True
-            ):
-                jac6[:, s] = pin.computeFrameJacobian(
-                    robot.model, data, q[s], robot.grasp_frame_id, _LWA
-                )
             raise singular_jacobian_error(self.system, jac6) from err
         if not np.isfinite(ddq.sum()):  # a non-finite input gives a non-finite output
             raise NonFiniteError("the closed-chain dynamics met non-finite numbers")

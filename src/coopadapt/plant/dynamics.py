@@ -27,7 +27,7 @@ from coopadapt.model.grasp import (
     internal_force_projector,
 )
 from coopadapt.model.load import RigidLoad
-from coopadapt.model.system import SINGULAR_THRESHOLD, CooperativeSystem
+from coopadapt.model.system import SINGULAR_BOUND, SINGULAR_THRESHOLD, CooperativeSystem
 from coopadapt.spatial import cross
 
 __all__ = [
@@ -120,7 +120,8 @@ def forward_dynamics(
     NonFiniteError
         If the state or the torques hold non-finite numbers.
     SingularJacobianError
-        If the KKT matrix is singular (a grasp Jacobian lost rank, assumption A4).
+        If a robot's grasp Jacobian is singular (its smallest singular value below
+        ``SINGULAR_THRESHOLD``, assumption A4) or the KKT matrix is.
     """
     m = terms.load_mass_matrix.shape[0]
     load_rhs = np.zeros(m) if load_wrench is None else np.asarray(load_wrench, dtype=float)
@@ -138,7 +139,7 @@ def forward_dynamics(
     )
     if not all(np.isfinite(a).all() for a in args):
         raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
-    qdd, xdd, wrenches, ok = kkt_solve(terms.joint_starts, *args)
+    qdd, xdd, wrenches, ok = kkt_solve(terms.joint_starts, *args, SINGULAR_BOUND)
     if not ok:  # name the robot whose Jacobian block is closest to singular
         starts, m = terms.joint_starts, terms.load_mass_matrix.shape[0]
         blocks = list(zip(starts[:-1], starts[1:], strict=True))

@@ -17,7 +17,7 @@ import pinocchio as pin
 from coopadapt.kernels.closed_chain import grasp_errors, position_steps, velocity_steps
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.integrate import rk4_combine, rk4_stage
-from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
+from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 
 __all__ = ["rk4_step", "GraspProjector"]
 
@@ -98,13 +98,14 @@ class GraspProjector:
         Raises
         ------
         SingularJacobianError
-            If a grasp Jacobian has lost rank.
+            If a robot to move has a singular grasp Jacobian (assumption A4: its smallest
+            singular value below ``SINGULAR_THRESHOLD``).
         """
         q = q.copy()
         for _ in range(self.max_iterations):
             errors = self.errors(q)
             dq, moved, ok = position_steps(
-                self._rows, self._starts, self._jac6, errors, self.tolerance
+                self._rows, self._starts, self._jac6, errors, self.tolerance, SINGULAR_BOUND
             )
             if not ok:
                 raise singular_jacobian_error(self.system, self._jac6)
@@ -124,6 +125,7 @@ class GraspProjector:
             self._load_to_grasp0,
             self.system.grasp_points,
             self.tolerance,
+            SINGULAR_BOUND,
         )
         if not ok:
             raise singular_jacobian_error(self.system, self._jac6)

@@ -21,7 +21,7 @@ from coopadapt.errors import NonFiniteError
 from coopadapt.kernels.closed_chain import closed_chain_accelerations, closure_check
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.model.load import RigidLoad
-from coopadapt.model.system import CooperativeSystem, singular_jacobian_error
+from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 
 __all__ = ["KktChain"]
 
@@ -146,6 +146,7 @@ class KktChain:
             *self._middle,
             tau,
             self._no_wrench if load_wrench is None else load_wrench,
+            SINGULAR_BOUND,
         )
         if not ok:
             jac6 = np.empty((6, system.nv))
