@@ -84,8 +84,12 @@ def _run(built, folder: ResultsFolder, progress, report, animate) -> Result:
     scenario = built.scenario
     try:
         with folder.writing():
-            folder.write("scenario.toml", tomli_w.dumps(scenario.resolved()))
-            writer = TrajectoryWriter(folder.file("trajectory.h5"), built)
+            try:
+                folder.write("scenario.toml", tomli_w.dumps(scenario.resolved()))
+                writer = TrajectoryWriter(folder.file("trajectory.h5"), built)
+            except KeyboardInterrupt:  # before the first sample: nothing worth keeping
+                folder.discard()
+                raise
             start = time.perf_counter()
             try:
                 log = built.run(
@@ -106,16 +110,16 @@ def _run(built, folder: ResultsFolder, progress, report, animate) -> Result:
                 if drawable and (scenario.outputs.report if report is None else report):
                     from coopadapt.report import write_report
 
-                    shown = data.decimated(REPORT_SAMPLES)
-                    folder.write(
-                        "report.png",
-                        lambda p: write_report(shown, summary, p, title=scenario.name),
-                    )
+                    with data.decimated(REPORT_SAMPLES) as shown:
+                        folder.write(
+                            "report.png",
+                            lambda p: write_report(shown, summary, p, title=scenario.name),
+                        )
                 if drawable and (scenario.outputs.animate if animate is None else animate):
                     from coopadapt.report import write_animation
 
-                    shown = data.decimated(REPORT_SAMPLES)
-                    folder.write("animation.gif", lambda p: write_animation(built, shown, p))
+                    with data.decimated(REPORT_SAMPLES) as shown:
+                        folder.write("animation.gif", lambda p: write_animation(built, shown, p))
     except OSError as err:
         raise ResultsFolderError.from_os_error(folder.path, err) from err
     data = TrajectoryData(folder.path / "trajectory.h5")

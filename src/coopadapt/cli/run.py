@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 import click
@@ -82,6 +83,7 @@ def run(
         bar.update(t - last[0])
         last[0] = t
 
+    started = time.time()
     try:
         result = simulate(
             scenario,
@@ -93,7 +95,7 @@ def run(
         )
     except KeyboardInterrupt:
         bar.close()
-        click.echo(_interrupted_message(out_dir), err=True)
+        click.echo(_interrupted_message(out_dir, started), err=True)
         sys.exit(EXIT_INTERRUPTED)
     bar.close()
     click.echo(f"{scenario.name}: results in {out_dir}/")
@@ -104,18 +106,21 @@ def run(
         sys.exit(EXIT_DIVERGED)
 
 
-def _interrupted_message(out_dir: Path) -> str:
-    """One line: what an interrupted run left behind."""
+def _interrupted_message(out_dir: Path, started: float) -> str:
+    """One line: what an interrupted run left behind (``started``: the command's start)."""
     from coopadapt.errors import CoopAdaptError
     from coopadapt.results import trajectory_status
 
     path = out_dir / "trajectory.h5"
     try:
         status = trajectory_status(path)
-    except CoopAdaptError:
+        written = path.stat().st_mtime >= started - 0.05  # (file clocks are coarse)
+    except (CoopAdaptError, OSError):
         return "interrupted before the run started: nothing written"
-    if status.failure != "interrupted":  # the folder holds an earlier run (--force)
+    if not written:  # the folder holds an earlier run (--force)
         return f"interrupted before the run started: {out_dir} is as it was"
+    if status.failure != "interrupted":
+        return f"interrupted after the run ended: {path} is whole, the summary may be missing"
     held = (
         f"{status.samples} samples up to t = {status.last_time:.4g} s"
         if status.samples

@@ -23,6 +23,30 @@ __all__ = [
 
 
 @njit(cache=True)
+def _cholesky_lower(a, shift, floor):
+    """``(L, ok)`` with ``L L^T = A - shift I``; ``ok`` False once a pivot is not above ``floor``.
+
+    Only the lower triangle of A is read; NaN fails the test too.
+    """
+    m = a.shape[0]
+    low = np.zeros((m, m))
+    for j in range(m):
+        d = a[j, j] - shift
+        for p in range(j):
+            d -= low[j, p] * low[j, p]
+        if not d > floor:  # also catches NaN
+            return low, False
+        d = np.sqrt(d)
+        low[j, j] = d
+        for i in range(j + 1, m):
+            s = a[i, j]
+            for p in range(j):
+                s -= low[i, p] * low[j, p]
+            low[i, j] = s / d
+    return low, True
+
+
+@njit(cache=True)
 def cholesky_solve(a, b):
     """``(X, ok)`` with ``A X = B`` for a symmetric positive-definite A (m, m), B (m, c).
 
@@ -35,21 +59,9 @@ def cholesky_solve(a, b):
     scale = 0.0
     for j in range(m):
         scale = max(scale, abs(a[j, j]))
-    floor = 1e-13 * scale
-    low = np.zeros((m, m))
-    for j in range(m):
-        d = a[j, j]
-        for p in range(j):
-            d -= low[j, p] * low[j, p]
-        if not d > floor:  # also catches NaN
-            return np.empty((m, c)), False
-        d = np.sqrt(d)
-        low[j, j] = d
-        for i in range(j + 1, m):
-            s = a[i, j]
-            for p in range(j):
-                s -= low[i, p] * low[j, p]
-            low[i, j] = s / d
+    low, ok = _cholesky_lower(a, 0.0, 1e-13 * scale)
+    if not ok:
+        return np.empty((m, c)), False
     x = np.empty((m, c))
     for i in range(m):  # forward: L y = b, all columns at once
         for col in range(c):
@@ -81,22 +93,7 @@ def eigenvalues_above(a, bound):
     threshold``, as ``lambda_min(J J^T) > threshold^2`` without an eigen- or SVD
     decomposition (tested against NumPy's SVD).
     """
-    m = a.shape[0]
-    low = np.zeros((m, m))
-    for j in range(m):
-        d = a[j, j] - bound
-        for p in range(j):
-            d -= low[j, p] * low[j, p]
-        if not d > 0.0:  # also catches NaN
-            return False
-        d = np.sqrt(d)
-        low[j, j] = d
-        for i in range(j + 1, m):
-            s = a[i, j]
-            for p in range(j):
-                s -= low[i, p] * low[j, p]
-            low[i, j] = s / d
-    return True
+    return _cholesky_lower(a, bound, 0.0)[1]
 
 
 @njit(cache=True)

@@ -164,6 +164,9 @@ class TrajectoryWriter:
         system = built.system
         self.capacity = planned_samples(built)
         self._shapes = sample_shapes(system)
+        odd = sorted(set(self._shapes) ^ set(DATASETS))  # added to one and not the other
+        if odd:
+            raise ValueError(f"DATASETS and sample_shapes disagree on {odd}")
         task = system.task
         self._wrench_columns = np.array(
             [6 * i + r for i in range(system.n_robots) for r in task.rows], dtype=np.int64
@@ -273,9 +276,11 @@ class TrajectoryWriter:
         if self._fd is None:
             return
         with shielded():
-            self.flush()
-            os.close(self._fd)
-            self._fd = None
+            try:
+                self.flush()
+            finally:
+                os.close(self._fd)
+                self._fd = None
             tmp = self.path.with_name(f".{self.path.name}.closing")
             with _write_errors(tmp), h5py.File(self.path, "r") as src, h5py.File(tmp, "w") as dst:
                 for key, value in src.attrs.items():

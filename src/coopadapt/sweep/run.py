@@ -229,14 +229,20 @@ def _local_cluster(workers: int, level: int):
             dashboard_address="127.0.0.1:0",  # never 8787; closed below
             silence_logs=level,
         )
-    finally:
+    except BaseException:
         if main:
             signal.signal(signal.SIGINT, handler)
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        raise
+    if main:
+        signal.signal(signal.SIGINT, handler)
     try:
+        if main:  # a Ctrl-C that came meanwhile is raised now, with the cluster to close
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         cluster.sync(_stop_http, cluster.scheduler)
     except BaseException:
-        _close(None, cluster, kill=True)
+        with shielded():
+            _close(None, cluster, kill=True)
         raise
     return cluster
 
