@@ -20,7 +20,6 @@ import pytest
 import tomli_w
 from scipy.spatial.transform import Rotation
 
-from coopadapt.results import FORMAT_VERSION, read_trajectory, trajectory_status
 from coopadapt.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -62,7 +61,7 @@ def _check_file(h5: Path) -> tuple[int, str]:
     with h5py.File(h5, "r") as f:
         lengths = {name: f[name].shape[0] for name in f if f[name].ndim and name != "P_r_true"}
         assert len(set(lengths.values())) == 1, lengths
-        n = int(f["n_samples"][()])
+        n = int(f["n_samples"][()]) if "n_samples" in f else f["t"].shape[0]  # format 1
         t = f["t"][:n]
         assert np.all(np.isfinite(f["q"][:n])) and np.all(np.isfinite(t))
         assert np.all(np.diff(t) > 0)
@@ -71,12 +70,21 @@ def _check_file(h5: Path) -> tuple[int, str]:
         return n, str(f.attrs["failure"])
 
 
+def _samples_in(h5: Path) -> int:
+    """How many samples a file holds now (0 if it cannot be read yet)."""
+    try:
+        with h5py.File(h5, "r") as f:
+            return int(f["n_samples"][()]) if "n_samples" in f else f["t"].shape[0]
+    except (OSError, KeyError):
+        return 0
+
+
 def test_sigkill_at_20_random_moments_leaves_a_readable_file(tmp_path):
     # A 60 s planar run lasts about 1.5-3 s on 2 cores after about 1.3 s of start-up; kills
     # drawn over [0.3, 3.2] s land in the start-up (no folder yet), in the run and after it.
     path = _write(tmp_path, _planar(60.0))
     rng = random.Random(20)
-    outcomes = []
+    files = []
     for pair in range(10):  # two runs at a time (2 cores)
         runs = []
         for j in range(2):
@@ -89,16 +97,18 @@ def test_sigkill_at_20_random_moments_leaves_a_readable_file(tmp_path):
             h5 = out / "trajectory.h5"
             if not h5.exists():  # killed before the run began: nothing was created
                 assert not out.exists() or set(os.listdir(out)) <= {"scenario.toml"}
-                outcomes.append("before")
                 continue
-            n, failure = _check_file(h5)
-            status = trajectory_status(h5)
-            assert status.samples == n
-            assert status.state in ("unfinished", "complete"), status
-            with read_trajectory(h5) as data:  # the reader keeps the samples only
-                assert data["q"].shape == (n, 8) and data["e"].shape == (n, 3)
-            outcomes.append(status.state)
-    assert "unfinished" in outcomes, outcomes  # some kills did land mid-run
+            files.append((h5, _check_file(h5)[0]))
+    from coopadapt.results import read_trajectory, trajectory_status
+
+    states = []
+    for h5, n in files:
+        status = trajectory_status(h5)
+        assert status.samples == n and status.state in ("unfinished", "complete"), status
+        with read_trajectory(h5) as data:  # the reader keeps the samples only
+            assert data["q"].shape == (n, 8) and data["e"].shape == (n, 3)
+        states.append(status.state)
+    assert "unfinished" in states, states  # some kills did land mid-run
 
 
 _CLOSE_SCRIPT = """
@@ -119,6 +129,8 @@ print("closed", flush=True)
 
 
 def test_sigkill_while_the_file_is_being_closed_leaves_a_readable_file(tmp_path):
+    from coopadapt.results import trajectory_status
+
     # Closing copies the rows into a file of exact lengths (about 0.1 s for 50 000 rows
     # here); kills inside that window must leave the first file, or the final one.
     states = set()
@@ -145,7 +157,7 @@ def test_two_ctrl_c_close_the_file_with_equal_lengths(tmp_path, gap_ms):
     proc = _start(path, out)
     h5 = out / "trajectory.h5"
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (h5.exists() and trajectory_status(h5).samples > 0):
+    while time.monotonic() < deadline and not (h5.exists() and _samples_in(h5) > 0):
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     time.sleep(gap_ms / 1000)
@@ -208,6 +220,7 @@ def test_divergence_at_the_first_samples_exits_3_with_a_readable_file(tmp_path, 
 
 def test_the_file_records_its_format_and_each_robots_base(tmp_path):
     import coopadapt as ca
+    from coopadapt.results import FORMAT_VERSION
 
     data = load_scenario(SCENARIOS / "default.toml").resolved()
     data["simulation"]["duration"] = 0.01
@@ -225,6 +238,8 @@ def test_the_file_records_its_format_and_each_robots_base(tmp_path):
 
 
 def test_the_reader_reads_format_1_and_tolerates_absent_datasets(tmp_path):
+    from coopadapt.results import read_trajectory, trajectory_status
+
     path = tmp_path / "old.h5"
     with h5py.File(path, "w") as f:  # what main wrote before format 2
         f.create_dataset("t", data=0.002 * np.arange(4))

@@ -15,8 +15,7 @@ import pytest
 
 from coopadapt.errors import NonFiniteError, SingularJacobianError
 from coopadapt.kernels.closed_chain import position_steps, velocity_steps
-from coopadapt.kernels.linalg import eigenvalues_above
-from coopadapt.model.system import SINGULAR_BOUND, SINGULAR_THRESHOLD
+from coopadapt.model.system import SINGULAR_THRESHOLD
 from coopadapt.plant import Measurement, PlantState
 from coopadapt.scenario import build, load_scenario
 from coopadapt.sim import run_closed_loop
@@ -31,6 +30,9 @@ def _near_threshold(sigma: float) -> bool:
 
 
 def test_the_compiled_eigenvalue_test_agrees_with_numpys_svd():
+    from coopadapt.kernels.linalg import eigenvalues_above
+
+    bound = THRESHOLD**2
     rng = np.random.default_rng(8)
     checked = 0
     for _ in range(3000):
@@ -44,10 +46,10 @@ def test_the_compiled_eigenvalue_test_agrees_with_numpys_svd():
         sigma = np.linalg.svd(jac, compute_uv=False).min()
         if _near_threshold(sigma):
             continue
-        assert eigenvalues_above(jac @ jac.T, SINGULAR_BOUND) == (sigma > THRESHOLD), sigma
+        assert eigenvalues_above(jac @ jac.T, bound) == (sigma > THRESHOLD), sigma
         checked += 1
     assert checked > 2900
-    assert not eigenvalues_above(np.full((3, 3), np.nan), SINGULAR_BOUND)
+    assert not eigenvalues_above(np.full((3, 3), np.nan), bound)
 
 
 @pytest.fixture(scope="module")
@@ -173,13 +175,13 @@ def test_the_grasp_projection_refuses_the_same_states(planar):
             continue
         errors = np.zeros((2, rows.size))
         errors[1] = 1e-6 * rng.standard_normal(rows.size)  # robot 1 must move
-        _, _, ok_position = position_steps(rows, starts, jac6, errors, 1e-13, SINGULAR_BOUND)
+        _, _, ok_position = position_steps(rows, starts, jac6, errors, 1e-13, THRESHOLD**2)
         assert ok_position == (sigma > THRESHOLD), sigma
         refused += not ok_position
         grasp0 = np.eye(4)
         _, ok_velocity = velocity_steps(
             rows, starts, qdot, jac6, grasp0, np.eye(4), system.grasp_points, 0.0,
-            SINGULAR_BOUND,
+            THRESHOLD**2,
         )  # fmt: skip
         assert ok_velocity == (sigma > THRESHOLD), sigma
     assert refused > 30

@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coopadapt.sweep import expand_cases, finished_cases, load_sweep, run_sweep
+from coopadapt.sweep import expand_cases, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANAR = ROOT / "scenarios" / "planar_4r.toml"
@@ -62,6 +62,8 @@ def test_case_ids_cover_the_whole_scenario_not_only_the_axis_values(tmp_path):
 
 
 def test_unreadable_and_foreign_case_files_do_not_count_as_finished(tmp_path):
+    from coopadapt.sweep import finished_cases
+
     cases = tmp_path / "cases"
     cases.mkdir()
     (cases / "aaa.json").write_text('{"case_id": "aaa", "status": "ok", "final_er')  # cut short

@@ -36,7 +36,7 @@ from coopadapt.scenario import Scenario, build, load_scenario
 
 __all__ = ["simulate", "REPORT_SAMPLES"]
 
-REPORT_SAMPLES = 4000  # report.png draws every k-th sample of a longer run (and the last)
+REPORT_SAMPLES = 10000  # pictures of a longer run draw every k-th sample (and the last)
 
 
 def simulate(

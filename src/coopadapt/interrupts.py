@@ -7,7 +7,8 @@ a few milliseconds after the first could leave a file half-closed. Inside
 only counted. Code that must not be cut short (closing ``trajectory.h5``, moving a results
 folder into place) runs inside :func:`shielded`: a SIGINT arriving there is held and raised
 when the shielded block ends. :func:`interrupted` tells whether a SIGINT arrived at all,
-so a caller can refuse to report success after one (a Ctrl-C is never swallowed).
+so a caller can refuse to report success after one (a Ctrl-C is never swallowed); a
+command for which Ctrl-C is the normal way to stop (a viewer) calls :func:`handled`.
 
 Signal handlers belong to the main thread: elsewhere (a Dask worker's thread) both context
 managers do nothing.
@@ -20,7 +21,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["orderly_interrupts", "shielded", "interrupted"]
+__all__ = ["orderly_interrupts", "shielded", "interrupted", "handled"]
 
 
 class _State:
@@ -97,3 +98,11 @@ def shielded() -> Iterator[None]:
 def interrupted() -> bool:
     """Whether a SIGINT arrived inside the current (or last) :func:`orderly_interrupts` block."""
     return _State.count > 0
+
+
+def handled() -> None:
+    """Mark the SIGINTs received so far as answered (Ctrl-C was the way to stop, not an error).
+
+    The next SIGINT raises ``KeyboardInterrupt`` again.
+    """
+    _State.count, _State.raised, _State.held = 0, False, False
