@@ -175,16 +175,20 @@ def test_ctrl_c_during_start_up_is_one_line_and_exit_130(tmp_path):
     # Start-up (imports, build, compiled-kernel loading) takes about 1.3 s here. The first
     # ~0.1 s are the interpreter's own start and the command line's imports, before any
     # handler of ours can exist (a Ctrl-C there gets Python's traceback): not tested.
+    # Before the imports and Numba's loading were shielded, 8 of 160 moments over
+    # [0.2, 1.6] s gave a traceback from a ctypes callback, or an exit by SIGINT (-2).
     path = _write(tmp_path, _planar(60.0))
-    for k, delay in enumerate((0.3, 0.6, 0.9, 1.2)):
-        out = tmp_path / f"o{k}"
-        proc = _start(path, out)
+    trials = [(0.25, 1), (0.45, 1), (0.65, 1), (0.85, 1), (1.05, 1), (0.5, 3)]
+    for k, (delay, presses) in enumerate(trials):  # 3 presses: no waiting for the kernels
+        proc = _start(path, tmp_path / f"o{k}")
         time.sleep(delay)
-        proc.send_signal(signal.SIGINT)
+        for _ in range(presses):
+            proc.send_signal(signal.SIGINT)
+            time.sleep(0.01)
         _, stderr = proc.communicate(timeout=60)
         assert proc.returncode == 130, (delay, stderr)
         lines = stderr.strip().splitlines()
-        assert len(lines) <= 1 and "Traceback" not in stderr, (delay, stderr)
+        assert len(lines) == 1 and lines[0].startswith("interrupted"), (delay, stderr)
 
 
 def _diverging_at(tmp_path, period_index):

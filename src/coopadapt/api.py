@@ -20,7 +20,7 @@ from typing import Any
 
 import tomli_w
 
-from coopadapt.interrupts import orderly_interrupts
+from coopadapt.interrupts import orderly_interrupts, shielded
 from coopadapt.results import (
     Result,
     ResultsFolder,
@@ -61,9 +61,10 @@ def simulate(
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     folder = None if out is None else ResultsFolder(out, force=force)  # checks, creates nothing
-    built = build(scenario)
     with orderly_interrupts():
-        built.warm_up()  # loads the compiled kernels, before anything is written or timed
+        with shielded(give_up_after=3):  # a Ctrl-C while Numba loads its kernels waits
+            built = build(scenario)
+            built.warm_up()  # loads the compiled kernels, before anything is written or timed
         if folder is not None:
             return _run(built, folder, progress, report, animate)
         work = Path(tempfile.mkdtemp(prefix="coopadapt-run-"))

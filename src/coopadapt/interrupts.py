@@ -16,6 +16,7 @@ managers do nothing.
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 from collections.abc import Iterator
@@ -30,10 +31,14 @@ class _State:
     shield = 0  # depth of shielded blocks
     held = False  # a SIGINT arrived inside a shielded block and is not raised yet
     depth = 0  # depth of orderly_interrupts scopes
+    give_up_after: int | None = None  # the SIGINT count that ends the process at once
 
 
 def _handler(signum, frame) -> None:
     _State.count += 1
+    if _State.give_up_after is not None and _State.count >= _State.give_up_after:
+        os.write(2, b"interrupted\n")
+        os._exit(130)
     if _State.raised:
         return
     if _State.shield:
@@ -65,6 +70,7 @@ def orderly_interrupts() -> Iterator[None]:
         return
     previous = signal.signal(signal.SIGINT, _handler)
     _State.count, _State.raised, _State.shield, _State.held = 0, False, 0, False
+    _State.give_up_after = None
     _State.depth = 1
     try:
         yield
@@ -74,19 +80,29 @@ def orderly_interrupts() -> Iterator[None]:
 
 
 @contextmanager
-def shielded() -> Iterator[None]:
+def shielded(give_up_after: int | None = None) -> Iterator[None]:
     """Run a block that a SIGINT must not cut short; a SIGINT that arrived is raised after it.
 
-    Outside :func:`orderly_interrupts` (or off the main thread) the block is not shielded.
+    Also for code that would lose or garble a ``KeyboardInterrupt`` raised inside it:
+    imports and Numba's loading of compiled kernels, where Python code runs inside C
+    (a ctypes callback prints it and goes on; an exception leaving ``PyRun_String`` makes
+    the interpreter exit by SIGINT whatever the exit code asked). ``give_up_after``: that
+    many SIGINTs inside the block end the process at once (exit code 130), for a block
+    that may take long (a first compilation) and holds nothing to close. Outside
+    :func:`orderly_interrupts` (or off the main thread) the block is not shielded.
     """
     if not (_main_thread() and _State.depth):
         yield
         return
     _State.shield += 1
+    before, limit = _State.count, _State.give_up_after
+    if give_up_after is not None:
+        _State.give_up_after = before + give_up_after
     try:
         yield
     finally:
         _State.shield -= 1
+        _State.give_up_after = limit
         release = not _State.shield and _State.held
         if release:
             _State.held = False

@@ -8,6 +8,7 @@ one-line message, never a traceback), 3 numerical divergence (data kept up to th
 
 from __future__ import annotations
 
+import signal
 import sys
 
 import click
@@ -41,17 +42,21 @@ def main() -> None:
     A Ctrl-C anywhere (also while starting up) ends with one line and exit code 130, and
     never goes unnoticed: a run that finished although a SIGINT arrived exits 130 too.
     """
-    with orderly_interrupts():
-        try:
-            _main()
-        except BaseException as err:
-            if not interrupted() or getattr(err, "code", None) == EXIT_INTERRUPTED:
-                raise
+    try:
+        with orderly_interrupts():
+            try:
+                _main()
+            except BaseException as err:
+                if not interrupted() or getattr(err, "code", None) == EXIT_INTERRUPTED:
+                    raise
+                click.echo("interrupted", err=True)
+                sys.exit(EXIT_INTERRUPTED)
+        if interrupted():
             click.echo("interrupted", err=True)
             sys.exit(EXIT_INTERRUPTED)
-    if interrupted():
-        click.echo("interrupted", err=True)
-        sys.exit(EXIT_INTERRUPTED)
+    finally:
+        if interrupted():  # the process is ending: another Ctrl-C must not kill its exit
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _main() -> None:

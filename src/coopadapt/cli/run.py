@@ -14,6 +14,7 @@ from coopadapt.cli.common import (
     note_first_compile,
     scenario_path,
 )
+from coopadapt.interrupts import shielded
 
 __all__ = ["run"]
 
@@ -61,13 +62,18 @@ def run(
     file: str | None, out: str | None, force: bool, animate: bool, no_report: bool, quiet: bool
 ) -> None:
     """Run FILE (a scenario TOML), or the embedded default scenario."""
-    from tqdm import tqdm
+    try:
+        with shielded(give_up_after=3):  # a Ctrl-C now is raised after the imports (see there)
+            from tqdm import tqdm
 
-    from coopadapt.api import simulate
-    from coopadapt.scenario import load_scenario
+            from coopadapt.api import simulate
+            from coopadapt.scenario import load_scenario
 
-    path = scenario_path(file)
-    scenario = load_scenario(path)
+            path = scenario_path(file)
+            scenario = load_scenario(path)
+    except KeyboardInterrupt:
+        click.echo("interrupted before the run started: nothing written", err=True)
+        sys.exit(EXIT_INTERRUPTED)
     out_dir = Path(out) if out else Path("runs") / (path.stem if file else "default")
     note_first_compile(quiet)
     bar = tqdm(

@@ -10,6 +10,7 @@ from coopadapt.cli.common import (
     EXIT_INTERRUPTED,
     note_first_compile,
 )
+from coopadapt.interrupts import shielded
 
 __all__ = ["sweep"]
 
@@ -42,11 +43,16 @@ def sweep(
     file: str, out: str, workers: int, scheduler: str | None, keep_runs: bool, quiet: bool
 ) -> None:
     """Run a parameter sweep FILE on Dask, one task per case, into OUT."""
-    from tqdm import tqdm
+    try:
+        with shielded(give_up_after=3):  # a Ctrl-C now is raised after the imports
+            from tqdm import tqdm
 
-    from coopadapt.sweep import load_sweep, run_sweep
+            from coopadapt.sweep import load_sweep, run_sweep
 
-    spec = load_sweep(file)
+            spec = load_sweep(file)
+    except KeyboardInterrupt:
+        click.echo("interrupted before the sweep started: nothing written", err=True)
+        sys.exit(EXIT_INTERRUPTED)
     note_first_compile(quiet)
     bar = tqdm(unit="case", disable=quiet)
 
