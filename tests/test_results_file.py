@@ -95,8 +95,9 @@ def test_sigkill_at_20_random_moments_leaves_a_readable_file(tmp_path):
             proc.kill()
             proc.communicate()
             h5 = out / "trajectory.h5"
-            if not h5.exists():  # killed before the run began: nothing was created
-                assert not out.exists() or set(os.listdir(out)) <= {"scenario.toml"}
+            if not h5.exists():  # killed before the file was whole (it is built aside)
+                left = set(os.listdir(out)) if out.exists() else set()
+                assert left <= {"scenario.toml", ".trajectory.h5.part"}, left
                 continue
             files.append((h5, _check_file(h5)[0]))
     from coopadapt.results import read_trajectory, trajectory_status
