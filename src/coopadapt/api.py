@@ -60,10 +60,10 @@ def simulate(
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    folder = None if out is None else ResultsFolder(out, force=force)  # checks, creates nothing
     with orderly_interrupts():
         with shielded(give_up_after=3):  # a Ctrl-C while Numba loads its kernels waits
-            built = build(scenario)
+            built = build(scenario)  # the input is refused first, then the folder
+            folder = None if out is None else ResultsFolder(out, force=force)  # creates nothing
             built.warm_up()  # loads the compiled kernels, before anything is written or timed
         if folder is not None:
             return _run(built, folder, progress, report, animate)
