@@ -48,7 +48,7 @@ def _scenario(name: str, duration: float, folder: Path) -> Path:
 def _readable(h5: Path) -> bool:
     with h5py.File(h5, "r") as f:
         lengths = {f[n].shape[0] for n in f if f[n].ndim and n != "P_r_true"}
-        n = int(f["n_samples"][()])
+        n = int(f["n_samples"][()]) if "n_samples" in f else f["t"].shape[0]  # format 1
         t = f["t"][:n]
         grid = np.allclose(t, 0.002 * np.arange(n), atol=1e-9)
         return len(lengths) == 1 and grid and bool(np.isfinite(f["q"][:n]).all())
@@ -88,11 +88,11 @@ def kill(trials: int, seed: int, after_file: bool) -> None:
                 continue
             try:
                 ok = _readable(h5)
-            except OSError:
-                ok = False
+                with h5py.File(h5, "r") as f:
+                    state = "complete" if f.attrs["complete"] else "unfinished"
+            except (OSError, KeyError):
+                ok, state = False, "unreadable"
             tally["readable" if ok else "unreadable"] += 1
-            with h5py.File(h5, "r") as f:
-                state = "complete" if f.attrs["complete"] else "unfinished"
             states[state] = states.get(state, 0) + 1
     print(f"{trials} kills: {tally}; files by state: {states}")
 
