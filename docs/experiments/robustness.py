@@ -111,7 +111,7 @@ def memory() -> None:
             _, status, usage = os.wait4(proc.pid, 0)
             print(
                 f"default scenario, {duration:5.0f} s simulated: peak RSS "
-                f"{usage.ru_maxrss / 1024:.0f} MB (exit {os.waitstatus_to_exitcode(status)})"
+                f"{usage.ru_maxrss / 1024:.0f} MiB (exit {os.waitstatus_to_exitcode(status)})"
             )
 
 
