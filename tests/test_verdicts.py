@@ -8,7 +8,6 @@ trajectory.h5 alone.
 
 from __future__ import annotations
 
-import copy
 import json
 from pathlib import Path
 
@@ -81,7 +80,7 @@ def test_conditions_are_written_into_the_file_from_the_objects_that_ran(planar_r
 
 
 def test_internal_force_is_judged_on_the_plants_wrenches_not_the_controllers(planar_run):
-    data = copy.deepcopy(planar_run.data)
+    data = planar_run.data.to_dict()
     data["F_I"][:] = data["F_I_des"]  # a controller that reports what it wants to see
     assert judge_claims(data)["theorem2"].figure == planar_run.claims["theorem2"].figure
     data["F_e_true"][-1] += 3.0  # the plant's truth moves the verdict
@@ -89,7 +88,7 @@ def test_internal_force_is_judged_on_the_plants_wrenches_not_the_controllers(pla
 
 
 def test_the_balance_is_judged_on_the_recorded_references_not_the_controllers_s(planar_run):
-    data = copy.deepcopy(planar_run.data)
+    data = planar_run.data.to_dict()
     data["s_r"][:] = 0.0
     data["V_balance"][:] = data["V"][0]  # the loop's own bookkeeping, ignored
     assert judge_claims(data)["theorem1"].figure == planar_run.claims["theorem1"].figure
@@ -109,7 +108,7 @@ def test_the_balance_is_judged_on_the_recorded_references_not_the_controllers_s(
     ],
 )
 def test_a_violated_assumption_makes_the_claims_not_applicable(planar_run, edit, words):
-    data = copy.deepcopy(planar_run.data)
+    data = planar_run.data.to_dict()
     cond = read_conditions(data)
     for key, value in edit.items():
         if isinstance(value, dict):
@@ -126,7 +125,7 @@ def test_a_violated_assumption_makes_the_claims_not_applicable(planar_run, edit,
 
 
 def test_torque_limits_count_only_where_they_clipped(planar_run):
-    data = copy.deepcopy(planar_run.data)
+    data = planar_run.data.to_dict()
     cond = read_conditions(data)
     cond["faults"]["torque_limits"] = [100.0] * 8
     data["attrs"]["conditions"] = json.dumps(cond)
@@ -144,7 +143,7 @@ def test_torque_limits_count_only_where_they_clipped(planar_run):
 
 
 def test_without_a_redundant_robot_proposition5_is_not_applicable_never_a_pass(planar_run):
-    data = copy.deepcopy(planar_run.data)
+    data = planar_run.data.to_dict()
     data["x_des"][:] = data["x_des"][-1]  # held still: only the redundancy is missing
     data["attrs"]["n_i"] = [3, 3]
     claim = judge_claims(data)["proposition5"]
@@ -154,7 +153,7 @@ def test_without_a_redundant_robot_proposition5_is_not_applicable_never_a_pass(p
 
 
 def test_an_older_file_without_conditions_is_still_judged(planar_run):
-    data = copy.deepcopy(planar_run.data)
+    data = planar_run.data.to_dict()
     for name in ("F_e_true", "v_r", "v_o"):
         del data[name]
     del data["attrs"]["conditions"]
@@ -204,7 +203,9 @@ def test_verify_says_when_a_run_is_partial_and_when_there_is_nothing(tmp_path, p
         f.attrs["complete"] = False
         f.attrs["failure"] = "simulation diverged at t = 0.5 s: test"
     result = _verify(folder)
-    assert "partial run: 251 samples up to t = 0.5 s" in result.output
+    assert "partial run (simulation diverged at t = 0.5 s: test): 251 samples up to t = 0.5 s" in (
+        result.output
+    )
     assert result.exit_code == 3  # diverged, and no claim failed
     empty = tmp_path / "empty"
     empty.mkdir()

@@ -1,68 +1,124 @@
 """The Python API of the main job: ``simulate(scenario) -> Result``, optionally writing a folder.
 
 The results folder holds ``scenario.toml`` (the resolved scenario, defaults filled in),
-``trajectory.h5`` (see :mod:`coopadapt.results`), ``summary.json``, ``report.png`` and, on
-request, ``animation.mp4`` (both written by :func:`coopadapt.report.write_run_pictures`).
+``trajectory.h5`` (see :mod:`coopadapt.results.trajectory_file`), ``summary.json``,
+``report.png`` and, on request, ``animation.mp4`` (both written by
+:func:`coopadapt.report.write_run_pictures`); every file in it comes from one run (the
+rules: :mod:`coopadapt.results.folder`). The samples stream to the file as the run goes and
+the summary is computed from the file, so memory does not grow with the duration; without a
+folder the file lives in a temporary folder that goes away with the ``Result``.
 """
 
 from __future__ import annotations
 
+import shutil
+import tempfile
 import time
+import weakref
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
-from coopadapt.results import Result, TrajectoryWriter, judge, summarize
+from coopadapt.interrupts import orderly_interrupts, shielded
+from coopadapt.results import (
+    Result,
+    ResultsFolder,
+    ResultsFolderError,
+    TrajectoryData,
+    TrajectoryWriter,
+    judge,
+    summarize,
+)
+from coopadapt.results.result import summary_text
+from coopadapt.results.trajectory_file import INTERRUPTED
 from coopadapt.scenario import Scenario, build, load_scenario
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "REPORT_SAMPLES"]
+
+REPORT_SAMPLES = 10000  # pictures of a longer run draw every k-th sample (and the last)
 
 
 def simulate(
     scenario: Scenario | str | Path | Mapping[str, Any],
     out: str | Path | None = None,
     *,
+    force: bool = False,
     progress=None,
     report: bool | None = None,
     animate: bool | None = None,
 ) -> Result:
     """Run a scenario; write the results folder ``out`` if given.
 
-    ``progress`` is called with the simulated time (s) after each control period. A
-    divergence stops the run and keeps the data so far (``Result.failure``); an interrupt
-    (KeyboardInterrupt) leaves a valid partial ``trajectory.h5`` and propagates.
+    ``out`` must not hold files unless ``force`` (then it is replaced as a whole when the
+    run ends). ``progress`` is called with the simulated time (s) after each control
+    period. A divergence stops the run and keeps the data so far (``Result.failure``); an
+    interrupt (KeyboardInterrupt) closes the partial ``trajectory.h5`` cleanly, keeps the
+    folder and propagates (in the main thread a second Ctrl-C waits until the file is
+    closed). A folder that cannot be written raises :class:`ResultsFolderError` and keeps
+    nothing of the run.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    built = build(scenario)
-    built.warm_up()  # loads the compiled kernels, before anything is written or timed
-    out_dir = None if out is None else Path(out)
-    if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "scenario.toml").write_text(tomli_w.dumps(scenario.resolved()))
-    writer = TrajectoryWriter(None if out_dir is None else out_dir / "trajectory.h5", built)
-    start = time.perf_counter()
-    try:
-        log = built.run(progress=progress, on_sample=writer.append)
-    except BaseException:
-        writer.close(failure="interrupted", complete=False)
-        raise
-    wall = time.perf_counter() - start
-    data = writer.close(failure=log.failure, complete=log.failure is None)
-    summary = summarize(data, wall_time=wall)
-    result = Result(data, summary, out_dir, log.failure, judge(data))
-    if out_dir is not None:
-        result.write_summary(out_dir / "summary.json")
-        from coopadapt.report import write_run_pictures
+    with orderly_interrupts():
+        with shielded(give_up_after=3):  # a Ctrl-C while Numba loads its kernels waits
+            built = build(scenario)  # the input is refused first, then the folder
+            folder = None if out is None else ResultsFolder(out, force=force)  # creates nothing
+            built.warm_up()  # loads the compiled kernels, before anything is written or timed
+        if folder is not None:
+            return _run(built, folder, progress, report, animate)
+        work = Path(tempfile.mkdtemp(prefix="coopadapt-run-"))
+        try:
+            result = _run(built, ResultsFolder(work), progress, False, False)
+        except BaseException:
+            shutil.rmtree(work, ignore_errors=True)
+            raise
+        weakref.finalize(result.data, shutil.rmtree, work, True)  # goes with the Result
+        result.out_dir = None
+        return result
 
-        write_run_pictures(
-            out_dir,
-            built,
-            data,
-            summary,
-            report=scenario.outputs.report if report is None else report,
-            animate=scenario.outputs.animate if animate is None else animate,
-        )
-    return result
+
+def _run(built, folder: ResultsFolder, progress, report, animate) -> Result:
+    """The closed loop streamed into ``folder``, then the summary and pictures from the file."""
+    from coopadapt.sim import SimulationLog
+
+    scenario = built.scenario
+    try:
+        with folder.writing():
+            try:
+                folder.write("scenario.toml", tomli_w.dumps(scenario.resolved()))
+                writer = TrajectoryWriter(folder.file("trajectory.h5"), built)
+            except KeyboardInterrupt:  # before the first sample: nothing worth keeping
+                folder.discard()
+                raise
+            start = time.perf_counter()
+            try:
+                log = built.run(
+                    progress=progress, on_sample=writer.append, log=SimulationLog(keep_rows=False)
+                )
+            except KeyboardInterrupt:
+                writer.close(failure=INTERRUPTED)
+                raise
+            except BaseException:
+                writer.discard()
+                raise
+            wall = time.perf_counter() - start
+            writer.close(failure=log.failure, complete=log.failure is None)
+            with TrajectoryData(folder.file("trajectory.h5")) as data:
+                summary = summarize(data, wall_time=wall)
+                folder.write("summary.json", summary_text(summary))
+                report = scenario.outputs.report if report is None else report
+                animate = scenario.outputs.animate if animate is None else animate
+                if data.n_samples >= 2 and (report or animate):  # a picture needs two samples
+                    from coopadapt.report import write_run_pictures
+
+                    with data.decimated(REPORT_SAMPLES) as shown:
+                        write_run_pictures(
+                            folder.work, built, shown, summary, report=report, animate=animate
+                        )
+    except OSError as err:
+        raise ResultsFolderError.from_os_error(folder.path, err) from err
+    data = TrajectoryData(folder.path / "trajectory.h5")
+    claims = judge(data) if data.n_samples else {}
+    return Result(data, summary, folder.path, log.failure, claims)

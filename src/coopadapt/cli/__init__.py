@@ -10,6 +10,7 @@ one-line message, never a traceback), 3 numerical divergence (data kept up to th
 
 from __future__ import annotations
 
+import signal
 import sys
 
 import click
@@ -24,6 +25,7 @@ from coopadapt.cli.sweep import sweep
 from coopadapt.cli.verify import verify
 from coopadapt.cli.view import view
 from coopadapt.errors import CoopAdaptError
+from coopadapt.interrupts import interrupted, orderly_interrupts
 
 __all__ = ["cli", "main"]
 
@@ -41,7 +43,29 @@ for _command in (run, verify, show, robots, sweep, bench, render, view):
 
 
 def main() -> None:
-    """Entry point: our errors become one line on stderr and exit code 2."""
+    """Entry point: our errors become one line on stderr and exit code 2.
+
+    A Ctrl-C anywhere (also while starting up) ends with one line and exit code 130, and
+    never goes unnoticed: a run that finished although a SIGINT arrived exits 130 too.
+    """
+    try:
+        with orderly_interrupts():
+            try:
+                _main()
+            except BaseException as err:
+                if not interrupted() or getattr(err, "code", None) == EXIT_INTERRUPTED:
+                    raise
+                click.echo("interrupted", err=True)
+                sys.exit(EXIT_INTERRUPTED)
+        if interrupted():
+            click.echo("interrupted", err=True)
+            sys.exit(EXIT_INTERRUPTED)
+    finally:
+        if interrupted():  # the process is ending: another Ctrl-C must not kill its exit
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _main() -> None:
     configure_logging()
     try:
         cli.main(standalone_mode=False)

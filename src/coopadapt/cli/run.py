@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
 
 import click
@@ -13,6 +14,7 @@ from coopadapt.cli.common import (
     note_first_compile,
     scenario_path,
 )
+from coopadapt.interrupts import shielded
 
 __all__ = ["run"]
 
@@ -57,7 +59,13 @@ def _summary_table(summary: dict) -> str:
     "out",
     type=click.Path(file_okay=False),
     default=None,
-    help="results folder (default: runs/<scenario file name>)",
+    help="results folder (default: runs/<scenario file name>); it must not hold files",
+)
+@click.option(
+    "--force",
+    is_flag=True,
+    default=False,
+    help="replace a results folder that holds files (as a whole, when the run ends)",
 )
 @click.option(
     "--animate",
@@ -67,15 +75,22 @@ def _summary_table(summary: dict) -> str:
 )
 @click.option("--no-report", is_flag=True, default=False, help="skip report.png")
 @click.option("--quiet", is_flag=True, default=False, help="no progress bar")
-def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet: bool) -> None:
+def run(
+    file: str | None, out: str | None, force: bool, animate: bool, no_report: bool, quiet: bool
+) -> None:
     """Run FILE (a scenario TOML), or the embedded default scenario."""
-    from tqdm import tqdm
+    try:
+        with shielded(give_up_after=3):  # a Ctrl-C now is raised after the imports (see there)
+            from tqdm import tqdm
 
-    from coopadapt.api import simulate
-    from coopadapt.scenario import load_scenario
+            from coopadapt.api import simulate
+            from coopadapt.scenario import load_scenario
 
-    path = scenario_path(file)
-    scenario = load_scenario(path)
+            path = scenario_path(file)
+            scenario = load_scenario(path)
+    except KeyboardInterrupt:
+        click.echo("interrupted before the run started: nothing written", err=True)
+        sys.exit(EXIT_INTERRUPTED)
     out_dir = Path(out) if out else Path("runs") / (path.stem if file else "default")
     note_first_compile(quiet)
     bar = tqdm(
@@ -85,33 +100,53 @@ def run(file: str | None, out: str | None, animate: bool, no_report: bool, quiet
         bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]",
     )
     last = [0.0]
-    started = [False]  # whether the closed loop (and its trajectory.h5) has begun
 
     def progress(t: float) -> None:
-        started[0] = True
         t = min(t, bar.total)  # the last period can overshoot the total by round-off
         bar.update(t - last[0])
         last[0] = t
 
+    started = time.time()
     try:
         result = simulate(
             scenario,
             out_dir,
+            force=force,
             progress=progress,
             report=False if no_report else None,
             animate=True if animate else None,
         )
     except KeyboardInterrupt:
         bar.close()
-        if started[0]:
-            message = f"interrupted: the partial trajectory is in {out_dir / 'trajectory.h5'}"
-        else:
-            message = f"interrupted before the first control period ended: no samples in {out_dir}"
-        click.echo(message, err=True)
+        click.echo(_interrupted_message(out_dir, started), err=True)
         sys.exit(EXIT_INTERRUPTED)
     bar.close()
     click.echo(f"{scenario.name}: results in {out_dir}/")
-    click.echo(_summary_table(result.summary))
+    if result.summary["samples"]:
+        click.echo(_summary_table(result.summary))
     if result.failure:
         click.echo(f"diverged: {result.failure}; the data up to then are in {out_dir}/", err=True)
         sys.exit(EXIT_DIVERGED)
+
+
+def _interrupted_message(out_dir: Path, started: float) -> str:
+    """One line: what an interrupted run left behind (``started``: the command's start)."""
+    from coopadapt.errors import CoopAdaptError
+    from coopadapt.results import trajectory_status
+
+    path = out_dir / "trajectory.h5"
+    try:
+        status = trajectory_status(path)
+        written = path.stat().st_mtime >= started - 0.05  # (file clocks are coarse)
+    except (CoopAdaptError, OSError):
+        return "interrupted before the run started: nothing written"
+    if not written:  # the folder holds an earlier run (--force)
+        return f"interrupted before the run started: {out_dir} is as it was"
+    if status.failure != "interrupted":
+        return f"interrupted after the run ended: {path} is whole, the summary may be missing"
+    held = (
+        f"{status.samples} samples up to t = {status.last_time:.4g} s"
+        if status.samples
+        else ("no samples yet")
+    )
+    return f"interrupted: {path} holds the partial run ({held})"

@@ -10,6 +10,7 @@ from coopadapt.cli.common import (
     EXIT_INTERRUPTED,
     note_first_compile,
 )
+from coopadapt.interrupts import shielded
 
 __all__ = ["sweep"]
 
@@ -31,18 +32,28 @@ __all__ = ["sweep"]
     help="LocalCluster worker processes",
 )
 @click.option("--scheduler", default=None, help="address of an existing Dask scheduler")
-@click.option("--keep-runs", is_flag=True, default=False, help="keep each case's run folder")
-@click.option("--quiet", is_flag=True, default=False, help="no progress bar")
+@click.option(
+    "--keep-runs",
+    is_flag=True,
+    default=False,
+    help="keep each case's run folder in OUT/runs (sent back from the workers)",
+)
+@click.option("--quiet", is_flag=True, default=False, help="no progress bar, no Dask logs")
 def sweep(
     file: str, out: str, workers: int, scheduler: str | None, keep_runs: bool, quiet: bool
 ) -> None:
     """Run a parameter sweep FILE on Dask, one task per case, into OUT."""
-    from tqdm import tqdm
+    try:
+        with shielded(give_up_after=3):  # a Ctrl-C now is raised after the imports
+            from tqdm import tqdm
 
-    from coopadapt.sweep import check_cases, load_sweep, run_sweep
+            from coopadapt.sweep import check_cases, load_sweep, run_sweep
 
-    spec = load_sweep(file)
-    check_cases(spec)  # every case's scenario valid, before the folder is made
+            spec = load_sweep(file)
+            check_cases(spec)  # every case's scenario valid, before the folder is made
+    except KeyboardInterrupt:
+        click.echo("interrupted before the sweep started: nothing written", err=True)
+        sys.exit(EXIT_INTERRUPTED)
     note_first_compile(quiet)
     bar = tqdm(unit="case", disable=quiet)
 
@@ -53,7 +64,13 @@ def sweep(
 
     try:
         rows = run_sweep(
-            spec, out, workers=workers, scheduler=scheduler, keep_runs=keep_runs, progress=progress
+            spec,
+            out,
+            workers=workers,
+            scheduler=scheduler,
+            keep_runs=keep_runs,
+            progress=progress,
+            quiet=quiet,
         )
     except KeyboardInterrupt:
         bar.close()

@@ -20,22 +20,6 @@ STATUS_LABELS = {
 }
 
 
-def _partial_note(data: dict) -> tuple[str | None, bool]:
-    """A line saying the run is partial (or None), and whether it diverged."""
-    attrs = data.get("attrs", {})
-    failure = attrs.get("failure") or None
-    complete = bool(attrs.get("complete", True))
-    if complete and failure is None:
-        return None, False
-    t = data["t"]
-    why = f"it stopped: {failure}" if failure else "it did not end normally (complete = False)"
-    note = (
-        f"partial run: {len(t)} samples up to t = {float(t[-1]):.4g} s; {why}. "
-        "The claims are judged on these samples."
-    )
-    return note, failure is not None and failure != "interrupted"
-
-
 @click.command()
 @click.argument("directory", type=click.Path(file_okay=False))
 @click.option(
@@ -53,20 +37,21 @@ def verify(directory: str, literal: bool) -> None:
     under the run's conditions fails (with --literal: any claim that fails), 3 if the run
     diverged and nothing failed, 2 if there is nothing to judge.
     """
-    from coopadapt.results import judge, read_trajectory
+    from coopadapt.results import judge, read_trajectory, trajectory_status
 
     path = Path(directory) / "trajectory.h5"
-    data = read_trajectory(path)
-    if len(data.get("t", ())) == 0:
+    status = trajectory_status(path)  # the reader's one line on a partial run
+    if status.state != "complete":
+        click.echo(status.describe())
+    if not status.samples:
         click.echo(
             f"error: {path} holds no samples (the run stopped before its first control "
             "period): nothing to judge",
             err=True,
         )
         sys.exit(EXIT_INPUT_ERROR)
-    note, diverged = _partial_note(data)
-    if note:
-        click.echo(note)
+    diverged = status.state == "diverged"
+    data = read_trajectory(path)
     claims = judge(data, literal=literal)
     failed = False
     for name, claim in claims.items():

@@ -37,6 +37,9 @@ def view(folder: str, port: int, fps: float) -> None:
     try:
         viewer.play_forever()
     except KeyboardInterrupt:  # the way to stop it: not an interruption of work
+        from coopadapt.interrupts import handled
+
+        handled()
         click.echo("coopadapt: viewer stopped", err=True)
     finally:
         viewer.stop()

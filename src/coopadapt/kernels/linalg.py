@@ -11,6 +11,7 @@ from numba import njit
 
 __all__ = [
     "cholesky_solve",
+    "eigenvalues_above",
     "matmul",
     "matmul_tn",
     "gram",
@@ -19,6 +20,30 @@ __all__ = [
     "quadratic_form_upper",
     "max_abs",
 ]
+
+
+@njit(cache=True)
+def _cholesky_lower(a, shift, floor):
+    """``(L, ok)`` with ``L L^T = A - shift I``; ``ok`` False once a pivot is not above ``floor``.
+
+    Only the lower triangle of A is read; NaN fails the test too.
+    """
+    m = a.shape[0]
+    low = np.zeros((m, m))
+    for j in range(m):
+        d = a[j, j] - shift
+        for p in range(j):
+            d -= low[j, p] * low[j, p]
+        if not d > floor:  # also catches NaN
+            return low, False
+        d = np.sqrt(d)
+        low[j, j] = d
+        for i in range(j + 1, m):
+            s = a[i, j]
+            for p in range(j):
+                s -= low[i, p] * low[j, p]
+            low[i, j] = s / d
+    return low, True
 
 
 @njit(cache=True)
@@ -34,21 +59,9 @@ def cholesky_solve(a, b):
     scale = 0.0
     for j in range(m):
         scale = max(scale, abs(a[j, j]))
-    floor = 1e-13 * scale
-    low = np.zeros((m, m))
-    for j in range(m):
-        d = a[j, j]
-        for p in range(j):
-            d -= low[j, p] * low[j, p]
-        if not d > floor:  # also catches NaN
-            return np.empty((m, c)), False
-        d = np.sqrt(d)
-        low[j, j] = d
-        for i in range(j + 1, m):
-            s = a[i, j]
-            for p in range(j):
-                s -= low[i, p] * low[j, p]
-            low[i, j] = s / d
+    low, ok = _cholesky_lower(a, 0.0, 1e-13 * scale)
+    if not ok:
+        return np.empty((m, c)), False
     x = np.empty((m, c))
     for i in range(m):  # forward: L y = b, all columns at once
         for col in range(c):
@@ -69,6 +82,18 @@ def cholesky_solve(a, b):
         for col in range(c):
             x[i, col] *= inv
     return x, True
+
+
+@njit(cache=True)
+def eigenvalues_above(a, bound):
+    """Whether every eigenvalue of the symmetric A (m, m) exceeds ``bound`` (False if NaN).
+
+    ``A - bound I`` is positive definite exactly then, which one Cholesky factorisation
+    tells (its pivots all positive): the test of assumption A4, ``sigma_min(J) >
+    threshold``, as ``lambda_min(J J^T) > threshold^2`` without an eigen- or SVD
+    decomposition (tested against NumPy's SVD).
+    """
+    return _cholesky_lower(a, bound, 0.0)[1]
 
 
 @njit(cache=True)

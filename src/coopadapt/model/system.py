@@ -37,6 +37,7 @@ __all__ = [
 
 CLOSURE_TOLERANCE = 1e-12  # m and rad
 SINGULAR_THRESHOLD = 1e-3  # smallest singular value of J_e below which A4 is taken to fail
+SINGULAR_BOUND = SINGULAR_THRESHOLD**2  # the same on the eigenvalues of J_e J_e^T (kernels)
 
 
 def check_redundancy(robot: Robot) -> int:

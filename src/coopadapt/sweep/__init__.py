@@ -34,7 +34,7 @@ from coopadapt.sweep.spec import (
     load_sweep,
     set_key,
 )
-from coopadapt.sweep.store import collect, write_table
+from coopadapt.sweep.store import collect, finished_cases, read_case, write_table
 
 __all__ = [
     "SweepError",
@@ -48,5 +48,7 @@ __all__ = [
     "run_case",
     "run_sweep",
     "collect",
+    "finished_cases",
+    "read_case",
     "write_table",
 ]
