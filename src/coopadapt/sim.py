@@ -3,9 +3,11 @@
 Each control period T: the sensors sample the plant (the wrench under the torque held
 until then), the controller computes the torque and its estimate rates, the plant advances
 T seconds with that torque held (zero-order hold) and the estimates take an explicit Euler
-step ``Phat += T * Phat_rate``. Every sample is recorded, with the quantities that judge the
-paper's claims: the Lyapunov function V of Eq. (53), computed with the plant's true D, M
-and parameters (which the controller never sees), and the dissipation integral of Eq. (58).
+step ``Phat += T * Phat_rate``; the controller's internal states (an integrator, filters)
+become those it returned for the next sample. Every sample is recorded, with the
+quantities that judge the paper's claims: the Lyapunov function V of Eq. (53), computed
+with the plant's true D, M and parameters (which the controller never sees), and the
+dissipation integral of Eq. (58).
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ class SimulationLog:
     rows: list[dict[str, object]] = field(default_factory=list)
     failure: str | None = None  # the diagnosis when the run stopped early
     final_state: PlantState | None = None
+    final_estimates: ControllerState | None = None  # the controller's state at the end
     keep_rows: bool = True
     count: int = 0
 
@@ -75,6 +78,7 @@ def lyapunov_terms(
     state: PlantState,
     out: ControlOutput,
     estimates: ControllerState,
+    row: dict | None = None,
 ) -> tuple[float, float]:
     """V of Eq. (53) with the true D, M, P, and the dissipation rate of Eq. (58).
 
@@ -82,9 +86,15 @@ def lyapunov_terms(
     1/2 Pt_o^T Gamma_o Pt_o`` and ``rho_r^T K_r rho_r + rho_o^T K_o rho_o``, rho = w s.
     Parameters that do not adapt (zero rate) are left out of V. The velocity errors are the
     plant's true velocities less the controller's references, ``s_r = qdot - v_r`` and
-    ``s_o = xdot - v_o`` (not the controller's own s, which sees the sensors).
+    ``s_o = xdot - v_o`` (not the controller's own s, which sees the sensors). A controller
+    with a ``lyapunov_extension`` (the composite law) adds its own parameter term and
+    dissipation (:meth:`coopadapt.control.composite.CompositeController.lyapunov_extension`);
+    ``row``, if given, then receives that parameter term as ``V_parameters``.
     """
     gamma_r, gamma_o = controller.adaptation_weights  # Gamma, zero where nothing adapts
+    extension = getattr(controller, "lyapunov_extension", None)
+    if extension is not None:  # its own Gamma(t) replaces the constant one
+        gamma_r, gamma_o = np.zeros_like(gamma_r), np.zeros_like(gamma_o)
     k_r, k_o = controller.velocity_gains
     value, dissipation = lyapunov_value(
         out.weight,
@@ -101,6 +111,11 @@ def lyapunov_terms(
         k_r,
         k_o,
     )
+    if extension is not None:
+        energy, extra = extension(estimates, out, plant.robot_parameters, plant.load.parameters)
+        value, dissipation = value + energy, dissipation + extra
+        if row is not None:
+            row["V_parameters"] = energy
     return float(value), float(dissipation)
 
 
@@ -139,6 +154,11 @@ def run_closed_loop(
         raise ParameterError(
             "duration", duration, f"a whole number of control periods ({control_period} s)"
         )
+    period = getattr(controller, "control_period", None)
+    if period is not None and abs(period - control_period) > 1e-12 * control_period:
+        raise ParameterError(
+            "control period", control_period, f"the controller's own period, {period} s"
+        )
     sensors = Sensors(plant) if sensors is None else sensors
     log = SimulationLog() if log is None else log
     state = initial_state
@@ -167,7 +187,7 @@ def run_closed_loop(
                 raise DivergenceError(state.t, f"the load error reached {err:.3g} m or rad")
             row = _sample_row(plant, state, meas, out, estimates, tau_prev)
             if record_lyapunov:
-                v, rate = lyapunov_terms(plant, controller, state, out, estimates)
+                v, rate = lyapunov_terms(plant, controller, state, out, estimates, row)
                 if last_rate is not None:
                     dissipated += 0.5 * control_period * (rate + last_rate)
                 last_rate = rate
@@ -183,10 +203,12 @@ def run_closed_loop(
             if step == steps:
                 break
             state = plant.advance(state, out.tau, control_period)
+            internal = estimates.internal if out.next_internal is None else out.next_internal
             estimates = controller.project(
                 ControllerState(
                     estimates.robot_parameters + control_period * out.robot_parameter_rate,
                     estimates.load_parameters + control_period * out.load_parameter_rate,
+                    internal,
                 )
             )
             tau_prev = out.tau
@@ -204,6 +226,7 @@ def run_closed_loop(
     except _NUMERICAL_ERRORS as err:  # a backend's numerical failure: a diagnosis, not a crash
         log.failure = str(DivergenceError(state.t, f"{type(err).__name__}: {err}"))
     log.final_state = state
+    log.final_estimates = estimates
     if timings is not None:
         timings.update(zip(("sensors", "controller", "record", "plant"), spent, strict=True))
     return log
@@ -242,4 +265,5 @@ def _sample_row(plant, state, meas, out, estimates, tau_prev) -> dict[str, objec
         "vdot_o": out.load_reference_velocity_rate,
         "grasp_residual": plant.grasp_residual(state),
         "P_o_true": plant.load.parameters,
+        **({} if out.prediction_error is None else {"eps": out.prediction_error}),
     }

@@ -130,12 +130,14 @@ def theorem1_balance(
     v_balance: np.ndarray,
     until: float | None = None,
     budget: float = 0.0,
+    dissipation: str = "rho^T K rho",
 ) -> Claim:
     """Theorem 1 (Eq. 58): ``V + int rho^T K rho`` stays equal to V(0).
 
     The figure is ``max |V + int - V(0)|`` (J), the tolerance :func:`theorem1_tolerance`
     with the run's first-order sampling ``budget`` (J). ``until`` (s) ends the check (a
-    payload change: V jumps there).
+    payload change: V jumps there). ``dissipation`` names the integrand in the detail (the
+    composite law's extended balance adds ``1/2 eps^T R eps``).
     """
     if until is not None:
         keep = t < until
@@ -158,7 +160,7 @@ def theorem1_balance(
         _verdict(bool(mismatch <= tolerance)),
         mismatch,
         tolerance,
-        f"max |V + int rho^T K rho - V(0)| = {mismatch:.3g} J against {tolerance:.3g} J "
+        f"max |V + int {dissipation} - V(0)| = {mismatch:.3g} J against {tolerance:.3g} J "
         f"({scale}); V {trend} from {v0:.4g} J to {v_end:.4g} J by t = {float(t[-1]):.4g} s",
     )
 

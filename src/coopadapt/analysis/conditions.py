@@ -50,13 +50,26 @@ def _floats(value, size: int) -> list[float]:
     return np.broadcast_to(np.asarray(value, dtype=float), (size,)).tolist()
 
 
+def _composite(controller) -> dict[str, Any] | None:
+    """The composite law's settings and its R over ``[load task rows; joints]``, or None."""
+    settings = getattr(controller, "composite", None)
+    if settings is None:
+        return None
+    return {
+        "bandwidth": float(settings.bandwidth),
+        "prediction_weights": controller.prediction_weights.tolist(),
+    }
+
+
 def run_conditions(built) -> dict[str, Any]:
     """The conditions of a built run (:class:`coopadapt.scenario.Built`), JSON-ready.
 
     Read from the objects that run (controller, plant faults, sensors), not the scenario
-    text: the gains as diagonals, the weighting, the costs per robot, the desired internal
-    wrenches (task rows per grasp, load axes), the remedies, sensor noise and delay, the
-    plant's faults and the time of a payload change.
+    text: the variant, the gains as diagonals (with the internal-force integral ``k_i``), the
+    composite law's filter bandwidth and prediction weights R (None for other variants),
+    the weighting, the costs per robot, the desired internal wrenches (task rows per grasp,
+    load axes), the remedies, sensor noise and delay, the plant's faults and the time of a
+    payload change.
     """
     controller, plant, sensors, system = built.controller, built.plant, built.sensors, built.system
     gains, k, m = controller.gains, system.n_robots, system.task.dim
@@ -82,6 +95,8 @@ def run_conditions(built) -> dict[str, Any]:
         "k_r": k_r.tolist(),
         "k_o": k_o.tolist(),
         "k_f": _floats(gains.k_f, m * k),
+        "k_i": _floats(gains.k_i, m * k),
+        "composite": _composite(controller),
         "adaptation_robot": rate_r.tolist(),
         "adaptation_load": rate_o.tolist(),
         "null_space_gain": null_space,

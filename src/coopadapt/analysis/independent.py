@@ -11,7 +11,8 @@ own constraint wrenches ``F_e_true``, the recorded references and the run's cond
   projected the same way;
 * the weighting ``w(t)`` and ``lambda(t)`` from its law (Eq. 36);
 * the dissipation rate ``w^2 (s_r^T K_r s_r + s_o^T K_o s_o)`` of Eq. (58), with
-  ``s_r = qdot - v_r`` and ``s_o = xdot - v_o`` from the recorded velocities and references;
+  ``s_r = qdot - v_r`` and ``s_o = xdot - v_o`` from the recorded velocities and references,
+  and the composite law's ``1/2 eps^T R eps`` from its recorded prediction errors;
 * the first-order sampling budget of a run, the scale of what a zero-order hold and an
   explicit estimate update may add to V (:func:`sampling_budget`).
 
@@ -29,6 +30,7 @@ __all__ = [
     "desired_internal_wrenches",
     "weighting_law",
     "dissipation_rate",
+    "prediction_dissipation_rate",
     "cumulative_integral",
     "sampling_budget",
 ]
@@ -138,6 +140,11 @@ def dissipation_rate(
         np.sum(np.asarray(s_r) ** 2 * np.asarray(k_r), axis=1)
         + np.sum(np.asarray(s_o) ** 2 * np.asarray(k_o), axis=1)
     )
+
+
+def prediction_dissipation_rate(eps: np.ndarray, weights) -> np.ndarray:
+    """The composite law's ``1/2 eps^T R eps`` per sample (W), R the diagonal ``weights``."""
+    return 0.5 * np.sum(np.asarray(eps) ** 2 * np.asarray(weights, dtype=float), axis=1)
 
 
 def cumulative_integral(t: np.ndarray, rate: np.ndarray) -> np.ndarray:

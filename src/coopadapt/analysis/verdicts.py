@@ -63,6 +63,11 @@ def _signals(data: dict, cond: dict | None, rows) -> dict:
             rate = independent.dissipation_rate(
                 out["w"], out["s_r"], out["s_o"], cond["k_r"], cond["k_o"]
             )
+            composite = cond.get("composite")
+            if composite is not None:  # the extended balance of the composite law
+                rate = rate + independent.prediction_dissipation_rate(
+                    data["eps"], composite["prediction_weights"]
+                )
             out["V_balance"] = np.asarray(data["V"]) + independent.cumulative_integral(t, rate)
         else:
             out["V_balance"] = np.asarray(data["V_balance"])
@@ -140,7 +145,9 @@ def _theorem1(data, cond, sig, violated, literal) -> Claim:
             until = float(data["attrs"]["load_change_time"])
     t = np.asarray(data["t"])
     budget = _budget(data, cond, sig, until)
-    claim = theorem1_balance(t, np.asarray(data["V"]), sig["V_balance"], until, budget)
+    extended = (cond or {}).get("composite") is not None
+    integrand = "(rho^T K rho + 1/2 eps^T R eps)" if extended else "rho^T K rho"
+    claim = theorem1_balance(t, np.asarray(data["V"]), sig["V_balance"], until, budget, integrand)
     if until is not None and claim.status != "not_applicable":
         claim = claim._replace(detail=claim.detail + " (judged before the payload change)")
     if literal or claim.status == "not_applicable":
@@ -190,7 +197,10 @@ def _corollary1(data, cond, sig, violated, literal) -> Claim:
     if "V" not in data:
         return _not_applicable("corollary1", "V was not recorded in this run")
     v = np.asarray(data["V"])
-    kinetic = v - _parameter_energy(data, cond) if cond is not None else v
+    if "V_parameters" in data:  # the composite law's Gamma(t), recorded by the loop
+        kinetic = v - np.asarray(data["V_parameters"])
+    else:
+        kinetic = v - _parameter_energy(data, cond) if cond is not None else v
     budget = _budget(data, cond, sig, None)
     claim = corollary1_rate(np.asarray(data["t"]), kinetic, v, sig["s_r"], sig["s_o"], rate, budget)
     if literal:
@@ -224,7 +234,7 @@ def _theorem2(data, cond, sig, violated, literal) -> Claim:
             DOCS["k_f"],
         )
     exact_r, exact_o = parameters_exact(data)
-    if not (exact_r and exact_o):
+    if not (exact_r and exact_o) and not _settles_squeeze(cond):
         return claim.relabel(
             "known_not_to_hold",
             "the parameter estimates are wrong: torque errors along the internal-force "
@@ -232,6 +242,16 @@ def _theorem2(data, cond, sig, violated, literal) -> Claim:
             DOCS["theorem2"],
         )
     return claim
+
+
+def _settles_squeeze(cond: dict | None) -> bool:
+    """Whether Theorem 2 should hold with wrong parameters: the controller settles e_f.
+
+    The composite law (its estimates converge along the path) or an internal-force integral.
+    """
+    if cond is None:
+        return False
+    return cond.get("composite") is not None or max(cond.get("k_i", [0.0]), default=0.0) > 0.0
 
 
 def _proposition5(data, cond, violated, literal) -> Claim:

@@ -6,7 +6,9 @@ from coopadapt.control.adaptive import (
     ControllerState,
     ControlOutput,
     Gains,
+    InternalState,
 )
+from coopadapt.control.composite import Composite, CompositeController
 from coopadapt.control.redundancy import (
     CostSum,
     JointLimitCost,
@@ -19,10 +21,13 @@ from coopadapt.control.weighting import Weighting
 __all__ = [
     "VARIANTS",
     "AdaptiveController",
+    "Composite",
+    "CompositeController",
     "ControlOutput",
     "ControllerState",
     "CostSum",
     "Gains",
+    "InternalState",
     "JointLimitCost",
     "ManipulabilityCost",
     "QuadraticCost",

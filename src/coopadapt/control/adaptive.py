@@ -12,6 +12,12 @@ The controller sees only a :class:`~coopadapt.plant.sensors.Measurement`, the ro
 kinematics (their regressors need no inertia) and its own estimates: never the plant's true
 parameters. It is a pure function of (measurement, estimates); the loop integrates the
 estimates with the rates it returns.
+
+Beyond the paper, ``Gains.k_i`` adds integral action on the internal-force error
+(:mod:`coopadapt.control.internal_force`), and the ``composite`` variant
+(:mod:`coopadapt.control.composite`) a prediction-error term; their internal states
+(integrator, filters) travel in ``ControllerState.internal`` and come back, one period on,
+in ``ControlOutput.next_internal``. With both off, the law is the paper's, bit for bit.
 """
 
 from __future__ import annotations
@@ -19,13 +25,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
 
+from coopadapt.control.internal_force import check_integral_gain, integral_step
 from coopadapt.control.redundancy import Cost
 from coopadapt.control.robust import Robust, box_bounds, project_physical
+from coopadapt.control.state import ControllerState, ControlOutput, InternalState
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
 from coopadapt.kernels.control import reference_layout, reference_signals, torques_and_rates
@@ -34,9 +42,16 @@ from coopadapt.kernels.linalg import max_abs
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 from coopadapt.plant.sensors import Measurement
-from coopadapt.trajectory import DesiredState, Trajectory
+from coopadapt.trajectory import Trajectory
 
-__all__ = ["Gains", "ControllerState", "ControlOutput", "AdaptiveController", "VARIANTS"]
+__all__ = [
+    "Gains",
+    "ControllerState",
+    "InternalState",
+    "ControlOutput",
+    "AdaptiveController",
+    "VARIANTS",
+]
 
 VARIANTS = ("adaptive", "no_adaptation", "no_null_space", "computed_torque")
 
@@ -74,6 +89,9 @@ class Gains:
         Gamma_o^-1, the load parameter adaptation rate.
     null_space_gain : float or sequence
         k_H (1/s), per robot or one for all: ``v_r = J^+ v_o - k_H P_J grad H``.
+    k_i : float or array (m k,)
+        Integral gain K_i on the internal-force error (1/s), 0 for none (the paper);
+        see :mod:`coopadapt.control.internal_force`.
     """
 
     gamma: float = 2.0
@@ -83,41 +101,11 @@ class Gains:
     adaptation_robot: float | np.ndarray = 0.05
     adaptation_load: float | np.ndarray = 0.5
     null_space_gain: float | Sequence[float] = 1.0
+    k_i: float | np.ndarray = 0.0
 
     def __post_init__(self):
         if not (np.isfinite(self.gamma) and self.gamma > 0.0):
             raise ParameterError("gain gamma", self.gamma, "positive (1/s)")
-
-
-class ControllerState(NamedTuple):
-    """The controller's own state: its parameter estimates."""
-
-    robot_parameters: np.ndarray  # Phat_r, (sum of 10 n_bodies,)
-    load_parameters: np.ndarray  # Phat_o, (10,)
-
-
-class ControlOutput(NamedTuple):
-    """The torque command, the estimate rates and the signals the checks need."""
-
-    tau: np.ndarray  # (n,)
-    robot_parameter_rate: np.ndarray
-    load_parameter_rate: np.ndarray
-    error: np.ndarray  # e, (m,)
-    error_rate: np.ndarray  # edot, (m,)
-    joint_velocity_error: np.ndarray  # s_r = qdot - v_r, (n,)
-    load_velocity_error: np.ndarray  # s_o = xdot - v_o, (m,)
-    weight: float  # w
-    weight_rate: float  # lambda = wdot / w
-    cost: np.ndarray  # H_i, (k,)
-    null_gradient: np.ndarray  # ||P_J grad H_i||, (k,)
-    internal_force: np.ndarray  # F_I, (m k,), world
-    internal_force_desired: np.ndarray  # F_Id projected, (m k,), world
-    reference_velocity: np.ndarray  # v_r, (n,)
-    reference_acceleration: np.ndarray  # a_r, (n,)
-    reference_velocity_rate: np.ndarray  # vdot_r, (n,)
-    load_reference_velocity: np.ndarray  # v_o, (m,)
-    load_reference_velocity_rate: np.ndarray  # vdot_o, (m,)
-    desired: DesiredState  # the desired load motion at this sample
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,6 +133,9 @@ class AdaptiveController:
         Robust-adaptation remedies (off by default), see :mod:`coopadapt.control.robust`.
     reference_estimates : ControllerState
         Phat_0 for the sigma-modification and the box (usually the initial estimates).
+    control_period : float or None
+        T (s), needed by the internal-force integral (``gains.k_i``) and the composite
+        law's filters; the loop refuses to run the controller at another period.
     """
 
     system: CooperativeSystem
@@ -156,11 +147,16 @@ class AdaptiveController:
     variant: str = "adaptive"
     robust: Robust = field(default_factory=Robust)
     reference_estimates: ControllerState | None = None
+    control_period: float | None = None
+
+    LAW_VARIANTS: ClassVar[tuple[str, ...]] = VARIANTS  # the variants this class runs
 
     def __post_init__(self):
         system = self.system
-        if self.variant not in VARIANTS:
-            raise ParameterError("controller variant", self.variant, f"one of {list(VARIANTS)}")
+        if self.variant not in self.LAW_VARIANTS:
+            raise ParameterError(
+                "controller variant", self.variant, f"one of {list(self.LAW_VARIANTS)}"
+            )
         k = system.n_robots
         m = system.task.dim
         costs = (None,) * k if self.costs is None else tuple(self.costs)
@@ -189,10 +185,16 @@ class AdaptiveController:
             raise ShapeError("null_space_gain", (k,), kh.shape)
         if self.variant == "no_null_space":
             kh = np.zeros(k)
-        adapt = self.variant in ("adaptive", "no_null_space")
+        adapt = self.variant not in ("no_adaptation", "computed_torque")
         object.__setattr__(self, "_k_r", _diag("gain k_r", g.k_r, system.nv))
         object.__setattr__(self, "_k_o", _diag("gain k_o", g.k_o, m))
         object.__setattr__(self, "_k_f", _diag("gain k_f", g.k_f, m * k))
+        k_i = _diag("gain k_i", g.k_i, m * k)
+        object.__setattr__(self, "_k_i", k_i)
+        object.__setattr__(self, "_integral", bool(np.any(k_i > 0.0)))
+        object.__setattr__(self, "_zero_integral", np.zeros(m * k))
+        if self._integral:
+            check_integral_gain(k_i, self._k_f, self.control_period)
         rate_r = _diag("adaptation_robot", g.adaptation_robot, n_params)
         rate_o = _diag("adaptation_load", g.adaptation_load, 10)
         object.__setattr__(self, "_rate_r", rate_r if adapt else np.zeros(n_params))
@@ -323,14 +325,16 @@ class AdaptiveController:
         if kind == "none":
             return state
         if kind == "physical":
-            return ControllerState(
-                project_physical(state.robot_parameters), project_physical(state.load_parameters)
+            return state._replace(
+                robot_parameters=project_physical(state.robot_parameters),
+                load_parameters=project_physical(state.load_parameters),
             )
         ref = self.reference_estimates or state
         lo_r, hi_r = box_bounds(ref.robot_parameters, self.robust.box_margin)
         lo_o, hi_o = box_bounds(ref.load_parameters, self.robust.box_margin)
-        return ControllerState(
-            np.clip(state.robot_parameters, lo_r, hi_r), np.clip(state.load_parameters, lo_o, hi_o)
+        return state._replace(
+            robot_parameters=np.clip(state.robot_parameters, lo_r, hi_r),
+            load_parameters=np.clip(state.load_parameters, lo_o, hi_o),
         )
 
     def compute(self, meas: Measurement, state: ControllerState) -> ControlOutput:
@@ -414,6 +418,7 @@ class AdaptiveController:
         y_plus, y_minus = polarised_regressor_terms(
             model, self._stacked.weightless, data, q, half_sum, half_diff, a_r
         )  # Y_r = y_plus - y_minus, block-diagonal (n, p)
+        integral = self._force_integral(state)
         torques, grasp_ok = torques_and_rates(
             self._rows,
             self._columns,
@@ -437,6 +442,9 @@ class AdaptiveController:
             self._internal_force6,
             meas.wrenches,
             self._k_f,
+            self._k_i,
+            integral,
+            self._integral,
             self._starts,
             self._stacked.supports,
             self._joint_jacobians,
@@ -449,6 +457,11 @@ class AdaptiveController:
         f_i, f_id = torques[cut[3]], torques[cut[4]]
         if self.robust.active:
             rate_r, rate_o = self._robust_rates(rate_r, rate_o, s_r, s_o, state)
+        next_internal = None
+        if self._integral:
+            z = integral_step(self._columns, rotation, f_id, f_i, integral, self.control_period)
+            next_internal = InternalState(z, None if state.internal is None else
+                                          state.internal.prediction)  # fmt: skip
         return ControlOutput(
             tau,
             rate_r,
@@ -469,4 +482,12 @@ class AdaptiveController:
             signals[at["v_o"]],
             signals[at["vdot_o"]],
             desired,
+            next_internal,
         )
+
+    def _force_integral(self, state: ControllerState) -> np.ndarray:
+        """The internal-force integrator z of ``state`` (zero at a fresh start), (m k,)."""
+        internal = state.internal
+        if internal is None or internal.force_integral is None:
+            return self._zero_integral
+        return internal.force_integral

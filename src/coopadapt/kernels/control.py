@@ -309,6 +309,9 @@ def torques_and_rates(
     internal_force_load,
     wrenches,
     k_f,
+    k_i,
+    force_integral,
+    use_integral,
     starts,
     supports,
     joint_jacobians,
@@ -323,6 +326,11 @@ def torques_and_rates(
     F_e (m k,). Returns one flat array ``[tau, rate_r, rate_o, F_I, F_Id]`` with
     ``F_I = (I - G^+ G) F_e`` and ``F_Id`` the desired wrenches in world axes projected the
     same way, and False when ``G G^T`` is singular.
+
+    With ``use_integral``, the internal-force integral ``K_i z`` (``k_i``, ``force_integral``:
+    (m k,), task rows per grasp in load axes) is rotated to world axes, projected onto the
+    null space of G and added to the commanded grasp wrenches
+    (:mod:`coopadapt.control.internal_force`); without it nothing is added.
     """
     jac6 = np.empty((6, joint_jacobians.shape[1]))
     frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
@@ -353,6 +361,15 @@ def torques_and_rates(
     f_id = f_world - matvec(g_pinv, matvec(grasp, f_world))
     f_i = wrenches - matvec(g_pinv, matvec(grasp, wrenches))
     wrench_cmd = matvec(g_pinv, load_wrench) + f_id + k_f * (f_id - f_i)  # Eq. (44)
+    if use_integral:  # K_i z in world axes, kept in the null space of G
+        held6 = np.zeros(6 * k)
+        scaled = np.zeros(6 * k)
+        scaled[task_columns] = k_i * force_integral
+        for i in range(k):
+            held6[6 * i : 6 * i + 3] = matvec3(rotation, scaled[6 * i : 6 * i + 3])
+            held6[6 * i + 3 : 6 * i + 6] = matvec3(rotation, scaled[6 * i + 3 : 6 * i + 6])
+        held = held6[task_columns]
+        wrench_cmd += held - matvec(g_pinv, matvec(grasp, held))
     for i in range(k):
         a, b = starts[i], starts[i + 1]
         jac = restrict_rows(jac6[:, a:b], rows)

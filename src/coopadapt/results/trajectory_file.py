@@ -21,6 +21,9 @@ w                   (N,)         weighting w(t)
 H, null_grad        (N, k)       redundancy cost H_i and ||P_J grad H_i||
 grasp_residual      (N,)         largest grasp pose error (m, rad)
 s_r, s_o            (N, n), (N, m) joint and load velocity errors qdot - v_r, xdot - v_o
+eps                 (N, m + n)   composite law only: prediction error W Phat - y, [load task
+                                 rows; joints] (N, N m)
+V_parameters        (N,)         composite law only: V's parameter term 1/2 Pt^T Gamma(t) Pt (J)
 P_r_true            (p,)         true robot parameters
 n_samples           ()           how many rows hold samples (format 2)
 =================== ============ ==========================================================
@@ -55,7 +58,8 @@ and rejected: after a kill, a plain reader cannot open such a file without ``h5c
 and datasets flushed one by one end at different lengths.)
 
 Adding a dataset: its name goes in :data:`DATASETS`, its per-sample shape in
-:func:`sample_shapes`, and readers must tolerate its absence in older files.
+:func:`sample_shapes`, and readers must tolerate its absence in older files. The
+composite law's datasets (``eps``, ``V_parameters``) are written by its runs only.
 """
 
 from __future__ import annotations
@@ -119,13 +123,20 @@ DATASETS = (
     "F_e_true",
     "v_r",
     "v_o",
+    "eps",
+    "V_parameters",
 )
+COMPOSITE_DATASETS = ("eps", "V_parameters")  # written by the composite law's runs only
 _WRENCHES = ("F_e", "F_e_true", "F_I", "F_I_des")  # recorded in task rows, stored in 6 rows a grasp
 _COPY_ROWS = 8192  # rows copied at a time when the file is closed
 
 
-def sample_shapes(system) -> dict[str, tuple[int, ...]]:
-    """The shape of one sample of each dataset of :data:`DATASETS`, for a system."""
+def sample_shapes(system, controller=None) -> dict[str, tuple[int, ...]]:
+    """The shape of one sample of each dataset a run of ``controller`` on ``system`` writes.
+
+    Every name of :data:`DATASETS` but the composite law's, which come with a controller
+    that has a ``lyapunov_extension`` (:mod:`coopadapt.control.composite`).
+    """
     n, k, m = system.nv, system.n_robots, system.task.dim
     p = sum(r.n_parameters for r in system.robots)
     shapes = {"t": (), "V": (), "V_balance": (), "w": (), "grasp_residual": ()}
@@ -135,6 +146,8 @@ def sample_shapes(system) -> dict[str, tuple[int, ...]]:
     shapes.update({name: (6 * k,) for name in _WRENCHES})
     shapes.update({"P_r_hat": (p,), "P_o_hat": (10,), "P_o_true": (10,), "H": (k,)})
     shapes["null_grad"] = (k,)
+    if getattr(controller, "lyapunov_extension", None) is not None:
+        shapes.update(dict(zip(COMPOSITE_DATASETS, ((m + n,), ()), strict=True)))
     return shapes
 
 
@@ -175,8 +188,8 @@ class TrajectoryWriter:
         self.flush_every = int(flush_every)
         system = built.system
         self.capacity = planned_samples(built)
-        self._shapes = sample_shapes(system)
-        odd = sorted(set(self._shapes) ^ set(DATASETS))  # added to one and not the other
+        self._shapes = sample_shapes(system, built.controller)
+        odd = sorted((set(self._shapes) ^ set(DATASETS)) - set(COMPOSITE_DATASETS))
         if odd:
             raise ValueError(f"DATASETS and sample_shapes disagree on {odd}")
         task = system.task

@@ -10,6 +10,8 @@ import pinocchio as pin
 
 from coopadapt.control import (
     AdaptiveController,
+    Composite,
+    CompositeController,
     ControllerState,
     CostSum,
     Gains,
@@ -369,6 +371,7 @@ def build(scenario: Scenario) -> Built:
         adaptation_robot=c.adaptation_robot,
         adaptation_load=c.adaptation_load,
         null_space_gain=c.null_space_gain,
+        k_i=c.k_i,
     )
     for key, value, size in (("k_r", c.k_r, system.nv), ("k_o", c.k_o, m)):
         if isinstance(value, list) and len(value) != size:
@@ -388,16 +391,20 @@ def build(scenario: Scenario) -> Built:
         ),
         estimate.parameters,
     )
-    controller = AdaptiveController(
+    law = dict(variant=c.variant)  # the composite law is its own class (control.composite)
+    if c.variant == "composite":
+        law = dict(composite=Composite(**c.composite.model_dump()))
+    controller = (CompositeController if c.variant == "composite" else AdaptiveController)(
         system,
         _trajectory(scenario.trajectory, load_pose),
         gains,
         Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
         costs=costs,
         internal_force=_squeeze(system, c.squeeze),
-        variant=c.variant,
         robust=Robust(**c.robust.model_dump()),
         reference_estimates=estimates,
+        control_period=period,
+        **law,
     )
     sensors = Sensors(
         plant, NoiseModel(**scenario.sensors.model_dump()), delay=faults.measurement_delay

@@ -356,14 +356,27 @@ class FaultSpec(_Strict):
     external_wrench_frequency: NonNegative = 0.0  # Hz
 
 
+class CompositeSpec(_Strict):
+    """The composite law's prediction term (``variant = "composite"``): see control.composite."""
+
+    bandwidth: Positive = 10.0  # rad/s, of the filter l / (s + l)
+    load_force_gain: NonNegative = 1.0  # m/(N s), R on the load's force rows
+    load_moment_gain: NonNegative = 100.0  # 1/(N m s), R on the load's moment rows
+    robot_gain: NonNegative = 10.0  # 1/(N m s), R on every joint row
+
+
 class ControllerSpec(_Strict):
     """The controller: variant, gains, weighting, redundancy costs, desired internal force."""
 
-    variant: Literal["adaptive", "no_adaptation", "no_null_space", "computed_torque"] = "adaptive"
+    variant: Literal[
+        "adaptive", "no_adaptation", "no_null_space", "computed_torque", "composite"
+    ] = "adaptive"
     gamma: Positive = 2.0
     k_r: Positive | list[Positive] = 10.0
     k_o: Positive | list[Positive] = 50.0
     k_f: NonNegative = 0.0
+    k_i: NonNegative = 0.0  # 1/s, integral on the internal-force error; needs k_i T < 1 + k_f
+    composite: CompositeSpec = CompositeSpec()
     adaptation_robot: NonNegative = 0.05
     adaptation_load: NonNegative = 0.5
     null_space_gain: NonNegative = 1.0
@@ -371,6 +384,27 @@ class ControllerSpec(_Strict):
     costs: list[CostSpec] = [CostSpec(kind="quadratic")]
     squeeze: Real = Field(0.0, description="N, towards the load frame origin at each grasp")
     robust: RobustSpec = RobustSpec()
+
+    @model_validator(mode="after")
+    def _composite_keys(self):
+        if self.variant != "composite" and self.composite != CompositeSpec():
+            raise KeyedValueError(
+                "composite",
+                f'[controller.composite] applies to variant = "composite", found variant '
+                f"{shown(self.variant)}",
+            )
+        if self.variant == "composite" and not (self.adaptation_robot and self.adaptation_load):
+            key = "adaptation_robot" if not self.adaptation_robot else "adaptation_load"
+            raise KeyedValueError(
+                key, "the composite law needs positive adaptation rates (they set Gamma(0))"
+            )
+        if self.variant == "composite" and (self.robust.sigma or self.robust.dead_zone):
+            raise KeyedValueError(
+                "robust",
+                "the composite law takes no sigma or dead_zone (its least-squares gain "
+                "replaces them); set them to 0",
+            )
+        return self
 
 
 class SimulationSpec(_Strict):
