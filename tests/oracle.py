@@ -211,6 +211,7 @@ class Oracle:
         self.k_h = diag(gains.null_space_gain, k)
         self.gains_k_r, self.gains_k_o = diag(gains.k_r, n), diag(gains.k_o, m)
         self.gains_k_f = diag(gains.k_f, m * k)
+        self.gains_k_i = diag(gains.k_i, m * k)
         self.rate_r, self.rate_o = diag(gains.adaptation_robot, p), diag(gains.adaptation_load, 10)
 
     def embed(self, x):
@@ -247,7 +248,8 @@ class Oracle:
             grad_norms.append(np.linalg.norm(p_grad))
         return np.concatenate(out), np.array(grad_norms)
 
-    def __call__(self, meas, estimates) -> dict:
+    def __call__(self, meas, estimates, force_integral=None) -> dict:
+        """The outputs at ``meas``; ``force_integral`` z (m k,), load axes, for K_i."""
         t, q, qdot = meas.t, meas.q, meas.qdot
         p, rot = meas.load_position, meas.load_rotation
         twist6 = self.embed(meas.load_twist)
@@ -297,6 +299,15 @@ class Oracle:
         f_id = proj @ f_id_world
         f_i = proj @ meas.wrenches
         tau_f = f_id + self.gains_k_f * (f_id - f_i)
+        if force_integral is not None:  # K_i X z, projected (control/internal_force.py)
+            scaled = self.gains_k_i * force_integral
+            held = np.concatenate(
+                [
+                    (np.kron(np.eye(2), rot) @ self.embed(scaled[i * m : (i + 1) * m]))[self.rows]
+                    for i in range(k)
+                ]
+            )
+            tau_f = tau_f + proj @ held
         load_cmd = y_o @ estimates.load_parameters - self.gains_k_o * s_o
         wrench_cmd = g_pinv @ load_cmd + tau_f
         tau, rate_r, start = [], [], 0

@@ -108,23 +108,29 @@ def run_loop(
     internal_force=None,
     plant_step=None,
     record_lyapunov=True,
+    composite=None,
 ):
-    """Build the plant and controller and run the closed loop; returns (log, controller)."""
-    from coopadapt.control import AdaptiveController, Gains, Weighting
+    """Build the plant and controller and run the closed loop; returns (log, controller).
+
+    ``composite`` (a :class:`coopadapt.control.Composite`) runs the composite law instead.
+    """
+    from coopadapt.control import AdaptiveController, CompositeController, Gains, Weighting
     from coopadapt.plant import Plant
     from coopadapt.sim import run_closed_loop
 
     load = box_load() if load is None else load
     plant = Plant(system, load, step=period if plant_step is None else plant_step)
     state = plant.initial_state(load_pose, q)
-    controller = AdaptiveController(
+    law = {"variant": variant} if composite is None else {"composite": composite}
+    controller = (AdaptiveController if composite is None else CompositeController)(
         system,
         trajectory,
         gains or Gains(),
         weighting or Weighting(),
         costs=costs,
         internal_force=internal_force,
-        variant=variant,
+        control_period=period,
+        **law,
     )
     estimates = true_estimates(system, load) if estimates is None else estimates
     log = run_closed_loop(

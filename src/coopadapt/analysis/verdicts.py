@@ -64,7 +64,7 @@ def _signals(data: dict, cond: dict | None, rows) -> dict:
                 out["w"], out["s_r"], out["s_o"], cond["k_r"], cond["k_o"]
             )
             composite = cond.get("composite")
-            if composite is not None:  # the extended balance of the composite law
+            if composite is not None and "eps" in data:  # the composite law's extended balance
                 rate = rate + independent.prediction_dissipation_rate(
                     data["eps"], composite["prediction_weights"]
                 )
