@@ -83,6 +83,8 @@ def _rich_composite_balance(system, q, pose, period, duration):
         t, independent.prediction_dissipation_rate(log.array("eps"), controller.prediction_weights)
     )
     v = log.array("V")
+    # the loop's own V_balance (what a folder records) is the same sum: measured 2e-15 J apart
+    np.testing.assert_allclose(log.array("V_balance"), v + tracking + prediction, atol=1e-9)
     return float(np.max(np.abs(v + tracking + prediction - v[0]))), v, tracking, prediction
 
 

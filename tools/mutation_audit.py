@@ -1,7 +1,8 @@
 """Mutation audit: whether the default test suite catches realistic one-line bugs.
 
-Not run by pytest. Each mutant replaces one line of the controller, the kernels, the plant,
-the weighting, the costs or the recorder; for each, the repository is copied (with its
+Not run by pytest. Each mutant replaces one line of the controller, the composite law, the
+internal-force integral, the kernels, the plant, the weighting, the costs, the recorder or
+the verdicts; for each, the repository is copied (with its
 compiled Numba cache: coopadapt's cache stamp covers every kernels/*.py, so a mutant there
 recompiles the kernels and nothing stale runs), the mutant is applied to the copy and the
 suite runs with ``-x``, the strongest fast tests first. A mutant is caught when a test
@@ -141,6 +142,54 @@ MUTANTS = [
     Mutant("sim-dissipation-rectangle", "src/coopadapt/sim.py",
            "dissipated += 0.5 * control_period * (rate + last_rate)",
            "dissipated += control_period * rate", "V_balance by a one-sided rectangle rule"),
+    # the composite law (kernels/composite.py, control/composite.py) and the integral
+    Mutant("composite-held-torque", "src/coopadapt/control/composite.py",
+           "held = np.zeros(n) if start else pred.torque",
+           "held = np.zeros(n) if start else out.tau",
+           "the wrench paired with the new torque, not the one held over the period"),
+    Mutant("composite-filter-weights", KERNELS + "composite.py",
+           "new = decay * filter_state + (1.0 - decay) * z",
+           "new = (1.0 - decay) * filter_state + decay * z", "the filter's two weights swapped"),
+    Mutant("composite-eps-sign", KERNELS + "composite.py",
+           "eps = regressor @ estimates - new[:, p]", "eps = new[:, p] - regressor @ estimates",
+           "the prediction error's sign"),
+    Mutant("composite-information-period", KERNELS + "composite.py",
+           "root = np.sqrt(period * weights).reshape(rows, 1)",
+           "root = np.sqrt(weights).reshape(rows, 1)",
+           "the information grows by W^T R W per sample, not T W^T R W"),
+    Mutant("composite-load-momentum", KERNELS + "composite.py",
+           "y_p[3:, 1:4] = -_skew_times(v, rotation)", "y_p[3:, 1:4] = _skew_times(v, rotation)",
+           "the sign of h x v in the load's angular momentum"),
+    Mutant("composite-robot-rest", KERNELS + "composite.py",
+           "rest -= joint_jacobian_rates[r, c] * world[r, j]",
+           "rest += joint_jacobian_rates[r, c] * world[r, j]",
+           "the sign of sum_b Jdot_b^T h_b in a robot's rest term"),
+    Mutant("composite-body-gravity", KERNELS + "composite.py",
+           "weight[3:, 1:4] = -_skew_times(gravity, rot)",
+           "weight[3:, 1:4] = _skew_times(gravity, rot)",
+           "the sign of the first moments' gravity moment"),
+    Mutant("composite-dissipation-half", "src/coopadapt/control/composite.py",
+           "return energy, 0.5 * float(np.sum(self.prediction_weights * eps * eps))",
+           "return energy, float(np.sum(self.prediction_weights * eps * eps))",
+           "the loop's extended balance without the 1/2 of the least-squares gain"),
+    Mutant("integral-sign", KERNELS + "internal_force.py",
+           "return integral + period * load6[task_columns]",
+           "return integral - period * load6[task_columns]", "the integrator runs backwards"),
+    Mutant("integral-world-axes", KERNELS + "internal_force.py",
+           "                    rotation[0, r] * error6[at]\n"
+           "                    + rotation[1, r] * error6[at + 1]\n"
+           "                    + rotation[2, r] * error6[at + 2]",
+           "                    rotation[r, 0] * error6[at]\n"
+           "                    + rotation[r, 1] * error6[at + 1]\n"
+           "                    + rotation[r, 2] * error6[at + 2]",
+           "the error integrated with R instead of R^T (not in load axes)"),
+    Mutant("sim-internal-dropped", "src/coopadapt/sim.py",
+           "internal = estimates.internal if out.next_internal is None else out.next_internal",
+           "internal = estimates.internal",
+           "the loop does not carry the controller's internal states"),
+    Mutant("verdict-balance-unextended", "src/coopadapt/analysis/verdicts.py",
+           'if composite is not None and "eps" in data:', 'if False and "eps" in data:',
+           "the composite law judged on the paper's balance"),
     Mutant("writer-wrench-rows", "src/coopadapt/results/trajectory_file.py",
            "full[:, :, list(self.task.rows)] = block.reshape",
            "full[:, :, : self.task.dim] = block.reshape",
@@ -149,6 +198,9 @@ MUTANTS = [
 
 FIRST = [
     "tests/test_controller_oracle.py",
+    "tests/test_composite.py",
+    "tests/test_composite_loop.py",
+    "tests/test_composite_verdicts.py",
     "tests/test_lyapunov.py",
     "tests/test_verdicts.py",
     "tests/test_controller.py",
