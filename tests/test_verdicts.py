@@ -1,6 +1,6 @@
 """The verdict model: which claims apply to a run, and what ``coopadapt verify`` says and exits.
 
-A user gates on ``verify``: it must pass every shipped scenario (the slow test runs all 13),
+A user gates on ``verify``: it must pass every shipped scenario (the slow test runs all of them),
 fail a deliberately broken controller, tell "not applicable" (with the violated assumption)
 from "known not to hold" (with the doc section) from "fails", and read all of it from
 trajectory.h5 alone.

@@ -171,6 +171,35 @@ def _figure(rows: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=80)
 
 
+def limits() -> str:
+    """The composite law where its assumptions bend: a payload change, sensor noise."""
+    lines = []
+    scenario = ca.load_scenario(ROOT / "scenarios" / "payload_change.toml")
+    controller = scenario.controller.model_copy(
+        update={"variant": "composite", "adaptation_robot": 0.02}
+    )
+    result = ca.simulate(scenario.model_copy(update={"controller": controller}), report=False)
+    t, mass = result["t"], result["P_o_hat"][:, 0]
+    at = [float(mass[np.searchsorted(t, x)]) for x in (3.9, 5.0, 8.0)]
+    lines.append(
+        "payload_change.toml, composite (adaptation_robot 0.02): load mass estimate "
+        f"{at[0]:.4f} kg at 3.9 s (truth 1), {at[1]:.3f} kg at 5 s and {at[2]:.3f} kg at 8 s "
+        "(truth 2 after 4 s)"
+    )
+    scenario = ca.load_scenario(ROOT / "scenarios" / "faults" / "noise.toml")
+    controller = scenario.controller.model_copy(
+        update={"variant": "composite", "robust": type(scenario.controller.robust)()}
+    )
+    result = ca.simulate(scenario.model_copy(update={"controller": controller}), report=False)
+    error = np.abs(result["e"])
+    lines.append(
+        "faults/noise.toml, composite (no remedy): load mass estimate "
+        f"{result['P_o_hat'][-1, 0]:.4f} kg (truth {result['P_o_true'][0, 0]:g}), mean "
+        f"tracking error over the second half {error[error.shape[0] // 2 :].mean():.2e} m"
+    )
+    return "\n".join(lines)
+
+
 def main() -> None:
     """Run every case, print the tables, draw the figure."""
     warnings.filterwarnings("ignore", category=RuntimeWarning)
@@ -180,6 +209,7 @@ def main() -> None:
             rows.append(run_case(label, file, modify, Path(tmp)))
             print(f"{label}: {rows[-1]['command']}", flush=True)
     print(_tables(rows))
+    print(limits())
     _figure(rows, ROOT / "docs" / "figures" / "identification.png")
 
 

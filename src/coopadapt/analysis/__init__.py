@@ -39,10 +39,15 @@ Corollary 1 as Theorem 1, or a payload change, or w is   as Theorem 1
             (constant; capped and reaching w_max)
 Theorem 2   as Theorem 1, or a payload change            K_f >= 1 (the sampled loop is
                                                          unstable); estimates wrong at t = 0
+                                                         and the paper's law (not the
+                                                         composite law, no integral k_i)
 Prop. 5     as Theorem 2; no robot with n_i > m, a cost  the estimates were wrong at t = 0
             and k_H > 0; x_d not held still over the
             last quarter of the run
 =========== ============================================ ===================================
+
+The composite law's Theorem 1 is its extended balance ``V + int(rho^T K rho + 1/2 eps^T R
+eps) = V(0)`` (docs/identification.md), with the same tolerance.
 
 A claim that passes in a known regime is ``holds``. ``literal=True`` (``verify --literal``)
 skips the last two columns except what makes a figure meaningless (no V, w not exponential
