@@ -302,8 +302,15 @@ class TrajectoryWriter:
                 dst.attrs["failure"] = failure or ""
                 dst.create_dataset("P_r_true", data=src["P_r_true"][()])
                 dst.create_dataset("n_samples", data=np.int64(self._rows))
+                rows = max(1, min(self._rows, 256))  # chunks of 256 samples, as format 1
                 for name, shape in self._shapes.items():
-                    out = dst.create_dataset(name, shape=(self._rows, *shape), dtype="<f8")
+                    out = dst.create_dataset(
+                        name,
+                        shape=(self._rows, *shape),
+                        dtype="<f8",
+                        chunks=(rows, *shape),
+                        compression="lzf",  # fast; about 15 % smaller for the default run
+                    )
                     for start in range(0, self._rows, _COPY_ROWS):
                         stop = min(start + _COPY_ROWS, self._rows)
                         out[start:stop] = src[name][start:stop]
