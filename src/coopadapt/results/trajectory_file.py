@@ -295,21 +295,26 @@ class TrajectoryWriter:
                 os.close(self._fd)
                 self._fd = None
             tmp = self.path.with_name(f".{self.path.name}.closing")
-            with _write_errors(tmp), h5py.File(self.path, "r") as src, h5py.File(tmp, "w") as dst:
+            with (
+                _write_errors(tmp),
+                h5py.File(self.path, "r") as src,
+                h5py.File(
+                    tmp,
+                    "w",
+                    rdcc_nbytes=0,  # no chunk cache: a failed write raises here, not later
+                ) as dst,
+            ):
                 for key, value in src.attrs.items():
                     dst.attrs[key] = value
                 dst.attrs["complete"] = bool(complete)
                 dst.attrs["failure"] = failure or ""
                 dst.create_dataset("P_r_true", data=src["P_r_true"][()])
                 dst.create_dataset("n_samples", data=np.int64(self._rows))
-                rows = max(1, min(self._rows, 256))  # chunks of 256 samples, as format 1
+                rows = min(self._rows, 256)  # chunks of 256 samples, as format 1
                 for name, shape in self._shapes.items():
-                    out = dst.create_dataset(
-                        name,
-                        shape=(self._rows, *shape),
-                        dtype="<f8",
-                        chunks=(rows, *shape),
-                        compression="lzf",  # fast; about 15 % smaller for the default run
+                    packed = {"chunks": (rows, *shape), "compression": "lzf"} if rows else {}
+                    out = dst.create_dataset(  # LZF: fast, about 15 % smaller (default run)
+                        name, shape=(self._rows, *shape), dtype="<f8", **packed
                     )
                     for start in range(0, self._rows, _COPY_ROWS):
                         stop = min(start + _COPY_ROWS, self._rows)
