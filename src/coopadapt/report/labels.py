@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
 __all__ = ["fault_names", "torque_limits", "claim_lines", "claim_status"]
+
+CLAIM_LINE_CHARACTERS = 150  # what fits in a line of the page, after the name and status
 
 _STATUS = {
     "holds": "HOLDS",
@@ -73,7 +77,9 @@ def claim_lines(summary: dict) -> list[tuple[str, str]]:
     for name, claim in summary.get("claims", {}).items():
         status = claim_status(claim)
         text = claim.get("detail", "")
-        if claim.get("reason") and status in ("known_not_to_hold", "not_applicable"):
-            text = f"{claim['reason']}; {text}" if text else claim["reason"]
+        reason = claim.get("reason")
+        if reason and reason not in text and status in ("known_not_to_hold", "not_applicable"):
+            text = f"{text}; why: {reason}" if text else reason
+        text = textwrap.shorten(text, CLAIM_LINE_CHARACTERS, placeholder=" ...")  # one line
         out.append((status, f"{name:13s} {_STATUS.get(status, status):17s} {text}"))
     return out

@@ -99,7 +99,7 @@ def tracking_error_panel(ax, run: RunData) -> None:
         ax.semilogy(run.t, np.maximum(ang, _TINY), label=r"$\|e_\theta\|$ orientation (rad)")
         curves.append(ang)
     _log_floor(ax, curves)
-    _finish(ax, "load tracking error $e = x_d - x$", "error (m, rad)", log=True)
+    _finish(ax, "load tracking error $e = x - x_d$", "error (m, rad)", log=True)
 
 
 def internal_force_panel(ax, run: RunData) -> None:
