@@ -31,6 +31,7 @@ __all__ = [
     "SimulationError",
     "DivergenceError",
     "NonFiniteError",
+    "QPError",
 ]
 
 
@@ -243,3 +244,23 @@ class DivergenceError(SimulationError):
 
 class NonFiniteError(SimulationError):
     """A computation met non-finite numbers (the plant turns it into a DivergenceError)."""
+
+
+class QPError(SimulationError):
+    """The task-space QP controller's problem has no solution at a sample (or none found)."""
+
+    def __init__(self, time: float, status: str, iterations: int):
+        self.time = float(time)
+        self.status = status
+        self.iterations = int(iterations)
+        if "INFEASIBLE" in status:
+            why = (
+                "no motion of the load keeps every torque within its limits; raise the torque "
+                "limits (faults.torque_limit_scale) or slow the trajectory"
+            )
+        else:
+            why = (
+                f"ProxQP stopped after {self.iterations} iterations; raise "
+                "controller.qp.max_iterations or controller.qp.tolerance"
+            )
+        super().__init__(f"the task-space QP failed at t = {self.time:.4g} s ({status}): {why}")

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
+from coopadapt.control.base import Controller, check_controller
 from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
 from coopadapt.kernels.linalg import max_abs
 from coopadapt.kernels.lyapunov import lyapunov_value
@@ -107,7 +108,7 @@ def lyapunov_terms(
 @np.errstate(over="ignore", invalid="ignore")  # a divergence is detected and reported
 def run_closed_loop(
     plant: Plant,
-    controller: AdaptiveController,
+    controller: Controller,
     initial_state: PlantState,
     estimates: ControllerState,
     duration: float,
@@ -122,6 +123,10 @@ def run_closed_loop(
     timings: dict[str, float] | None = None,
 ) -> SimulationLog:
     """Run the closed loop for ``duration`` seconds at ``control_period`` (s).
+
+    ``controller`` is any member of the family (:class:`coopadapt.control.base.Controller`);
+    V and its balance are recorded where it has the paper's Lyapunov function
+    (``has_lyapunov``), NaN where it has none (a baseline).
 
     A divergence (non-finite numbers, a task error above 10 m or rad, a singular grasp
     Jacobian) stops the run; the samples so far are kept and ``log.failure`` says why.
@@ -141,6 +146,7 @@ def run_closed_loop(
         )
     sensors = Sensors(plant) if sensors is None else sensors
     log = SimulationLog() if log is None else log
+    lyapunov = check_controller(controller).has_lyapunov
     state = initial_state
     tau_prev = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
     dissipated = 0.0
@@ -166,7 +172,9 @@ def run_closed_loop(
             if err > DIVERGENCE_ERROR_LIMIT:
                 raise DivergenceError(state.t, f"the load error reached {err:.3g} m or rad")
             row = _sample_row(plant, state, meas, out, estimates, tau_prev)
-            if record_lyapunov:
+            if record_lyapunov and not lyapunov:  # a baseline: no V to balance
+                row["V"] = row["dissipation"] = row["V_balance"] = math.nan
+            elif record_lyapunov:
                 v, rate = lyapunov_terms(plant, controller, state, out, estimates)
                 if last_rate is not None:
                     dissipated += 0.5 * control_period * (rate + last_rate)

@@ -54,23 +54,24 @@ def run_conditions(built) -> dict[str, Any]:
     """The conditions of a built run (:class:`coopadapt.scenario.Built`), JSON-ready.
 
     Read from the objects that run (controller, plant faults, sensors), not the scenario
-    text: the gains as diagonals, the weighting, the costs per robot, the desired internal
-    wrenches (task rows per grasp, load axes), the remedies, sensor noise and delay, the
-    plant's faults and the time of a payload change.
+    text: the variant and whether it has the paper's Lyapunov function, the gains as
+    diagonals, the weighting, the costs per robot, the desired internal wrenches (task rows
+    per grasp, load axes), the remedies, sensor noise and delay, the plant's faults and the
+    time of a payload change. A baseline describes its own parameters (its ``describe()``:
+    ``impedance`` or ``qp``, with K_f, k_H and zero adaptation rates; the paper's gains
+    ``gamma``, ``k_r``, ``k_o`` are None).
     """
     controller, plant, sensors, system = built.controller, built.plant, built.sensors, built.system
-    gains, k, m = controller.gains, system.n_robots, system.task.dim
-    rate_r, rate_o = controller.adaptation_gains
-    k_r, k_o = controller.velocity_gains
-    null_space = (
-        [0.0] * k if controller.variant == "no_null_space" else _floats(gains.null_space_gain, k)
-    )
-    noise, faults, robust = sensors.noise, plant.faults, controller.robust
+    k, m = system.n_robots, system.task.dim
+    noise, faults = sensors.noise, plant.faults
     weighting = controller.weighting
     limits = faults.torque_limits
+    describe = getattr(controller, "describe", None)
+    law = _paper_law(controller, k, m) if describe is None else describe()
     return {
         "version": CONDITIONS_VERSION,
         "variant": controller.variant,
+        "has_lyapunov": bool(controller.has_lyapunov),
         "task_rows": list(system.task.rows),
         "control_period": float(built.control_period),
         "weighting": {
@@ -78,20 +79,9 @@ def run_conditions(built) -> dict[str, Any]:
             "rate": float(weighting.rate),
             "w_max": float(weighting.w_max),
         },
-        "gamma": float(gains.gamma),
-        "k_r": k_r.tolist(),
-        "k_o": k_o.tolist(),
-        "k_f": _floats(gains.k_f, m * k),
-        "adaptation_robot": rate_r.tolist(),
-        "adaptation_load": rate_o.tolist(),
-        "null_space_gain": null_space,
+        **law,
         "costs": [_cost_kind(c) for c in controller.costs],
         "internal_force_load": np.asarray(controller.internal_force, dtype=float).tolist(),
-        "robust": {
-            "projection": robust.projection,
-            "sigma": float(robust.sigma),
-            "dead_zone": float(robust.dead_zone),
-        },
         "sensors": {
             "joint_position_std": noise.joint_position_std,
             "joint_velocity_std": noise.joint_velocity_std,
@@ -110,6 +100,31 @@ def run_conditions(built) -> dict[str, Any]:
             "external_frequency": float(faults.external_frequency),
         },
         "load_change_time": None if built.load_change is None else float(built.load_change[0]),
+    }
+
+
+def _paper_law(controller, k: int, m: int) -> dict[str, Any]:
+    """The gains, rates and remedies of the paper's law (:class:`AdaptiveController`)."""
+    gains = controller.gains
+    rate_r, rate_o = controller.adaptation_gains
+    k_r, k_o = controller.velocity_gains
+    null_space = (
+        [0.0] * k if controller.variant == "no_null_space" else _floats(gains.null_space_gain, k)
+    )
+    robust = controller.robust
+    return {
+        "gamma": float(gains.gamma),
+        "k_r": k_r.tolist(),
+        "k_o": k_o.tolist(),
+        "k_f": _floats(gains.k_f, m * k),
+        "adaptation_robot": rate_r.tolist(),
+        "adaptation_load": rate_o.tolist(),
+        "null_space_gain": null_space,
+        "robust": {
+            "projection": robust.projection,
+            "sigma": float(robust.sigma),
+            "dead_zone": float(robust.dead_zone),
+        },
     }
 
 

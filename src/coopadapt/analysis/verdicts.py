@@ -35,9 +35,19 @@ DOCS = {
     "the-capped-one-does-not",
     "proposition5": "docs/findings.md#proposition-5-holds-with-wrong-parameters-the-posture-"
     "settles-slowly",
+    "baselines": "docs/comparison.md#what-the-verdicts-say-of-the-baselines",
 }
 
 _ROWS_BY_DIM = {6: (0, 1, 2, 3, 4, 5), 3: (0, 1, 5), 2: (0, 1)}
+
+
+def _has_lyapunov(cond: dict | None) -> bool:
+    """Whether the run's controller has the paper's Lyapunov function (older files: yes)."""
+    return cond is None or cond.get("has_lyapunov", True)
+
+
+def _no_lyapunov(name: str, cond: dict) -> Claim:
+    return _not_applicable(name, f"{cond['variant']} has no Lyapunov function")
 
 
 def _not_applicable(name: str, reason: str, figure: float = float("nan")) -> Claim:
@@ -58,7 +68,7 @@ def _signals(data: dict, cond: dict | None, rows) -> dict:
         out["s_o"] = np.asarray(data["xd"])[:, list(rows)] - np.asarray(data["v_o"])
     else:
         out["s_r"], out["s_o"] = np.asarray(data["s_r"]), np.asarray(data["s_o"])
-    if "V" in data:
+    if "V" in data and _has_lyapunov(cond):
         if cond is not None and "v_r" in data:
             rate = independent.dissipation_rate(
                 out["w"], out["s_r"], out["s_o"], cond["k_r"], cond["k_o"]
@@ -130,6 +140,8 @@ def _failed_run(data: dict) -> str | None:
 
 
 def _theorem1(data, cond, sig, violated, literal) -> Claim:
+    if not _has_lyapunov(cond):
+        return _no_lyapunov("theorem1", cond)
     if "V" not in data:
         return _not_applicable("theorem1", "V was not recorded in this run")
     change = violated.get("payload_change")
@@ -184,6 +196,8 @@ def _exponential_until(data, cond) -> tuple[float | None, str]:
 
 
 def _corollary1(data, cond, sig, violated, literal) -> Claim:
+    if not _has_lyapunov(cond):
+        return _no_lyapunov("corollary1", cond)
     rate, why = _exponential_until(data, cond)
     if rate is None:
         return _not_applicable("corollary1", why)
@@ -211,6 +225,9 @@ def _theorem2(data, cond, sig, violated, literal) -> Claim:
     claim = theorem2_internal_force(sig["F_I"], sig["F_I_des"])
     if literal:
         return claim
+    baseline = bool((cond or {}).get("baseline"))
+    if baseline:  # its parameters are nominal by design: frozen estimates are its law
+        violated = {code: why for code, why in violated.items() if code != "frozen_estimates"}
     if violated:
         return claim.relabel("not_applicable", "; ".join(violated.values()), DOCS["assumptions"])
     if claim.status != "fails":
@@ -224,6 +241,14 @@ def _theorem2(data, cond, sig, violated, literal) -> Claim:
             DOCS["k_f"],
         )
     exact_r, exact_o = parameters_exact(data)
+    if not (exact_r and exact_o) and baseline:
+        return claim.relabel(
+            "known_not_to_hold",
+            f"{cond['variant']}'s nominal parameters are wrong: its model's torque error along "
+            "the internal-force directions causes no motion and only the K_f feedback acts on "
+            "it",
+            DOCS["baselines"],
+        )
     if not (exact_r and exact_o):
         return claim.relabel(
             "known_not_to_hold",
@@ -235,6 +260,12 @@ def _theorem2(data, cond, sig, violated, literal) -> Claim:
 
 
 def _proposition5(data, cond, violated, literal) -> Claim:
+    if (cond or {}).get("baseline"):
+        return _not_applicable(
+            "proposition5",
+            f"{cond['variant']} is not the paper's law (Proposition 5 is about its self-motion "
+            "reference v_r = J^+ v_o - k_H P_J grad H)",
+        )
     attrs = data["attrs"]
     n_i, m = np.asarray(attrs["n_i"]), int(attrs["task_dim"])
     redundant = n_i > m

@@ -1,4 +1,10 @@
-"""What the controller knows: measurements, kinematics and its own estimates."""
+"""What the controller knows: measurements, kinematics and its own estimates.
+
+The family (:mod:`coopadapt.control.base`): the paper's law and its ablations
+(:class:`AdaptiveController`), the object-impedance baseline
+(:class:`ObjectImpedanceController`) and the task-space QP baseline
+(:class:`TaskSpaceQPController`), all driven the same way by the loop.
+"""
 
 from coopadapt.control.adaptive import (
     VARIANTS,
@@ -7,6 +13,8 @@ from coopadapt.control.adaptive import (
     ControlOutput,
     Gains,
 )
+from coopadapt.control.base import Controller, check_controller
+from coopadapt.control.impedance import Impedance, ObjectImpedanceController
 from coopadapt.control.redundancy import (
     CostSum,
     JointLimitCost,
@@ -14,11 +22,27 @@ from coopadapt.control.redundancy import (
     QuadraticCost,
 )
 from coopadapt.control.robust import Robust
+from coopadapt.control.task_qp import QPSettings, TaskSpaceQPController
 from coopadapt.control.weighting import Weighting
+
+#: every registered ``controller.variant``: the paper's law and its ablations, then the
+#: baselines (what ``coopadapt compare`` runs by default)
+CONTROLLER_VARIANTS = (
+    *AdaptiveController.VARIANTS,
+    *ObjectImpedanceController.VARIANTS,
+    *TaskSpaceQPController.VARIANTS,
+)
 
 __all__ = [
     "VARIANTS",
+    "CONTROLLER_VARIANTS",
+    "Controller",
+    "check_controller",
     "AdaptiveController",
+    "ObjectImpedanceController",
+    "Impedance",
+    "TaskSpaceQPController",
+    "QPSettings",
     "ControlOutput",
     "ControllerState",
     "CostSum",

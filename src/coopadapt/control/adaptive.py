@@ -157,6 +157,8 @@ class AdaptiveController:
     robust: Robust = field(default_factory=Robust)
     reference_estimates: ControllerState | None = None
 
+    VARIANTS = VARIANTS  # the variants this class runs (the family registry reads it)
+
     def __post_init__(self):
         system = self.system
         if self.variant not in VARIANTS:
@@ -236,6 +238,11 @@ class AdaptiveController:
             "_torque_layout",
             tuple(slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)),
         )
+
+    @property
+    def has_lyapunov(self) -> bool:
+        """Whether the loop records V (Eq. 53): True but for the computed-torque baseline."""
+        return self.variant != "computed_torque"
 
     @property
     def adaptation_gains(self) -> tuple[np.ndarray, np.ndarray]:

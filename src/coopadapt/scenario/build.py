@@ -10,13 +10,18 @@ import pinocchio as pin
 
 from coopadapt.control import (
     AdaptiveController,
+    Controller,
     ControllerState,
     CostSum,
     Gains,
+    Impedance,
     JointLimitCost,
     ManipulabilityCost,
+    ObjectImpedanceController,
+    QPSettings,
     QuadraticCost,
     Robust,
+    TaskSpaceQPController,
     Weighting,
 )
 from coopadapt.errors import (
@@ -61,7 +66,7 @@ class Built:
     system: CooperativeSystem
     load: RigidLoad
     plant: Plant
-    controller: AdaptiveController
+    controller: Controller
     initial_state: PlantState
     estimates: ControllerState
     sensors: Sensors
@@ -304,6 +309,45 @@ def _squeeze(system: CooperativeSystem, newtons: float) -> np.ndarray:
     return out
 
 
+def _per_row(spec, key: str, size: int) -> np.ndarray:
+    """A sub-table's per-row value as an array, or the error naming its key."""
+    value = getattr(spec, key)
+    if isinstance(value, list) and len(value) != size:
+        table = "impedance" if hasattr(spec, "stiffness") else "qp"
+        raise ScenarioError(
+            f"controller.{table}.{key}", f"expected one number or {size} numbers", value
+        )
+    return np.asarray(value, dtype=float)
+
+
+def _baseline(c: ControllerSpec, system, trajectory, costs, squeeze, limits) -> Controller:
+    """The object-impedance or task-space QP baseline of a scenario's controller table."""
+    m = system.task.dim
+    common = {
+        "costs": costs,
+        "internal_force": squeeze,
+        "k_f": c.k_f,
+        "null_space_gain": c.null_space_gain,
+    }
+    if c.variant == "object_impedance":
+        spec = c.impedance
+        impedance = Impedance(
+            *(_per_row(spec, key, m) for key in ("mass", "damping", "stiffness")),
+            self_motion_gain=spec.self_motion_gain,
+        )
+        return ObjectImpedanceController(system, trajectory, impedance, **common)
+    spec = c.qp
+    settings = QPSettings(
+        _per_row(spec, "kp", m),
+        _per_row(spec, "kd", m),
+        **spec.model_dump(exclude={"kp", "kd"}),
+    )
+    if limits is None:  # the actuators' own limits (a URDF without them: none)
+        limits = np.concatenate([r.effort_limits for r in system.robots])
+        limits = np.where(np.isfinite(limits) & (limits > 0.0), limits, np.inf)
+    return TaskSpaceQPController(system, trajectory, settings, limits, **common)
+
+
 def build(scenario: Scenario) -> Built:
     """Robots, system, plant, controller, initial state and estimates of a scenario."""
     robots = [_robot(spec, i) for i, spec in enumerate(scenario.robots)]
@@ -388,17 +432,21 @@ def build(scenario: Scenario) -> Built:
         ),
         estimate.parameters,
     )
-    controller = AdaptiveController(
-        system,
-        _trajectory(scenario.trajectory, load_pose),
-        gains,
-        Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
-        costs=costs,
-        internal_force=_squeeze(system, c.squeeze),
-        variant=c.variant,
-        robust=Robust(**c.robust.model_dump()),
-        reference_estimates=estimates,
-    )
+    trajectory = _trajectory(scenario.trajectory, load_pose)
+    if c.variant in AdaptiveController.VARIANTS:
+        controller = AdaptiveController(
+            system,
+            trajectory,
+            gains,
+            Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
+            costs=costs,
+            internal_force=_squeeze(system, c.squeeze),
+            variant=c.variant,
+            robust=Robust(**c.robust.model_dump()),
+            reference_estimates=estimates,
+        )
+    else:
+        controller = _baseline(c, system, trajectory, costs, _squeeze(system, c.squeeze), limits)
     sensors = Sensors(
         plant, NoiseModel(**scenario.sensors.model_dump()), delay=faults.measurement_delay
     )

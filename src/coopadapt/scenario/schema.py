@@ -37,6 +37,7 @@ from pydantic import (
     model_validator,
 )
 
+from coopadapt.control import CONTROLLER_VARIANTS, Impedance, QPSettings
 from coopadapt.control.weighting import WEIGHTING_KINDS
 from coopadapt.errors import CoopAdaptError, shown
 from coopadapt.model.library import BUILTIN_ROBOTS, planar_robot
@@ -356,10 +357,52 @@ class FaultSpec(_Strict):
     external_wrench_frequency: NonNegative = 0.0  # Hz
 
 
-class ControllerSpec(_Strict):
-    """The controller: variant, gains, weighting, redundancy costs, desired internal force."""
+PerRow = Positive | list[Positive]  # one number for every task row, or one per row
 
-    variant: Literal["adaptive", "no_adaptation", "no_null_space", "computed_torque"] = "adaptive"
+
+class ImpedanceSpec(_Strict):
+    """``variant = "object_impedance"``: the load's target impedance, per task row or one for all.
+
+    Translation rows in kg, N s/m, N/m; rotation rows in kg m^2, N m s/rad, N m/rad (see
+    :mod:`coopadapt.control.impedance`). ``self_motion_gain`` (1/s): how fast each arm's
+    self-motion settles at the paper's ``-k_H P_J grad H``.
+    """
+
+    mass: PerRow = Impedance.mass
+    damping: PerRow = Impedance.damping
+    stiffness: PerRow = Impedance.stiffness
+    self_motion_gain: Positive = Impedance.self_motion_gain
+
+
+class QPSpec(_Strict):
+    """``variant = "task_space_qp"``: task gains, cost weights and solver settings.
+
+    ``kp`` (1/s^2) and ``kd`` (1/s) per task row or one for all; the weights of the task
+    ((s^2/m)^2), internal-force (1/N^2) and posture ((s^2/rad)^2) costs; ``self_motion_gain``
+    (1/s); ProxQP's absolute ``tolerance`` and ``max_iterations`` per sample (see
+    :mod:`coopadapt.control.task_qp`). The torque limits are ``faults.torque_limits`` when
+    set, else the URDF effort limits.
+    """
+
+    kp: PerRow = QPSettings.kp
+    kd: PerRow = QPSettings.kd
+    task_weight: Positive = QPSettings.task_weight
+    internal_force_weight: Positive = QPSettings.internal_force_weight
+    posture_weight: Positive = QPSettings.posture_weight
+    self_motion_gain: Positive = QPSettings.self_motion_gain
+    tolerance: Annotated[float, Field(gt=0.0, le=1e-3)] = QPSettings.tolerance
+    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = QPSettings.max_iterations
+
+
+class ControllerSpec(_Strict):
+    """The controller: variant, gains, weighting, redundancy costs, desired internal force.
+
+    ``gamma``, ``k_r``, ``k_o``, ``adaptation_*`` and ``weighting`` are the paper's law's;
+    the baselines (``object_impedance``, ``task_space_qp``) read ``k_f``, ``null_space_gain``,
+    ``costs``, ``squeeze`` and their own sub-table (``impedance``, ``qp``).
+    """
+
+    variant: Literal[CONTROLLER_VARIANTS] = "adaptive"  # type: ignore[valid-type]
     gamma: Positive = 2.0
     k_r: Positive | list[Positive] = 10.0
     k_o: Positive | list[Positive] = 50.0
@@ -371,6 +414,8 @@ class ControllerSpec(_Strict):
     costs: list[CostSpec] = [CostSpec(kind="quadratic")]
     squeeze: Real = Field(0.0, description="N, towards the load frame origin at each grasp")
     robust: RobustSpec = RobustSpec()
+    impedance: ImpedanceSpec = ImpedanceSpec()
+    qp: QPSpec = QPSpec()
 
 
 class SimulationSpec(_Strict):
