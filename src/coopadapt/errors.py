@@ -231,15 +231,27 @@ class SimulationError(CoopAdaptError):
 
 
 class DivergenceError(SimulationError):
-    """The state became non-finite or left its physical bounds."""
+    """The state became non-finite or left its physical bounds.
 
-    def __init__(self, time: float, what: str):
+    ``crossed`` holds the diagnosis of the gains: one message per sampled-loop stability
+    limit the run's gains crossed (:func:`coopadapt.analysis.gain_limits.check_gains`),
+    each naming the gain, its limit and the fix. The first one is the message's advice;
+    with none, the message says that no gain was beyond its limit.
+    """
+
+    def __init__(self, time: float, what: str, crossed: Sequence[str] = ()):
         self.time = float(time)
         self.what = what
-        super().__init__(
-            f"simulation diverged at t = {self.time:.4g} s: {what}; lower the gains or the "
-            "time step, or use a capped weighting"
-        )
+        self.crossed = tuple(crossed)
+        if self.crossed:
+            more = len(self.crossed) - 1
+            advice = self.crossed[0] + (f" (and {more} more limit(s) crossed)" if more else "")
+        else:
+            advice = (
+                "no gain was beyond its sampled-loop limit at the start (docs/gains.md); "
+                "lower the gains or raise simulation.control_rate, and check the faults"
+            )
+        super().__init__(f"simulation diverged at t = {self.time:.4g} s: {what}; {advice}")
 
 
 class NonFiniteError(SimulationError):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -121,6 +122,7 @@ def run_closed_loop(
     on_sample=None,
     load_change: tuple[float, RigidLoad] | None = None,
     timings: dict[str, float] | None = None,
+    crossed_limits: Sequence[str] = (),
 ) -> SimulationLog:
     """Run the closed loop for ``duration`` seconds at ``control_period`` (s).
 
@@ -135,7 +137,8 @@ def run_closed_loop(
     ``(time, load)`` swaps the plant's load at that time (a payload change). ``timings``, if
     given, receives the wall seconds spent in each part of the loop: ``sensors``,
     ``controller``, ``record`` (checks, V and the row) and ``plant`` (the plant and the
-    estimate update).
+    estimate update). ``crossed_limits``: the gains' crossed sampled-loop limits
+    (:func:`coopadapt.analysis.gain_limits.check_gains`), which a divergence's diagnosis names.
     """
     if not control_period > 0.0:
         raise ParameterError("control period", control_period, "a positive number of seconds")
@@ -205,12 +208,14 @@ def run_closed_loop(
         if isinstance(err.__cause__, KeyboardInterrupt):
             raise KeyboardInterrupt from err
         raise
+    except DivergenceError as err:  # the diagnosis names the gain limits that were crossed
+        log.failure = str(DivergenceError(err.time, err.what, crossed_limits))
     except NonFiniteError as err:
-        log.failure = str(DivergenceError(state.t, str(err)))
+        log.failure = str(DivergenceError(state.t, str(err), crossed_limits))
     except CoopAdaptError as err:
         log.failure = str(err)
     except _NUMERICAL_ERRORS as err:  # a backend's numerical failure: a diagnosis, not a crash
-        log.failure = str(DivergenceError(state.t, f"{type(err).__name__}: {err}"))
+        log.failure = str(DivergenceError(state.t, f"{type(err).__name__}: {err}", crossed_limits))
     log.final_state = state
     if timings is not None:
         timings.update(zip(("sensors", "controller", "record", "plant"), spent, strict=True))

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from coopadapt.analysis.gain_limits import check_gains
 from coopadapt.control import (
     AdaptiveController,
     Controller,
@@ -73,6 +74,7 @@ class Built:
     control_period: float
     load_pose: pin.SE3
     load_change: tuple[float, RigidLoad] | None = None
+    crossed_limits: tuple[str, ...] = ()  # the gains' crossed sampled-loop limits (warned)
 
     def warm_up(self) -> None:
         """Load the compiled kernels (from Numba's cache, or compile them) before a timed run.
@@ -114,6 +116,7 @@ class Built:
             self.control_period,
             sensors=self.sensors,
             load_change=self.load_change,
+            crossed_limits=self.crossed_limits,
             **options,
         )
 
@@ -455,7 +458,7 @@ def build(scenario: Scenario) -> Built:
     if change is not None:  # same geometry: the inertia scales with the mass
         scale = change.mass / load.mass
         load_change = (change.time, RigidLoad(change.mass, load.com, load.inertia_com * scale))
-    return Built(
+    built = Built(
         scenario,
         system,
         load,
@@ -468,3 +471,5 @@ def build(scenario: Scenario) -> Built:
         load_pose,
         load_change,
     )
+    built.crossed_limits = tuple(check_gains(built))  # warnings: gains beyond their limits
+    return built
