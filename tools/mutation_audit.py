@@ -145,6 +145,30 @@ MUTANTS = [
            "full[:, :, list(self.task.rows)] = block.reshape",
            "full[:, :, : self.task.dim] = block.reshape",
            "planar wrenches written to rows 0-2 instead of the task rows"),
+    # the baselines and the gain limits (issue 16)
+    Mutant("impedance-stiffness-sign", "src/coopadapt/control/impedance.py",
+           "self._damping_rate * terms.twist_error + self._stiffness_rate * terms.error",
+           "self._damping_rate * terms.twist_error - self._stiffness_rate * terms.error",
+           "the impedance's spring pushes away from the desired pose"),
+    Mutant("impedance-mass-ignored", "src/coopadapt/control/impedance.py",
+           'row_gains("impedance damping", imp.damping, m) / mass',
+           'row_gains("impedance damping", imp.damping, m)',
+           "D_d taken as a rate (M_d forgotten in the damping)"),
+    Mutant("qp-grasp-rows-dropped", "src/coopadapt/control/task_qp.py",
+           "equality[m:, at_q] = terms.jacobian", "equality[m:, at_q] = 0.0 * terms.jacobian",
+           "the QP's rigid-grasp constraint loses its joint columns"),
+    Mutant("qp-load-row-sign", "src/coopadapt/control/task_qp.py",
+           "equality[:m, at_f] = -terms.grasp", "equality[:m, at_f] = terms.grasp",
+           "the QP's load equation with the grasp wrenches' sign flipped"),
+    Mutant("qp-torque-bound-dropped", "src/coopadapt/control/task_qp.py",
+           '"u": self._bound - terms.bias,', '"u": _BIG - terms.bias,',
+           "the QP's upper torque limit dropped (the clip afterwards hides it from the plant)"),
+    Mutant("nominal-centripetal-dropped", KERNELS + "nominal.py",
+           "centripetal[:3] = cross3(omega, cross3(omega, offsets[i]))",
+           "centripetal[:3] = 0.0", "the grasp's centripetal acceleration left out"),
+    Mutant("gain-limits-load-inertia", "src/coopadapt/analysis/gain_limits.py",
+           "phi.T @ mass @ phi + lin.T @ load_mass @ lin", "phi.T @ mass @ phi",
+           "the velocity loop's inertia without the load"),
 ]  # fmt: skip
 
 FIRST = [
@@ -160,6 +184,8 @@ FIRST = [
     "tests/test_faults.py",
     "tests/test_redundancy.py",
     "tests/test_recorder.py",
+    "tests/test_baselines.py",
+    "tests/test_gain_limits.py",
 ]  # then the rest of the suite, if none of these failed
 IGNORE = shutil.ignore_patterns(".git", ".venv", "runs", ".pytest_cache", "*.h5")
 

@@ -1,6 +1,7 @@
 """The ``coopadapt`` command line: ``run``, ``verify``, ``show``, ``robots``, ``sweep``, ``bench``.
 
-And ``render`` (the animation of a results folder) and ``view`` (the browser viewer).
+And ``compare`` (every controller on a set of scenarios), ``render`` (the animation of a
+results folder) and ``view`` (the browser viewer).
 
 Built on click (a well-kept CLI library: subcommands, typed options, help, exit codes) and
 tqdm (progress bars). Exit codes: 0 success, 1 a claim failed (``verify``), 2 bad input (a
@@ -17,6 +18,7 @@ import click
 
 from coopadapt.cli.bench import bench
 from coopadapt.cli.common import EXIT_INPUT_ERROR, EXIT_INTERRUPTED, configure_logging
+from coopadapt.cli.compare import compare
 from coopadapt.cli.render import render
 from coopadapt.cli.robots import robots
 from coopadapt.cli.run import run
@@ -38,7 +40,7 @@ def cli() -> None:
     """Adaptive control of redundant robots in cooperative manipulation."""
 
 
-for _command in (run, verify, show, robots, sweep, bench, render, view):
+for _command in (run, verify, show, robots, sweep, compare, bench, render, view):
     cli.add_command(_command)
 
 

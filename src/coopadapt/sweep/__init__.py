@@ -23,7 +23,7 @@ every case's scenario first (:func:`check_cases`) and refuses a bad one before i
 the folder.
 """
 
-from coopadapt.sweep.run import run_case, run_sweep
+from coopadapt.sweep.run import run_case, run_cases, run_sweep
 from coopadapt.sweep.spec import (
     DEFAULT_METRICS,
     METRICS,
@@ -46,6 +46,7 @@ __all__ = [
     "case_id",
     "expand_cases",
     "run_case",
+    "run_cases",
     "run_sweep",
     "collect",
     "finished_cases",

@@ -33,7 +33,7 @@ from coopadapt.sweep.plot import write_summary_plot
 from coopadapt.sweep.spec import expand_cases
 from coopadapt.sweep.store import finished_cases, write_table
 
-__all__ = ["run_case", "run_sweep"]
+__all__ = ["run_case", "run_cases", "run_sweep"]
 
 logger = logging.getLogger("coopadapt.sweep")
 
@@ -100,6 +100,37 @@ def run_sweep(
     sweep) are left where they are and out of the table, with a warning.
     """
     cases = expand_cases(spec)
+    rows = run_cases(
+        cases,
+        out_dir,
+        spec["metrics"],
+        workers=workers,
+        scheduler=scheduler,
+        keep_runs=keep_runs,
+        progress=progress,
+        quiet=quiet,
+    )
+    write_summary_plot(out_dir, spec, rows)
+    return rows
+
+
+def run_cases(
+    cases: list[dict],
+    out_dir: str | Path,
+    metrics: list[str],
+    *,
+    workers: int = 2,
+    scheduler: str | None = None,
+    keep_runs: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    quiet: bool = False,
+) -> list[dict]:
+    """Run the unfinished ``cases`` (``{"id", "values", "scenario"}``) into ``out_dir``.
+
+    What :func:`run_sweep` does after expanding its file, for any list of cases (the
+    comparison of controllers builds its own): ``cases.json``, one ``cases/<id>.json`` per
+    finished case, resumable, and ``results.parquet``; returns the rows in case order.
+    """
     out_dir = Path(out_dir)
     check_location(out_dir)
     (out_dir / "cases").mkdir(parents=True, exist_ok=True)
@@ -121,17 +152,16 @@ def run_sweep(
     if progress:
         progress(len(cases) - len(todo), len(cases))
     if todo:
-        for row in _run_on_dask(spec, todo, out_dir, workers, scheduler, keep_runs, quiet):
+        for row in _run_on_dask(metrics, todo, out_dir, workers, scheduler, keep_runs, quiet):
             done[row["case_id"]] = row
             if progress:
                 progress(len(done), len(cases))
     rows = [done[i] for i in ids if i in done]
     write_table(out_dir, rows)
-    write_summary_plot(out_dir, spec, rows)
     return rows
 
 
-def _run_on_dask(spec, todo, out_dir, workers, scheduler, keep_runs, quiet) -> Iterator[dict]:
+def _run_on_dask(metrics, todo, out_dir, workers, scheduler, keep_runs, quiet) -> Iterator[dict]:
     """Submit the cases; yield each row once its case file (and run folder) is written."""
     from dask.distributed import Client, as_completed
 
@@ -150,7 +180,7 @@ def _run_on_dask(spec, todo, out_dir, workers, scheduler, keep_runs, quiet) -> I
         try:
             futures = {
                 client.submit(
-                    run_case, case, spec["metrics"], keep_runs, key=f"case-{case['id']}",
+                    run_case, case, metrics, keep_runs, key=f"case-{case['id']}",
                     pure=False,
                 ): case
                 for case in todo

@@ -1,0 +1,58 @@
+"""``coopadapt compare``: a smoke test of the command (the full comparison is docs/comparison.md).
+
+Two tiny cases (two planar arms, 0.1 s, the paper's law and the impedance baseline) on one
+worker: the table holds one row each with the figures of each run's own summary, the
+figure is written, a second call resumes without running anything, a bad variant is refused
+before the folder exists.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _compare(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "coopadapt", "compare", *args],
+        capture_output=True, text=True, cwd=ROOT, timeout=300,
+    )  # fmt: skip
+
+
+def test_compare_writes_one_row_per_run_and_resumes(tmp_path):
+    out = tmp_path / "cmp"
+    args = ["scenarios/planar_4r.toml", "--variants", "adaptive,object_impedance",
+            "--duration", "0.1", "--workers", "1", "--quiet", "--out", str(out)]  # fmt: skip
+    first = _compare(*args)
+    assert first.returncode == 0, first.stderr
+    assert "2 runs: 2 ran" in first.stdout
+    with open(out / "comparison.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["variant"] for r in rows] == ["adaptive", "object_impedance"]
+    cases = {json.loads(p.read_text())["param:controller.variant"]: json.loads(p.read_text())
+             for p in (out / "cases").glob("*.json")}  # fmt: skip
+    for row in rows:  # the table's figures are the runs' own summaries
+        case = cases[row["variant"]]
+        assert float(row["tracking_error"]) == case["mean_error_second_half"]
+        assert float(row["peak_torque_Nm"]) == case["peak_torque_applied"]
+        assert float(row["step_us"]) > 0.0
+    assert (out / "comparison.png").stat().st_size > 10_000
+    assert "| planar_4r | object_impedance |" in (out / "comparison.md").read_text()
+    mtimes = {p: p.stat().st_mtime_ns for p in (out / "cases").glob("*.json")}
+    second = _compare(*args)
+    assert second.returncode == 0
+    assert {p: p.stat().st_mtime_ns for p in (out / "cases").glob("*.json")} == mtimes
+
+
+def test_compare_refuses_an_unknown_variant_before_writing(tmp_path):
+    result = _compare("scenarios/planar_4r.toml", "--variants", "adaptive,pid", "--out",
+                      str(tmp_path / "cmp"))  # fmt: skip
+    assert result.returncode == 2
+    assert "pid" in result.stderr and "object_impedance" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "cmp").exists()
