@@ -68,6 +68,7 @@ def _bisect(unstable, lo, hi, steps=7, geometric=False):
 
 
 def main() -> None:
+    """Bisect each row and print the table."""
     rows = []
 
     def row(what, predicted, interval, note=""):
