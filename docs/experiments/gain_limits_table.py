@@ -17,14 +17,12 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
 
 from coopadapt.analysis.gain_limits import gain_limits  # noqa: E402
 from coopadapt.scenario import build, load_scenario  # noqa: E402
-from test_gain_limits import _scenario  # noqa: E402
+from test_gain_limits import _growth, _scenario  # noqa: E402
 
 
 def _built(name, **keys):
@@ -38,24 +36,6 @@ def _limit(name, key, **keys):
 def _diverges(name, **keys) -> bool:
     keys.setdefault("simulation__duration", 1.0)
     return _built(name, **keys).run(record_lyapunov=False).failure is not None
-
-
-def _grows(scale: float) -> bool:
-    data = _scenario(
-        "planar_4r",
-        controller__weighting={"kind": "constant"},
-        controller__adaptation_robot=0.02 * scale,
-        controller__adaptation_load=0.5 * scale,
-        simulation__duration=0.3,
-        trajectory={"kind": "hold", "offset": {"time": 0.0, "translation": [0.001, 0, 0]}},
-    )
-    del data["load"]["estimate"]
-    for robot in data["robots"]:
-        robot["parameter_error"] = 0.0
-    log = build(load_scenario(data)).run(record_lyapunov=False)
-    s = np.abs(log.array("s_r")).max(axis=1)
-    t = log.array("t")
-    return bool(s[t >= 0.01].max() / s[t < 0.01].max() > 10.0)
 
 
 def _bisect(unstable, lo, hi, steps=7, geometric=False):
@@ -107,8 +87,9 @@ def main() -> None:
     key = "controller.adaptation_robot and adaptation_load (scaled together)"
     base = _limit("planar_4r", key, controller__weighting={"kind": "constant"})
     pred = base.limit / base.value
+    found = _bisect(lambda f: _growth(f) > 10.0, 0.7, 1.3, geometric=True)
     row("`planar_4r`, adaptation rates scaled together (w = 1)", pred,
-        _bisect(_grows, 0.7 * pred, 1.3 * pred, geometric=True), "onset of growth")
+        (found[0] * pred, found[1] * pred), "onset of growth")  # fmt: skip
     pred = 1.0
     row("`planar_4r`, K_f (any rate)", pred,
         _bisect(lambda k: _diverges("planar_4r", controller__k_f=k), 0.8, 1.25),

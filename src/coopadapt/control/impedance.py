@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from coopadapt.control.adaptive import ControllerState, ControlOutput
-from coopadapt.control.nominal import NominalChain, row_gains
+from coopadapt.control.nominal import attach_chain, row_gains
 from coopadapt.control.redundancy import Cost
 from coopadapt.control.weighting import Weighting
 from coopadapt.model.system import CooperativeSystem
@@ -103,18 +103,7 @@ class ObjectImpedanceController:
     def __post_init__(self):
         m = self.system.task.dim
         imp = self.impedance
-        chain = NominalChain(
-            self.system,
-            self.trajectory,
-            self.costs,
-            self.internal_force,
-            self.k_f,
-            self.null_space_gain,
-            imp.self_motion_gain,
-        )
-        object.__setattr__(self, "chain", chain)
-        object.__setattr__(self, "costs", chain.costs)
-        object.__setattr__(self, "internal_force", chain.internal_force)
+        attach_chain(self, imp.self_motion_gain)
         mass = row_gains("impedance mass", imp.mass, m)
         object.__setattr__(
             self, "_damping_rate", row_gains("impedance damping", imp.damping, m) / mass

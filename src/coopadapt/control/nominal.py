@@ -51,7 +51,7 @@ from coopadapt.model.system import (
 from coopadapt.plant.sensors import Measurement
 from coopadapt.trajectory import DesiredState, Trajectory
 
-__all__ = ["NominalChain", "ChainTerms", "row_gains"]
+__all__ = ["NominalChain", "ChainTerms", "row_gains", "attach_chain"]
 
 
 def row_gains(name: str, value, size: int, *, positive: bool = True) -> np.ndarray:
@@ -64,6 +64,28 @@ def row_gains(name: str, value, size: int, *, positive: bool = True) -> np.ndarr
     if not (np.all(np.isfinite(arr)) and np.all(low_ok)):
         raise ParameterError(name, arr.tolist(), "positive" if positive else "non-negative")
     return arr
+
+
+def attach_chain(controller, self_motion_gain: float) -> NominalChain:
+    """A baseline's :class:`NominalChain`, from its fields, set as its ``chain``.
+
+    The baseline (a frozen dataclass with ``system``, ``trajectory``, ``costs``,
+    ``internal_force``, ``k_f`` and ``null_space_gain``) also gets its costs and desired
+    internal wrenches in the chain's checked form.
+    """
+    chain = NominalChain(
+        controller.system,
+        controller.trajectory,
+        controller.costs,
+        controller.internal_force,
+        controller.k_f,
+        controller.null_space_gain,
+        self_motion_gain,
+    )
+    object.__setattr__(controller, "chain", chain)
+    object.__setattr__(controller, "costs", chain.costs)
+    object.__setattr__(controller, "internal_force", chain.internal_force)
+    return chain
 
 
 class ChainTerms(NamedTuple):

@@ -45,7 +45,7 @@ import numpy as np
 import proxsuite
 
 from coopadapt.control.adaptive import ControllerState, ControlOutput
-from coopadapt.control.nominal import ChainTerms, NominalChain, row_gains
+from coopadapt.control.nominal import ChainTerms, attach_chain, row_gains
 from coopadapt.control.redundancy import Cost
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import ParameterError, QPError, ShapeError
@@ -137,18 +137,7 @@ class TaskSpaceQPController:
     def __post_init__(self):
         system, s = self.system, self.settings
         n, m, k = system.nv, system.task.dim, system.n_robots
-        chain = NominalChain(
-            system,
-            self.trajectory,
-            self.costs,
-            self.internal_force,
-            self.k_f,
-            self.null_space_gain,
-            s.self_motion_gain,
-        )
-        object.__setattr__(self, "chain", chain)
-        object.__setattr__(self, "costs", chain.costs)
-        object.__setattr__(self, "internal_force", chain.internal_force)
+        attach_chain(self, s.self_motion_gain)
         object.__setattr__(self, "_kp", row_gains("qp kp", s.kp, m))
         object.__setattr__(self, "_kd", row_gains("qp kd", s.kd, m))
         for name in ("task_weight", "internal_force_weight", "posture_weight", "tolerance"):

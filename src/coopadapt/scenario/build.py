@@ -312,11 +312,13 @@ def _squeeze(system: CooperativeSystem, newtons: float) -> np.ndarray:
     return out
 
 
-def _per_row(spec, key: str, size: int) -> np.ndarray:
-    """A sub-table's per-row value as an array, or the error naming its key."""
-    value = getattr(spec, key)
+_PER_ROW = {"impedance": ("mass", "damping", "stiffness"), "qp": ("kp", "kd")}
+
+
+def _per_row(c: ControllerSpec, table: str, key: str, size: int) -> np.ndarray:
+    """A baseline sub-table's per-row value as an array, or the error naming its key."""
+    value = getattr(getattr(c, table), key)
     if isinstance(value, list) and len(value) != size:
-        table = "impedance" if hasattr(spec, "stiffness") else "qp"
         raise ScenarioError(
             f"controller.{table}.{key}", f"expected one number or {size} numbers", value
         )
@@ -335,15 +337,14 @@ def _baseline(c: ControllerSpec, system, trajectory, costs, squeeze, limits) -> 
     if c.variant == "object_impedance":
         spec = c.impedance
         impedance = Impedance(
-            *(_per_row(spec, key, m) for key in ("mass", "damping", "stiffness")),
+            *(_per_row(c, "impedance", key, m) for key in _PER_ROW["impedance"]),
             self_motion_gain=spec.self_motion_gain,
         )
         return ObjectImpedanceController(system, trajectory, impedance, **common)
     spec = c.qp
     settings = QPSettings(
-        _per_row(spec, "kp", m),
-        _per_row(spec, "kd", m),
-        **spec.model_dump(exclude={"kp", "kd"}),
+        *(_per_row(c, "qp", key, m) for key in _PER_ROW["qp"]),
+        **spec.model_dump(exclude=set(_PER_ROW["qp"])),
     )
     if limits is None:  # the actuators' own limits (a URDF without them: none)
         limits = np.concatenate([r.effort_limits for r in system.robots])
@@ -364,6 +365,9 @@ def build(scenario: Scenario) -> Built:
         )
     if scenario.task != "auto" and scenario.task not in tasks:
         raise ScenarioError("task", f"the robots' task is {tasks.pop()!r}", scenario.task)
+    for table, keys in _PER_ROW.items():  # whichever variant runs, before any scene notice
+        for key in keys:
+            _per_row(scenario.controller, table, key, robots[0].task.dim)
     guesses = [_initial_guess(scenario, robot, i) for i, robot in enumerate(robots)]
     q_guess = np.concatenate(guesses)
     datas = [r.create_data() for r in robots]
@@ -422,6 +426,7 @@ def build(scenario: Scenario) -> Built:
             raise ScenarioError(
                 f"controller.{key}", f"expected one number or {size} numbers", value
             )
+
     costs = [
         _costs(c, r, state.q[s], i)
         for i, (r, s) in enumerate(zip(robots, system.slices, strict=True))
