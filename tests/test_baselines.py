@@ -271,7 +271,7 @@ def test_a_baseline_sub_table_is_checked_against_the_task_rows():
     data = _spatial("default", "object_impedance")
     data["controller"]["impedance"] = {"stiffness": [400.0, 400.0]}
     with pytest.raises(ScenarioError, match=r"controller\.impedance\.stiffness.*6 numbers"):
-        build(load_scenario(data))
+        load_scenario(data)  # refused on reading (whichever variant runs), before any build
     data["controller"]["impedance"] = {"stifness": 400.0}
     with pytest.raises(ScenarioError, match="stifness"):
         load_scenario(data)

@@ -365,9 +365,6 @@ def build(scenario: Scenario) -> Built:
         )
     if scenario.task != "auto" and scenario.task not in tasks:
         raise ScenarioError("task", f"the robots' task is {tasks.pop()!r}", scenario.task)
-    for table, keys in _PER_ROW.items():  # whichever variant runs, before any scene notice
-        for key in keys:
-            _per_row(scenario.controller, table, key, robots[0].task.dim)
     guesses = [_initial_guess(scenario, robot, i) for i, robot in enumerate(robots)]
     q_guess = np.concatenate(guesses)
     datas = [r.create_data() for r in robots]

@@ -510,6 +510,7 @@ class Scenario(_Strict):
                     f"robots[{names[name]}]",
                 )
             names[name] = i
+        _check_rows(self)
         delay = self.faults.measurement_delay
         if delay >= self.simulation.periods:
             raise KeyedValueError(
@@ -525,6 +526,30 @@ class Scenario(_Strict):
 
 
 LoadSpec.model_rebuild()
+
+# the task rows of a run, from its first robot (planar: [vx, vy, wz]; the PPP robot:
+# [vx, vy]; every other built-in and every URDF arm: spatial), as coopadapt.model.library
+# builds them; a run with robots of different tasks is refused when it is built
+_TASK_ROWS = {"spatial": 6, "planar": 3, "planar_translation": 2}
+_MODEL_TASK = {"planar": "planar", "ppp": "planar_translation"}
+_PER_ROW_KEYS = {"impedance": ("mass", "damping", "stiffness"), "qp": ("kp", "kd")}
+
+
+def _check_rows(scenario: Scenario) -> None:
+    """The baselines' per-row lists have one number per task row (whichever variant runs)."""
+    task = scenario.task
+    if task == "auto":
+        task = _MODEL_TASK.get(scenario.robots[0].model, "spatial")
+    rows = _TASK_ROWS[task]
+    for table, keys in _PER_ROW_KEYS.items():
+        for key in keys:
+            value = getattr(getattr(scenario.controller, table), key)
+            if isinstance(value, list) and len(value) != rows:
+                raise KeyedValueError(
+                    f"controller.{table}.{key}",
+                    f"expected one number or {rows} numbers (one per row of the {task} task), "
+                    f"found {len(value)}",
+                )
 
 
 def _drop_none(value):
