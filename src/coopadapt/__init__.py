@@ -32,6 +32,7 @@ _LAZY = {
     "planar_robot": "coopadapt.model",
     "ppp_robot": "coopadapt.model",
     "Result": "coopadapt.results",
+    "load_results": "coopadapt.results",
     "Scenario": "coopadapt.scenario",
     "ScenarioError": "coopadapt.scenario",
     "load_scenario": "coopadapt.scenario",

@@ -1,6 +1,8 @@
 """The ``coopadapt`` command line: ``run``, ``verify``, ``show``, ``robots``, ``sweep``, ``bench``.
 
-And ``render`` (the animation of a results folder) and ``view`` (the browser viewer).
+And ``render`` (the animation of a results folder), ``view`` (the browser viewer) and
+``schema`` (the JSON Schema of scenario and sweep files). Every command takes
+``--verbose`` and ``--quiet`` (:func:`coopadapt.cli.common.logging_options`).
 
 Built on click (a well-kept CLI library: subcommands, typed options, help, exit codes) and
 tqdm (progress bars). Exit codes: 0 success, 1 a claim failed (``verify``), 2 bad input (a
@@ -20,6 +22,7 @@ from coopadapt.cli.common import EXIT_INPUT_ERROR, EXIT_INTERRUPTED, configure_l
 from coopadapt.cli.render import render
 from coopadapt.cli.robots import robots
 from coopadapt.cli.run import run
+from coopadapt.cli.schema import schema
 from coopadapt.cli.show import show
 from coopadapt.cli.sweep import sweep
 from coopadapt.cli.verify import verify
@@ -38,7 +41,7 @@ def cli() -> None:
     """Adaptive control of redundant robots in cooperative manipulation."""
 
 
-for _command in (run, verify, show, robots, sweep, bench, render, view):
+for _command in (run, verify, show, schema, robots, sweep, bench, render, view):
     cli.add_command(_command)
 
 

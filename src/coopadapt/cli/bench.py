@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from coopadapt.cli.common import (
+    logging_options,
     note_first_compile,
 )
 
@@ -29,11 +30,12 @@ __all__ = ["bench"]
     default=None,
     help="also run this sweep on 1 and 2 workers (parallel efficiency)",
 )
+@logging_options
 def bench(out: str | None, quick: bool, sweep_file: str | None) -> None:
     """Time the controller, the plant and the default run on this machine."""
     from coopadapt.bench import format_table, run_benchmarks, sweep_scaling, write_json
 
-    note_first_compile(False)
+    note_first_compile()
     result = run_benchmarks(quick=quick)
     if sweep_file:
         result["sweep"] = sweep_scaling(sweep_file)

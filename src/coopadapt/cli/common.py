@@ -1,4 +1,4 @@
-"""What the commands share: exit codes, the scenario path, the first-compile notice."""
+"""What the commands share: exit codes, the scenario path, logging and its flags."""
 
 from __future__ import annotations
 
@@ -14,7 +14,9 @@ __all__ = [
     "EXIT_DIVERGED",
     "EXIT_INTERRUPTED",
     "configure_logging",
+    "logging_options",
     "note_first_compile",
+    "quiet_asked",
     "scenario_path",
 ]
 
@@ -24,16 +26,59 @@ EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 
 
-def note_first_compile(quiet: bool) -> None:
+_log = logging.getLogger("coopadapt.cli")
+
+
+def note_first_compile() -> None:
     """Say so when the numeric kernels are about to be compiled (once per installation)."""
     from coopadapt.kernels import compiled_cache_present
 
-    if not quiet and not compiled_cache_present():
-        click.echo(
-            "coopadapt: compiling its numeric kernels (first run after installing: about a "
-            "minute on 2 cores; cached afterwards)",
-            err=True,
+    if not compiled_cache_present():
+        _log.info(
+            "compiling its numeric kernels (first run after installing: about a minute on 2 "
+            "cores; cached afterwards)"
         )
+
+
+def _set_level(ctx: click.Context, param: click.Parameter, value: bool) -> None:
+    if not value:
+        return
+    other = ctx.meta.get("coopadapt.verbosity")
+    if other is not None and other != param.name:
+        raise click.UsageError("--verbose and --quiet cannot be given together", ctx)
+    ctx.meta["coopadapt.verbosity"] = param.name
+    configure_logging(logging.DEBUG if param.name == "verbose" else logging.WARNING)
+
+
+def logging_options(command):
+    """``-v/--verbose`` and ``-q/--quiet`` on a command: how much goes to stderr.
+
+    The default shows notices (``coopadapt: ...``) and warnings; ``--verbose`` adds debug
+    lines (timings, files written); ``--quiet`` keeps warnings and errors only, and no
+    progress bar.
+    """
+    command = click.option(
+        "-q",
+        "--quiet",
+        is_flag=True,
+        expose_value=False,
+        callback=_set_level,
+        help="warnings and errors only; no progress bar",
+    )(command)
+    return click.option(
+        "-v",
+        "--verbose",
+        is_flag=True,
+        expose_value=False,
+        callback=_set_level,
+        help="also debug lines: timings, files written",
+    )(command)
+
+
+def quiet_asked() -> bool:
+    """Whether the running command was given ``--quiet``."""
+    ctx = click.get_current_context(silent=True)
+    return ctx is not None and ctx.meta.get("coopadapt.verbosity") == "quiet"
 
 
 def scenario_path(file: str | None) -> Path:
@@ -44,10 +89,15 @@ def scenario_path(file: str | None) -> Path:
 
 
 class _OneLine(logging.Formatter):
-    """``coopadapt: <notice>`` for information, ``warning: <message>`` for warnings."""
+    """``coopadapt: <notice>``, ``warning: <message>``, ``debug: <line>`` (``--verbose``)."""
 
     def format(self, record: logging.LogRecord) -> str:
-        prefix = "coopadapt" if record.levelno < logging.WARNING else record.levelname.lower()
+        if record.levelno < logging.INFO:
+            prefix = "debug"
+        elif record.levelno < logging.WARNING:
+            prefix = "coopadapt"
+        else:
+            prefix = record.levelname.lower()
         return f"{prefix}: {record.getMessage()}"
 
 

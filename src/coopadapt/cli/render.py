@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from coopadapt.cli.common import logging_options
+
 __all__ = ["render"]
 
 
@@ -35,6 +37,7 @@ def _size(text: str) -> tuple[int, int]:
 @click.option("--size", default="640x480", show_default=True, help="WIDTHxHEIGHT in pixels")
 @click.option("--forces", is_flag=True, default=False, help="draw the internal-force arrows")
 @click.option("--report", is_flag=True, default=False, help="also redraw report.png")
+@logging_options
 def render(folder: str, fps: float, fmt: str, size: str, forces: bool, report: bool) -> None:
     """Render FOLDER (a results folder of `coopadapt run`) as FOLDER/animation.mp4 or .gif."""
     from coopadapt.report import render_folder

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from coopadapt.cli.common import logging_options
+
 __all__ = ["robots"]
 
 
@@ -33,6 +35,7 @@ def _locks(values: tuple[str, ...]) -> list[str] | dict[str, float | None] | Non
 @click.option("--tip", help="chain tip frame (with --root)")
 @click.option("--lock", "locks", multiple=True, metavar="JOINT[=VALUE]", help="lock a joint")
 @click.option("--grasp-frame", help="the frame the load would be held by")
+@logging_options
 def robots(
     model: str | None,
     root: str | None,

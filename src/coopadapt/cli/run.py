@@ -11,12 +11,43 @@ import click
 from coopadapt.cli.common import (
     EXIT_DIVERGED,
     EXIT_INTERRUPTED,
-    note_first_compile,
+    logging_options,
+    quiet_asked,
     scenario_path,
 )
+from coopadapt.errors import CoopAdaptError
 from coopadapt.interrupts import shielded
 
-__all__ = ["run"]
+__all__ = ["run", "OverrideError", "apply_overrides"]
+
+
+class OverrideError(CoopAdaptError, ValueError):
+    """A ``-s KEY=VALUE`` that cannot be applied: the option as given, and why."""
+
+    def __init__(self, given: str, problem: str):
+        self.given = given
+        super().__init__(f"-s {given}: {problem}")
+
+
+def apply_overrides(scenario, assignments: tuple[str, ...]):
+    """The scenario with each ``KEY=VALUE`` set (dotted keys, TOML values), validated."""
+    from coopadapt.scenario import ScenarioError
+    from coopadapt.scenario.keys import DottedKeyError, parse_assignment
+
+    updates = {}
+    for given in assignments:
+        try:
+            key, value = parse_assignment(given)
+        except DottedKeyError as err:
+            raise OverrideError(given, err.problem) from None
+        updates[key] = value
+    if not updates:
+        return scenario
+    try:
+        return scenario.with_updates(updates)
+    except ScenarioError as err:
+        given = next((g for g in assignments if g.partition("=")[0].strip() == err.path), None)
+        raise OverrideError(given or ", ".join(assignments), str(err)) from None
 
 
 def _summary_table(summary: dict) -> str:
@@ -74,53 +105,49 @@ def _summary_table(summary: dict) -> str:
     help="also write animation.mp4 (the robots' meshes; `coopadapt render` for a GIF)",
 )
 @click.option("--no-report", is_flag=True, default=False, help="skip report.png")
-@click.option("--quiet", is_flag=True, default=False, help="no progress bar")
+@click.option(
+    "-s",
+    "--set",
+    "assignments",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="set a scenario key (dotted, as in sweeps; a TOML value), e.g. -s controller.k_r=20 "
+    "-s controller.k_o=[40,40,40,4,4,4]; repeatable",
+)
+@logging_options
 def run(
-    file: str | None, out: str | None, force: bool, animate: bool, no_report: bool, quiet: bool
+    file: str | None,
+    out: str | None,
+    force: bool,
+    animate: bool,
+    no_report: bool,
+    assignments: tuple[str, ...],
 ) -> None:
     """Run FILE (a scenario TOML), or the embedded default scenario."""
     try:
         with shielded(give_up_after=3):  # a Ctrl-C now is raised after the imports (see there)
-            from tqdm import tqdm
-
             from coopadapt.api import simulate
             from coopadapt.scenario import load_scenario
 
             path = scenario_path(file)
-            scenario = load_scenario(path)
+            scenario = apply_overrides(load_scenario(path), assignments)
     except KeyboardInterrupt:
         click.echo("interrupted before the run started: nothing written", err=True)
         sys.exit(EXIT_INTERRUPTED)
     out_dir = Path(out) if out else Path("runs") / (path.stem if file else "default")
-    note_first_compile(quiet)
-    bar = tqdm(
-        total=scenario.simulation.duration,
-        unit="s sim",
-        disable=quiet,
-        bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]",
-    )
-    last = [0.0]
-
-    def progress(t: float) -> None:
-        t = min(t, bar.total)  # the last period can overshoot the total by round-off
-        bar.update(t - last[0])
-        last[0] = t
-
     started = time.time()
     try:
         result = simulate(
             scenario,
             out_dir,
             force=force,
-            progress=progress,
+            progress=not quiet_asked(),
             report=False if no_report else None,
             animate=True if animate else None,
         )
     except KeyboardInterrupt:
-        bar.close()
         click.echo(_interrupted_message(out_dir, started), err=True)
         sys.exit(EXIT_INTERRUPTED)
-    bar.close()
     click.echo(f"{scenario.name}: results in {out_dir}/")
     if result.summary["samples"]:
         click.echo(_summary_table(result.summary))

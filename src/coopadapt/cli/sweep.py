@@ -1,4 +1,4 @@
-"""``coopadapt sweep``: a parameter study on Dask."""
+"""``coopadapt sweep``: a parameter study on Dask (``--quiet``: no bar, no Dask logs)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,9 @@ import click
 
 from coopadapt.cli.common import (
     EXIT_INTERRUPTED,
+    logging_options,
     note_first_compile,
+    quiet_asked,
 )
 from coopadapt.interrupts import shielded
 
@@ -38,10 +40,8 @@ __all__ = ["sweep"]
     default=False,
     help="keep each case's run folder in OUT/runs (sent back from the workers)",
 )
-@click.option("--quiet", is_flag=True, default=False, help="no progress bar, no Dask logs")
-def sweep(
-    file: str, out: str, workers: int, scheduler: str | None, keep_runs: bool, quiet: bool
-) -> None:
+@logging_options
+def sweep(file: str, out: str, workers: int, scheduler: str | None, keep_runs: bool) -> None:
     """Run a parameter sweep FILE on Dask, one task per case, into OUT."""
     try:
         with shielded(give_up_after=3):  # a Ctrl-C now is raised after the imports
@@ -54,7 +54,8 @@ def sweep(
     except KeyboardInterrupt:
         click.echo("interrupted before the sweep started: nothing written", err=True)
         sys.exit(EXIT_INTERRUPTED)
-    note_first_compile(quiet)
+    quiet = quiet_asked()  # no progress bar, no Dask logs
+    note_first_compile()
     bar = tqdm(unit="case", disable=quiet)
 
     def progress(done: int, total: int) -> None:

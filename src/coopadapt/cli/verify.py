@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 import json
+import logging
 import sys
 from pathlib import Path
 
 import click
 
-from coopadapt.cli.common import EXIT_CLAIM_FAILED, EXIT_DIVERGED, EXIT_INPUT_ERROR
+from coopadapt.cli.common import EXIT_CLAIM_FAILED, EXIT_DIVERGED, EXIT_INPUT_ERROR, logging_options
 
 __all__ = ["verify", "STATUS_LABELS"]
+
+_log = logging.getLogger("coopadapt.cli")
 
 STATUS_LABELS = {
     "holds": "holds",
@@ -29,6 +32,7 @@ STATUS_LABELS = {
     help="judge the paper's claims as it states them, whatever the run's conditions "
     "(faults, noise, known limits): no 'known' or assumption-based 'n/a'",
 )
+@logging_options
 def verify(directory: str, literal: bool) -> None:
     """Recompute the paper's claims from DIRECTORY/trajectory.h5.
 
@@ -69,5 +73,5 @@ def verify(directory: str, literal: bool) -> None:
             said = old.get("status", old.get("passed"))
             now = claim.status if "status" in old else claim.passed
             if name in recorded and said != now:
-                click.echo(f"warning: summary.json says {name} {said}, recomputed {now}", err=True)
+                _log.warning("summary.json says %s %s, recomputed %s", name, said, now)
     sys.exit(EXIT_CLAIM_FAILED if failed else EXIT_DIVERGED if diverged else 0)

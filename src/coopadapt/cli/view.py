@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import logging
+
 import click
+
+from coopadapt.cli.common import logging_options
+
+_log = logging.getLogger("coopadapt.cli")
 
 __all__ = ["view"]
 
@@ -23,6 +29,7 @@ __all__ = ["view"]
     show_default=True,
     help="playback frames per second",
 )
+@logging_options
 def view(folder: str, port: int, fps: float) -> None:
     """Open the run in FOLDER in the browser: meshes, time slider, play, frames, wrenches.
 
@@ -33,13 +40,13 @@ def view(folder: str, port: int, fps: float) -> None:
     from coopadapt.viz.viewer import RunViewer
 
     viewer = RunViewer(RunScene.from_folder(folder), port=port, fps=fps)
-    click.echo(f"coopadapt: viewing {folder} at {viewer.url} (Ctrl-C stops)", err=True)
+    _log.info("viewing %s at %s (Ctrl-C stops)", folder, viewer.url)
     try:
         viewer.play_forever()
     except KeyboardInterrupt:  # the way to stop it: not an interruption of work
         from coopadapt.interrupts import handled
 
         handled()
-        click.echo("coopadapt: viewer stopped", err=True)
+        _log.info("viewer stopped")
     finally:
         viewer.stop()

@@ -69,13 +69,10 @@ def figure1_panel(ax, scenario, robots, data: dict, colours, index: int) -> None
 
 def write_figure1(path, scenario, robots, data: dict, colours) -> None:
     """Figure 1 alone (one 3-D panel a robot) as a PNG at ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: a notebook's backend stays as it is
 
     robots = list(robots)
-    fig = plt.figure(figsize=(5.2 * len(robots), 4.6))
+    fig = Figure(figsize=(5.2 * len(robots), 4.6))
     for i in range(len(robots)):
         figure1_panel(
             fig.add_subplot(1, len(robots), i + 1, projection="3d"),
@@ -87,4 +84,3 @@ def write_figure1(path, scenario, robots, data: dict, colours) -> None:
         )
     fig.tight_layout()
     fig.savefig(path, dpi=80)
-    plt.close(fig)

@@ -4,17 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from coopadapt.report import panels  # noqa: E402
-from coopadapt.report.figure1 import figure1_panel, is_figure1  # noqa: E402
-from coopadapt.report.labels import claim_lines, fault_names, torque_limits  # noqa: E402
-from coopadapt.viz.scene import ROBOT_COLOURS  # noqa: E402
+from coopadapt.report import panels
+from coopadapt.report.figure1 import figure1_panel, is_figure1
+from coopadapt.report.labels import claim_lines, fault_names, torque_limits
 
 __all__ = ["write_report"]
 
@@ -45,29 +39,19 @@ def write_report(
     hold: the faults for the title, the torque limits, and the paper's Figure 1 for PPP
     robots. Without them the page still shows every recorded quantity.
     """
-    attrs = data.get("attrs", {}) or {}
-    n_i = [int(n) for n in attrs.get("n_i", [np.asarray(data["q"]).shape[1]])]
-    names = [str(n) for n in attrs.get("robot_names", [f"robot {i}" for i in range(len(n_i))])]
-    colours = [ROBOT_COLOURS[i % len(ROBOT_COLOURS)] for i in range(len(n_i))]
     limits = torque_limits(scenario, robots) if scenario is not None and robots else None
-    run = panels.RunData(data, names, n_i, colours, limits)
+    run = panels.run_data(data, limits)
+    colours = run.colours
     figure1 = scenario is not None and robots is not None and is_figure1(scenario)
-    k = len(n_i)
+    k = len(run.n_i)
     torque_rows = (k + 1) // 2
     rows = 3 + torque_rows + (1 if figure1 else 0)
     claims = claim_lines(summary)
     ratios = [1.0] * (rows - 1) + [1.8 if figure1 else 1.0]
-    fig = plt.figure(figsize=(13, 3.1 * sum(ratios) + 0.25 * len(claims) + 0.8))
+    fig = Figure(figsize=(13, 3.1 * sum(ratios) + 0.25 * len(claims) + 0.8))  # no pyplot:
+    # a notebook's backend is left as it is
     grid = fig.add_gridspec(rows, 2, height_ratios=ratios)
-    layout = [
-        panels.load_path_panel,
-        panels.tracking_error_panel,
-        panels.internal_force_panel,
-        panels.estimates_panel,
-        panels.lyapunov_panel,
-        panels.redundancy_panel,
-    ]
-    for n, panel in enumerate(layout):
+    for n, panel in enumerate(panels.PANELS.values()):
         panel(fig.add_subplot(grid[n // 2, n % 2]), run)
     for i in range(k):
         panels.torque_panel(fig.add_subplot(grid[3 + i // 2, i % 2]), run, i)
@@ -99,4 +83,3 @@ def write_report(
         wspace=0.2,
     )
     fig.savefig(path, dpi=80)
-    plt.close(fig)

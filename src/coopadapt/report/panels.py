@@ -2,7 +2,9 @@
 
 Axes are honest: relative errors start at zero and end a little above the largest value
 drawn, so a 0.1 % drift on a 30 % error stays a flat line; quantities that span decades
-(tracking error, ``||P_J grad H||``) are on log axes.
+(tracking error, ``||P_J grad H||``) are on log axes. :func:`draw_panels` draws any of them
+into a figure or axes the caller gives (``Result.plot``); ``report.png`` lays them out on a
+page (:mod:`coopadapt.report.page`).
 """
 
 from __future__ import annotations
@@ -12,7 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "PANELS",
     "RunData",
+    "run_data",
+    "draw_panels",
     "load_path_panel",
     "tracking_error_panel",
     "internal_force_panel",
@@ -48,6 +53,17 @@ class RunData:
     def per_grasp(self, name: str) -> np.ndarray:
         """A wrench dataset as (N, k, 6)."""
         return np.asarray(self.data[name], dtype=float).reshape(len(self.t), len(self.n_i), 6)
+
+
+def run_data(data, limits: np.ndarray | None = None) -> RunData:
+    """The :class:`RunData` of a run's datasets (a mapping with ``"attrs"``, as the file's)."""
+    from coopadapt.viz.scene import ROBOT_COLOURS
+
+    attrs = data.get("attrs", {}) or {}
+    n_i = [int(n) for n in attrs.get("n_i", [np.asarray(data["q"]).shape[1]])]
+    names = [str(n) for n in attrs.get("robot_names", [f"robot {i}" for i in range(len(n_i))])]
+    colours = [ROBOT_COLOURS[i % len(ROBOT_COLOURS)] for i in range(len(n_i))]
+    return RunData(data, names, n_i, colours, limits)
 
 
 def _finish(ax, title: str, ylabel: str, legend: bool = True, log: bool = False) -> None:
@@ -187,3 +203,51 @@ def torque_panel(ax, run: RunData, index: int) -> None:
         ax.set_ylim(-1.15 * peak, 1.15 * peak)
     ax.legend(fontsize=6, ncol=2, loc="upper right")
     _finish(ax, f"joint torques: {run.names[index]}", r"$\tau$ (N m, N)", legend=False)
+
+
+#: the panels by name, in the report's order (``torque:<i>``: robot i's joint torques)
+PANELS = {
+    "load_path": load_path_panel,
+    "tracking_error": tracking_error_panel,
+    "internal_force": internal_force_panel,
+    "estimates": estimates_panel,
+    "lyapunov": lyapunov_panel,
+    "redundancy": redundancy_panel,
+}
+
+
+def _panel(name: str, run: RunData):
+    if name in PANELS:
+        return PANELS[name]
+    robot = name.removeprefix("torque:")
+    if robot != name and robot.isdigit() and int(robot) < len(run.names):
+        return lambda ax, run: torque_panel(ax, run, int(robot))
+    choices = list(PANELS) + [f"torque:{i}" for i in range(len(run.names))]
+    raise ValueError(f"unknown panel {name!r}; the panels are {', '.join(choices)}")
+
+
+def draw_panels(target, run: RunData, names=None) -> list:
+    """Draw panels ``names`` (default: those of :data:`PANELS`) into ``target``; the axes.
+
+    ``target`` is None (a new pyplot figure), a matplotlib ``Figure`` (a grid of two
+    columns is added to it), an ``Axes`` (one panel) or a sequence of ``Axes`` (one each).
+    """
+    names = list(PANELS) if names is None else [names] if isinstance(names, str) else list(names)
+    draw = [_panel(name, run) for name in names]  # refuses an unknown name before drawing
+    if target is None:
+        import matplotlib.pyplot as plt
+
+        target = plt.figure(figsize=(12, 2.8 * ((len(names) + 1) // 2) + 0.4))
+    if hasattr(target, "add_subplot"):  # a Figure
+        rows, columns = (len(names) + 1) // 2, min(2, len(names))
+        axes = [target.add_subplot(rows, columns, i + 1) for i in range(len(names))]
+        target.subplots_adjust(hspace=0.55, wspace=0.22)
+    elif hasattr(target, "plot"):  # one Axes
+        axes = [target]
+    else:
+        axes = list(np.ravel(np.asarray(target, dtype=object)))
+    if len(axes) != len(names):
+        raise ValueError(f"{len(names)} panels need {len(names)} axes, got {len(axes)}")
+    for ax, panel in zip(axes, draw, strict=True):
+        panel(ax, run)
+    return axes

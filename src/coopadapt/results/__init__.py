@@ -7,12 +7,12 @@ module              what it holds
 ``trajectory_data`` its reader (datasets on demand) and the status of a run's file
 ``folder``          ``ResultsFolder``: a run's folder, written in full or not at all
 ``summary``         ``judge`` (the claims of a run) and ``summarize`` (summary.json)
-``result``          ``Result``, what :func:`coopadapt.simulate` returns
+``result``          ``Result``, what :func:`coopadapt.simulate` returns, and ``load_results``
 =================== ================================================================
 """
 
 from coopadapt.results.folder import ResultsFolder, ResultsFolderError, write_atomic
-from coopadapt.results.result import Result
+from coopadapt.results.result import Result, load_results
 from coopadapt.results.summary import judge, summarize
 from coopadapt.results.trajectory_data import (
     TrajectoryData,
@@ -27,6 +27,7 @@ __all__ = [
     "TrajectoryData",
     "TrajectoryStatus",
     "Result",
+    "load_results",
     "ResultsFolder",
     "ResultsFolderError",
     "read_trajectory",

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import numpy as np
 
 from coopadapt import analysis
 from coopadapt.analysis.verdicts import final_internal_force_error
 
-__all__ = ["judge", "summarize", "SUMMARY_METRICS"]
+__all__ = ["judge", "summarize", "quiet_numerics", "SUMMARY_METRICS"]
 
 #: the numeric keys of summary.json (what a sweep can tabulate); ``torque_limit_max`` is
 #: None when the run has no torque limits, ``wall_time_s`` and ``real_time_factor`` are
@@ -32,6 +36,19 @@ SUMMARY_METRICS = (
     "wall_time_s",
     "real_time_factor",
 )
+
+
+@contextmanager
+def quiet_numerics() -> Iterator[None]:
+    """NumPy's floating-point warnings off, for figures of a run that may have diverged.
+
+    A diverged run's last samples hold overflowed or non-finite numbers; the summary, the
+    claims and the pictures measure them as they are (the run's ``failure`` says why), so
+    ``RuntimeWarning: overflow ...`` lines would only repeat it on stderr.
+    """
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
 
 
 def judge(data: dict, literal: bool = False) -> dict[str, analysis.Claim]:
@@ -59,8 +76,11 @@ def _torques(data: dict) -> dict:
     }
 
 
-def summarize(data: dict, wall_time: float | None = None) -> dict:
-    """summary.json: errors, rates, torques and the claims (``data``: name -> array)."""
+def summarize(data: dict, wall_time: float | None = None, claims: dict | None = None) -> dict:
+    """summary.json: errors, rates, torques and the claims (``data``: name -> array).
+
+    ``claims``: the run's :func:`judge` already computed (else judged here).
+    """
     t = np.asarray(data["t"])
     attrs = data.get("attrs", {})
     if t.size == 0:  # stopped before its first sample: nothing to measure or judge
@@ -76,7 +96,7 @@ def summarize(data: dict, wall_time: float | None = None) -> dict:
     task_dim = int(attrs.get("task_dim", e.shape[1]))
     pos = np.linalg.norm(e[:, : 3 if task_dim == 6 else 2], axis=1)  # the translation rows
     half = t >= 0.5 * t[-1]
-    claims = judge(data)
+    claims = judge(data) if claims is None else claims
     summary = {
         "samples": int(t.size),
         "duration_s": float(t[-1]),

@@ -18,7 +18,7 @@ from pydantic import BaseModel, ValidationError
 
 from coopadapt.errors import shown
 
-__all__ = ["Problem", "first_problem", "join_path", "more_problems"]
+__all__ = ["Problem", "first_problem", "join_path", "model_in", "more_problems"]
 
 _TYPES = {
     "float_type": "expected a number",
@@ -61,13 +61,13 @@ def join_path(parts) -> str:
     return out
 
 
-def _model_in(annotation) -> type[BaseModel] | None:
+def model_in(annotation) -> type[BaseModel] | None:
     """The pydantic model inside an annotation (``X | None``, ``list[X]``, ``Annotated``)."""
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return annotation
     for arg in typing.get_args(annotation):
         if not isinstance(arg, str | int | float | types.NoneType):
-            found = _model_in(arg)
+            found = model_in(arg)
             if found is not None:
                 return found
     return None
@@ -88,7 +88,7 @@ def _walk(root: type[BaseModel], loc: tuple) -> tuple[tuple, type[BaseModel] | N
         elif node is not None and part in node.model_fields:
             parts.append(part)
             holder = node
-            node = _model_in(node.model_fields[part].annotation)
+            node = model_in(node.model_fields[part].annotation)
         elif node is not None and i == len(loc) - 1 and part != node.__name__:  # unknown key
             parts.append(part)
             holder, node = node, None

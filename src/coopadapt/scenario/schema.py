@@ -24,7 +24,10 @@ The validation rules, beyond each key's documented type and range:
 
 from __future__ import annotations
 
+import functools
 import inspect
+import typing
+from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -33,6 +36,7 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    ValidationError,
     field_validator,
     model_validator,
 )
@@ -41,10 +45,18 @@ from coopadapt.control.weighting import WEIGHTING_KINDS
 from coopadapt.errors import CoopAdaptError, shown
 from coopadapt.model.library import BUILTIN_ROBOTS, planar_robot
 from coopadapt.model.load import RigidLoad
-from coopadapt.scenario.messages import more_problems
+from coopadapt.scenario.keys import DottedKeyError, flatten, set_key
+from coopadapt.scenario.messages import first_problem, model_in, more_problems
 from coopadapt.spatial import se3
 
-__all__ = ["Scenario", "ScenarioError", "LIMIT", "NAME_LIMIT", "KeyedValueError"]
+__all__ = [
+    "Scenario",
+    "ScenarioError",
+    "ImmutableScenarioError",
+    "LIMIT",
+    "NAME_LIMIT",
+    "KeyedValueError",
+]
 
 LIMIT = 1e9  # the largest magnitude of a real number in a scenario (SI units)
 NAME_LIMIT = 200  # characters of a name
@@ -84,15 +96,45 @@ class KeyedValueError(ValueError):
         super().__init__(message)
 
 
+class ImmutableScenarioError(CoopAdaptError, AttributeError):
+    """An assignment to a scenario's key: scenarios are immutable, ``with_updates`` makes one."""
+
+    def __init__(self, key: str, value: Any):
+        self.key = key
+        super().__init__(
+            f"a scenario is immutable: cannot assign {shown(key)}; make a new one with "
+            f"scenario.with_updates({{{key!r}: {shown(value)}}}), validated like a file"
+        )
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise ImmutableScenarioError(_table_of(type(self)) + name, value)
+
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False):
+        """A copy; with ``update``, validated like a file (pydantic's copy would not be).
+
+        ``Scenario.with_updates`` takes dotted keys and is the way to change a scenario.
+        """
+        copied = super().model_copy(update=update, deep=deep)
+        if update:
+            try:
+                type(self).model_validate(copied.model_dump(warnings=False))
+            except ValidationError as err:
+                problem = first_problem(err, type(self), _table_of(type(self)).rstrip("."))
+                raise ScenarioError(
+                    problem.path, problem.message, problem.found, problem.more
+                ) from None
+        return copied
 
 
 class Placement(_Strict):
     """A pose: position (m) and roll-pitch-yaw (rad)."""
 
-    position: Vec3 = [0.0, 0.0, 0.0]
-    rpy: Vec3 = [0.0, 0.0, 0.0]
+    position: Vec3 = Field([0.0, 0.0, 0.0], description="position x, y, z [m]")
+    rpy: Vec3 = Field([0.0, 0.0, 0.0], description="roll, pitch, yaw about fixed x, y, z [rad]")
 
     def se3(self) -> pin.SE3:
         """As a Pinocchio placement."""
@@ -113,29 +155,45 @@ class RobotSpec(_Strict):
         description="built-in name, path to a .urdf (relative to the scenario file), or "
         "erd:<path> inside example-robot-data's robots folder"
     )
-    name: str | None = None
-    base: Placement = Placement()
+    name: str | None = Field(None, description="the robot's name; default: robot<i>")
+    base: Placement = Field(
+        Placement(),
+        description="world placement of the robot's root link (with a chain: of its root frame)",
+    )
     chain: ChainSpec | None = Field(None, description="URDF only: the arm's root and tip frames")
     grasp_frame: str | None = Field(
-        None, description="default: the built-in's, the chain's tip, or the arm's tool frame"
+        None,
+        description="the frame that holds the load; default: the built-in's, the chain's tip, "
+        "or the arm's tool frame",
     )
-    grasp_offset: Placement = Placement()
+    grasp_offset: Placement = Field(
+        Placement(), description="the grasp point and axes in the grasp frame"
+    )
     grasp_on_load: Placement | None = Field(
-        None, description="grasp frame in the load frame; default: where it is at the guess"
+        None, description="grasp frame in the load frame; default: where it is at the start"
     )
     initial_guess: list[float] | None = Field(
         None,
-        description="default: a well-conditioned start within the limits that reaches "
-        "the load (coopadapt.model.start)",
+        description="joint positions to start from, one per joint; default: a "
+        "well-conditioned start within the limits that reaches the load "
+        "(coopadapt.model.start) [rad, m]",
     )
     locked_joints: list[str] | dict[str, float] | None = Field(
         None,
-        description="URDF only: joints to lock, at zero, or a table of positions (rad, m); "
-        "default: the gripper's joints",
+        description="URDF only: joints to lock, at zero, or a table of positions; default: "
+        "the gripper's joints [rad, m]",
     )
-    lengths: list[Positive] | None = None  # planar
-    masses: list[Positive] | None = None  # planar, ppp
-    parameter_error: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.3
+    lengths: list[Positive] | None = Field(
+        None, description="planar only: the link lengths, one per joint [m]"
+    )
+    masses: list[Positive] | None = Field(
+        None, description="planar or ppp only: the link masses, one per link [kg]"
+    )
+    parameter_error: Annotated[float, Field(ge=0.0, lt=1.0)] = Field(
+        0.3,
+        description="largest relative error of the controller's initial robot parameters "
+        "(seeded by the robot's index) [fraction]",
+    )
 
     @field_validator("model")
     @classmethod
@@ -193,14 +251,23 @@ def _check_name(value: str | None, key: str) -> None:
 class InertiaSpec(_Strict):
     """A rigid body: a box, a cylinder or explicit inertia (kg, m, kg m^2)."""
 
-    shape: Literal["box", "cylinder", "custom"] = "box"
-    mass: Positive
-    size: Annotated[list[Positive], Field(min_length=3, max_length=3)] | None = None  # box (m)
-    radius: Positive | None = None  # cylinder
-    length: Positive | None = None  # cylinder
-    axis: Literal["x", "y", "z"] = "z"
-    com: Vec3 = [0.0, 0.0, 0.0]
-    inertia: Annotated[list[Vec3], Field(min_length=3, max_length=3)] | None = None  # custom
+    shape: Literal["box", "cylinder", "custom"] = Field(
+        "box", description="a uniform box, a uniform cylinder, or a custom inertia"
+    )
+    mass: Positive = Field(description="mass [kg]")
+    size: Annotated[list[Positive], Field(min_length=3, max_length=3)] | None = Field(
+        None, description="box only: side lengths along x, y, z [m]"
+    )
+    radius: Positive | None = Field(None, description="cylinder only: radius [m]")
+    length: Positive | None = Field(None, description="cylinder only: length along its axis [m]")
+    axis: Literal["x", "y", "z"] = Field("z", description="cylinder only: its axis")
+    com: Vec3 = Field(
+        [0.0, 0.0, 0.0], description="centre of mass in the load frame (inside the body) [m]"
+    )
+    inertia: Annotated[list[Vec3], Field(min_length=3, max_length=3)] | None = Field(
+        None,
+        description="custom only: 3x3 inertia about the centre of mass, load-frame axes [kg m^2]",
+    )
 
     @model_validator(mode="after")
     def _physical(self):
@@ -270,37 +337,54 @@ def _check_inertia(inertia: np.ndarray) -> np.ndarray:
 class LoadSpec(InertiaSpec):
     """The true load, its start pose and the controller's initial estimate."""
 
-    pose: Placement | None = Field(None, description="default: midpoint of the grasps")
-    estimate: InertiaSpec | None = None
-    change: LoadChange | None = None
+    pose: Placement | None = Field(
+        None,
+        description="the load frame's start pose in the world; default: midpoint of the grasps",
+    )
+    estimate: InertiaSpec | None = Field(
+        None, description="the controller's initial guess of the load; default: the truth"
+    )
+    change: LoadChange | None = Field(None, description="a payload change during the run")
 
 
 class LoadChange(_Strict):
     """A payload that changes at a given time (s): new mass (kg), same geometry."""
 
-    time: NonNegative
-    mass: Positive
+    time: NonNegative = Field(description="when the mass changes [s]")
+    mass: Positive = Field(description="the new mass [kg]")
 
 
 class WaypointSpec(_Strict):
     """A waypoint relative to the start pose: world translation (m), world rotation (rad)."""
 
-    time: NonNegative
-    translation: Vec3 = [0.0, 0.0, 0.0]
-    rpy: Vec3 = [0.0, 0.0, 0.0]
+    time: NonNegative = Field(description="when the load reaches this waypoint [s]")
+    translation: Vec3 = Field(
+        [0.0, 0.0, 0.0], description="translation from the start pose, world axes [m]"
+    )
+    rpy: Vec3 = Field([0.0, 0.0, 0.0], description="rotation from the start pose, world axes [rad]")
 
 
 class TrajectorySpec(_Strict):
     """The desired load path, relative to the load's start pose."""
 
-    kind: Literal["hold", "waypoints", "circle", "figure_eight"] = "hold"
-    waypoints: list[WaypointSpec] = []
-    radius: Positive = 0.05
-    size: Positive = 0.1
-    period: Positive = 4.0
-    plane: Literal["xy", "xz", "yz"] = "xy"
-    ramp: NonNegative = 1.0
-    offset: WaypointSpec | None = None  # hold: hold this offset from the start
+    kind: Literal["hold", "waypoints", "circle", "figure_eight"] = Field(
+        "hold", description="the shape of the path"
+    )
+    waypoints: list[WaypointSpec] = Field(
+        [], description="waypoints only: the poses to pass through, in time order"
+    )
+    radius: Positive = Field(0.05, description="circle only: radius [m]")
+    size: Positive = Field(
+        0.1, description="figure_eight only: its half-width a in (a sin phi, a sin phi cos phi) [m]"
+    )
+    period: Positive = Field(4.0, description="circle, figure_eight: one lap [s]")
+    plane: Literal["xy", "xz", "yz"] = Field(
+        "xy", description="circle, figure_eight: the world plane of the path"
+    )
+    ramp: NonNegative = Field(1.0, description="circle, figure_eight: time to reach full speed [s]")
+    offset: WaypointSpec | None = Field(
+        None, description="hold only: hold this offset from the start pose"
+    )
 
     @model_validator(mode="after")
     def _waypoints(self):
@@ -322,64 +406,121 @@ class TrajectorySpec(_Strict):
 class CostSpec(_Strict):
     """One redundancy cost term: ``quadratic`` (Eq. 103), ``joint_limits``, ``manipulability``."""
 
-    kind: Literal["quadratic", "joint_limits", "manipulability"]
-    weight: Positive = 1.0
-    q_c: list[Real] | Literal["initial", "mid_range"] = "initial"
+    kind: Literal["quadratic", "joint_limits", "manipulability"] = Field(
+        description="quadratic (Eq. 103), joint_limits or manipulability (-1/2 log det J J^T)"
+    )
+    weight: Positive = Field(1.0, description="the term's weight")
+    q_c: list[Real] | Literal["initial", "mid_range"] = Field(
+        "initial",
+        description="quadratic only: the preferred posture, one value per joint, or "
+        "'initial' or 'mid_range' [rad, m]",
+    )
 
 
 class WeightingSpec(_Strict):
     """The weighting w(t), Eq. (36)."""
 
-    kind: Literal[WEIGHTING_KINDS] = "capped"  # type: ignore[valid-type]
-    rate: NonNegative = 0.5
-    w_max: Annotated[float, Field(ge=1.0, le=LIMIT)] = 10.0
+    kind: Literal[WEIGHTING_KINDS] = Field(  # type: ignore[valid-type]
+        "capped",
+        description="exponential (the paper's w = exp(lambda t)), capped at w_max, or constant",
+    )
+    rate: NonNegative = Field(0.5, description="lambda, the growth rate of w [1/s]")
+    w_max: Annotated[float, Field(ge=1.0, le=LIMIT)] = Field(
+        10.0, description="capped only: the cap of w"
+    )
 
 
 class RobustSpec(_Strict):
     """Robust adaptation (beyond the paper), all off by default: see ``control.robust``."""
 
-    projection: Literal["none", "box", "physical"] = "none"
-    box_margin: NonNegative = 1.0
-    sigma: NonNegative = 0.0
-    dead_zone: NonNegative = 0.0
+    projection: Literal["none", "box", "physical"] = Field(
+        "none",
+        description="keep the estimates in a box around the initial ones, or physically consistent",
+    )
+    box_margin: NonNegative = Field(
+        1.0, description="box only: half-width relative to |initial estimate| + scale"
+    )
+    sigma: NonNegative = Field(0.0, description="sigma-modification rate [1/s]")
+    dead_zone: NonNegative = Field(
+        0.0, description="no adaptation while ||[s_r; s_o]|| is below it [rad/s, m/s]"
+    )
 
 
 class FaultSpec(_Strict):
     """Faults of the true system, all off by default: see ``plant.faults``."""
 
-    measurement_delay: Annotated[int, Field(ge=0)] = 0  # whole control periods, < the run
-    torque_limits: bool | list[Positive] = False  # true: the URDF effort limits
-    torque_limit_scale: Positive = 1.0  # multiplies the limits
-    viscous_friction: NonNegative = 0.0  # N m s/rad
-    coulomb_friction: NonNegative = 0.0  # N m
-    external_wrench: Annotated[list[Real], Field(min_length=6, max_length=6)] = [0.0] * 6
-    external_wrench_frequency: NonNegative = 0.0  # Hz
+    measurement_delay: Annotated[int, Field(ge=0)] = Field(
+        0, description="the sensors' delay, shorter than the run [control periods]"
+    )
+    torque_limits: bool | list[Positive] = Field(
+        False, description="true: the URDF effort limits; or one limit per joint [N m, N]"
+    )
+    torque_limit_scale: Positive = Field(1.0, description="multiplies the torque limits")
+    viscous_friction: NonNegative = Field(
+        0.0, description="unmodelled viscous joint friction [N m s/rad]"
+    )
+    coulomb_friction: NonNegative = Field(
+        0.0, description="unmodelled Coulomb joint friction [N m]"
+    )
+    external_wrench: Annotated[list[Real], Field(min_length=6, max_length=6)] = Field(
+        [0.0] * 6,
+        description="force and moment on the load, world axes, about its frame origin [N, N m]",
+    )
+    external_wrench_frequency: NonNegative = Field(
+        0.0, description="0: a constant wrench; else amplitude sin(2 pi f t) [Hz]"
+    )
 
 
 class ControllerSpec(_Strict):
     """The controller: variant, gains, weighting, redundancy costs, desired internal force."""
 
-    variant: Literal["adaptive", "no_adaptation", "no_null_space", "computed_torque"] = "adaptive"
-    gamma: Positive = 2.0
-    k_r: Positive | list[Positive] = 10.0
-    k_o: Positive | list[Positive] = 50.0
-    k_f: NonNegative = 0.0
-    adaptation_robot: NonNegative = 0.05
-    adaptation_load: NonNegative = 0.5
-    null_space_gain: NonNegative = 1.0
-    weighting: WeightingSpec = WeightingSpec()
-    costs: list[CostSpec] = [CostSpec(kind="quadratic")]
-    squeeze: Real = Field(0.0, description="N, towards the load frame origin at each grasp")
-    robust: RobustSpec = RobustSpec()
+    variant: Literal["adaptive", "no_adaptation", "no_null_space", "computed_torque"] = Field(
+        "adaptive", description="the paper's law, or one of its baselines"
+    )
+    gamma: Positive = Field(2.0, description="task error rate in v_o = xdot_d - gamma e [1/s]")
+    k_r: Positive | list[Positive] = Field(
+        10.0, description="joint velocity-error gain K_r, one or one per joint [N m s/rad]"
+    )
+    k_o: Positive | list[Positive] = Field(
+        50.0,
+        description="load velocity-error gain K_o, one or one per task row [N s/m, N m s/rad]",
+    )
+    k_f: NonNegative = Field(
+        0.0, description="internal-force error gain K_f, below 1 when sampled; 0: feed-forward"
+    )
+    adaptation_robot: NonNegative = Field(
+        0.05, description="Gamma_r^-1, the robot parameters' adaptation rate"
+    )
+    adaptation_load: NonNegative = Field(
+        0.5, description="Gamma_o^-1, the load parameters' adaptation rate"
+    )
+    null_space_gain: NonNegative = Field(
+        1.0, description="k_H in v_r = J^+ v_o - k_H P_J grad H [1/s]"
+    )
+    weighting: WeightingSpec = Field(WeightingSpec(), description="the weighting w(t), Eq. (36)")
+    costs: list[CostSpec] = Field(
+        [CostSpec(kind="quadratic")], description="the redundancy cost H, a sum of terms"
+    )
+    squeeze: Real = Field(
+        0.0, description="desired internal force towards the load frame origin at each grasp [N]"
+    )
+    robust: RobustSpec = Field(RobustSpec(), description="robust adaptation, beyond the paper")
 
 
 class SimulationSpec(_Strict):
     """Timing: duration (s), control rate (Hz), plant step (s), which divides the period."""
 
-    duration: Positive = 10.0
-    control_rate: Annotated[float, Field(gt=0.0, le=MAX_CONTROL_RATE)] = 500.0
-    plant_step: Positive | None = None
-    backend: Literal["auto", "kkt", "pinocchio"] = "auto"
+    duration: Positive = Field(10.0, description="simulated time, whole control periods [s]")
+    control_rate: Annotated[float, Field(gt=0.0, le=MAX_CONTROL_RATE)] = Field(
+        500.0, description="the controller's sampling rate [Hz]"
+    )
+    plant_step: Positive | None = Field(
+        None, description="the plant's integration step, dividing the period; default: it [s]"
+    )
+    backend: Literal["auto", "kkt", "pinocchio"] = Field(
+        "auto",
+        description="the closed-chain solve: the compiled KKT, or Pinocchio's constraintDynamics",
+    )
 
     @model_validator(mode="after")
     def _step_divides(self):
@@ -416,37 +557,45 @@ class SimulationSpec(_Strict):
 class SensorSpec(_Strict):
     """Measurement noise (standard deviations) and biases; see :class:`NoiseModel`."""
 
-    joint_position_std: NonNegative = 0.0
-    joint_velocity_std: NonNegative = 0.0
-    joint_velocity_bias: Real = 0.0
-    wrench_std: NonNegative = 0.0
-    wrench_bias: Real = 0.0
-    load_pose_std: NonNegative = 0.0
-    load_twist_std: NonNegative = 0.0
-    seed: Annotated[int, Field(ge=0)] = 0
+    joint_position_std: NonNegative = Field(0.0, description="joint position noise [rad, m]")
+    joint_velocity_std: NonNegative = Field(0.0, description="joint velocity noise [rad/s, m/s]")
+    joint_velocity_bias: Real = Field(0.0, description="joint velocity bias [rad/s, m/s]")
+    wrench_std: NonNegative = Field(0.0, description="wrist wrench noise [N, N m]")
+    wrench_bias: Real = Field(0.0, description="wrist wrench bias [N, N m]")
+    load_pose_std: NonNegative = Field(0.0, description="load position and rotation noise [m, rad]")
+    load_twist_std: NonNegative = Field(0.0, description="load twist noise [m/s, rad/s]")
+    seed: Annotated[int, Field(ge=0)] = Field(0, description="seed of the noise")
 
 
 class OutputSpec(_Strict):
     """What to write besides trajectory.h5, scenario.toml and summary.json."""
 
-    report: bool = True
-    animate: bool = False
+    report: bool = Field(True, description="write report.png")
+    animate: bool = Field(False, description="write animation.mp4 (the robots' meshes)")
 
 
 class Scenario(_Strict):
     """A whole run."""
 
-    name: Name = "scenario"
-    description: Annotated[str, Field(max_length=10_000)] = ""
-    task: Literal["auto", "spatial", "planar", "planar_translation"] = "auto"
-    robots: Annotated[list[RobotSpec], Field(min_length=1)]
-    load: LoadSpec
-    trajectory: TrajectorySpec = TrajectorySpec()
-    controller: ControllerSpec = ControllerSpec()
-    simulation: SimulationSpec = SimulationSpec()
-    sensors: SensorSpec = SensorSpec()
-    faults: FaultSpec = FaultSpec()
-    outputs: OutputSpec = OutputSpec()
+    name: Name = Field("scenario", description="the run's name, in its report and summary")
+    description: Annotated[str, Field(max_length=10_000)] = Field(
+        "", description="free text about the run"
+    )
+    task: Literal["auto", "spatial", "planar", "planar_translation"] = Field(
+        "auto",
+        description="the task space; auto: the robots' own (planar arms: planar, PPP: "
+        "planar_translation)",
+    )
+    robots: Annotated[list[RobotSpec], Field(min_length=1)] = Field(
+        description="the arms, at least two ([[robots]] tables)"
+    )
+    load: LoadSpec = Field(description="the load the arms carry")
+    trajectory: TrajectorySpec = Field(TrajectorySpec(), description="the load's desired path")
+    controller: ControllerSpec = Field(ControllerSpec(), description="the controller")
+    simulation: SimulationSpec = Field(SimulationSpec(), description="timing and the plant")
+    sensors: SensorSpec = Field(SensorSpec(), description="measurement noise and bias")
+    faults: FaultSpec = Field(FaultSpec(), description="faults of the true system")
+    outputs: OutputSpec = Field(OutputSpec(), description="the pictures written")
 
     @model_validator(mode="after")
     def _whole_run(self):
@@ -478,8 +627,48 @@ class Scenario(_Strict):
         """The scenario with every default filled in, as plain data (for scenario.toml)."""
         return _drop_none(self.model_dump(mode="json"))
 
+    def with_updates(self, updates: Mapping[str, Any]) -> Scenario:
+        """A new scenario with the dotted keys of ``updates`` set, validated like a file.
+
+        The keys are those of sweeps (:mod:`coopadapt.scenario.keys`):
+        ``{"controller.k_r": 20, "robots[1].base.position": [0, 0.5, 0]}``; a nested table
+        is merged key by key (``{"controller": {"k_r": 20}}`` sets only ``k_r``). Raises
+        :class:`ScenarioError` naming the first bad key, and leaves this scenario as it is.
+        """
+        from coopadapt.scenario.loading import load_scenario
+
+        data = self.resolved()
+        for key, value in flatten(updates):
+            try:
+                set_key(data, key, value)
+            except DottedKeyError as err:
+                raise ScenarioError(err.key, err.problem) from None
+        return load_scenario(data)
+
 
 LoadSpec.model_rebuild()
+
+
+@functools.cache
+def _tables() -> dict[type, str]:
+    """Each model's dotted table in a scenario (``robots[i].base.``), the first found."""
+    found: dict[type, str] = {Scenario: ""}
+
+    def walk(model: type[BaseModel], prefix: str) -> None:
+        for name, info in model.model_fields.items():
+            inner = model_in(info.annotation)
+            if inner is None or inner in found:
+                continue
+            is_list = typing.get_origin(info.annotation) is list or "list[" in str(info.annotation)
+            found[inner] = f"{prefix}{name}{'[i]' if is_list else ''}."
+            walk(inner, found[inner])
+
+    walk(Scenario, "")
+    return found
+
+
+def _table_of(model: type) -> str:
+    return _tables().get(model, "")
 
 
 def _drop_none(value):

@@ -15,7 +15,6 @@ import hashlib
 import itertools
 import json
 import math
-import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -24,6 +23,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from coopadapt.errors import CoopAdaptError, shown
 from coopadapt.results.summary import SUMMARY_METRICS
+from coopadapt.scenario.keys import (
+    KEY_EXAMPLE,
+    DottedKeyError,
+    flatten,
+    is_dotted_key,
+    overlap,
+    set_key,
+)
 from coopadapt.scenario.loading import read_toml
 from coopadapt.scenario.messages import first_problem, more_problems
 from coopadapt.scenario.schema import NAME_LIMIT, KeyedValueError, Real, ScenarioError
@@ -38,6 +45,7 @@ __all__ = [
     "set_key",
     "case_id",
     "expand_cases",
+    "sweep_json_schema",
 ]
 
 DEFAULT_METRICS = (
@@ -62,9 +70,6 @@ class SweepError(CoopAdaptError, ValueError):
     def __init__(self, message: str, path: str | None = None):
         self.path = path
         super().__init__(message)
-
-
-_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
 
 
 class _Strict(BaseModel):
@@ -104,11 +109,10 @@ class Axis(_Strict):
 
     @model_validator(mode="after")
     def _one_source(self):
-        if not all(_PART.fullmatch(part) for part in self.key.split(".")):
+        if not is_dotted_key(self.key):
             raise KeyedValueError(
                 "key",
-                f"expected a dotted scenario key such as 'load.mass' or "
-                f"'robots[0].parameter_error', found {shown(self.key)}",
+                f"expected a dotted scenario key such as {KEY_EXAMPLE}, found {shown(self.key)}",
             )
         given = [name for name in ("values", "range", "random") if getattr(self, name) is not None]
         if len(given) != 1:
@@ -156,7 +160,7 @@ class SweepSpec(_Strict):
                     f"axes[{i}].random", "random draws need mode = 'random' (and samples = N)"
                 )
             for j, other in enumerate(keys):
-                if _overlap(axis.key, other):
+                if overlap(axis.key, other):
                     raise KeyedValueError(
                         f"axes[{i}].key",
                         f"{shown(axis.key)} is also set by axes[{j}] ({shown(other)}); give "
@@ -170,13 +174,12 @@ class SweepSpec(_Strict):
         return self
 
 
-def _overlap(a: str, b: str) -> bool:
-    """Whether two dotted keys set the same value or one sets a part of the other."""
-    return a == b or any(
-        longer.startswith(shorter) and longer[len(shorter)] in ".["
-        for shorter, longer in ((a, b), (b, a))
-        if len(longer) > len(shorter)
-    )
+def sweep_json_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a sweep file (``base`` a path or a scenario table)."""
+    from coopadapt.scenario.reference import JSON_SCHEMA_DIALECT
+
+    schema = SweepSpec.model_json_schema()
+    return {"$schema": JSON_SCHEMA_DIALECT, **schema, "title": "coopadapt sweep"}
 
 
 def load_sweep(path: str | Path) -> dict:
@@ -235,34 +238,6 @@ def _is_file(path: Path) -> bool:
         return False
 
 
-def set_key(data: dict, key: str, value: Any) -> None:
-    """Set a dotted key (``robots[0].base.position``) in a nested dict, creating tables."""
-    parts = key.split(".")
-    node: Any = data
-    for i, part in enumerate(parts):
-        match = _PART.fullmatch(part)
-        if match is None:
-            raise SweepError(f"cannot set {shown(key)}: cannot read part {shown(part)}", key)
-        if not isinstance(node, dict):
-            where = shown(".".join(parts[:i]))
-            raise SweepError(f"cannot set {shown(key)}: {where} is not a table", key)
-        name, indices = match.group(1), [int(x) for x in re.findall(r"\d+", match.group(2))]
-        last = i == len(parts) - 1
-        if last and not indices:
-            node[name] = value
-            return
-        node = node.setdefault(name, {} if indices == [] else [])
-        for j, index in enumerate(indices):
-            if not isinstance(node, list) or index >= len(node):
-                raise SweepError(
-                    f"cannot set {shown(key)}: no element {index} in {shown(name)}", key
-                )
-            if last and j == len(indices) - 1:
-                node[index] = value
-                return
-            node = node[index]
-
-
 def _axis_values(axis: dict, mode: str, rng: np.random.Generator, samples: int) -> list:
     if "values" in axis:
         return list(axis["values"])
@@ -290,7 +265,7 @@ def case_id(scenario: dict) -> str:
 def expand_cases(spec: dict) -> list[dict]:
     """The cases of a sweep: ``{"id", "values", "scenario"}`` dicts."""
     base = copy.deepcopy(spec["base"])
-    for key, value in _flatten(spec.get("overrides", {})):
+    for key, value in flatten(spec.get("overrides", {})):
         set_key(base, key, value)
     rng = np.random.default_rng(int(spec.get("seed", 0)))
     samples = int(spec.get("samples", 10))
@@ -328,13 +303,13 @@ def check_cases(spec: dict) -> list[dict]:
     """
     from coopadapt.scenario import load_scenario
 
-    overrides = [key for key, _ in _flatten(spec.get("overrides", {}))]
+    overrides = [key for key, _ in flatten(spec.get("overrides", {}))]
     try:
         cases = expand_cases(spec)
-    except SweepError as err:  # a key set_key cannot set: name the axis or override with it
+    except DottedKeyError as err:  # a key set_key cannot set: name the axis or override with it
         where = next(
-            (f"axes[{i}].key" for i, a in enumerate(spec["axes"]) if a["key"] == err.path),
-            f"overrides.{err.path}",
+            (f"axes[{i}].key" for i, a in enumerate(spec["axes"]) if a["key"] == err.key),
+            f"overrides.{err.key}",
         )
         raise SweepError(f"sweep key {shown(where)}: {err}", where) from None
     for n, case in enumerate(cases, start=1):
@@ -349,20 +324,11 @@ def check_cases(spec: dict) -> list[dict]:
 def _source(path: str, spec: dict, overrides: list[str], values: dict | None = None) -> str:
     """Which part of the sweep file sets scenario key ``path``: an axis, overrides or base."""
     for i, axis in enumerate(spec["axes"]):
-        if _overlap(path, axis["key"]):
+        if overlap(path, axis["key"]):
             kind = next(k for k in ("values", "range", "random") if k in axis)
             value = "" if values is None else f" ({axis['key']} = {shown(values[axis['key']])})"
             return f"sweep key 'axes[{i}].{kind}'{value}"
     for key in overrides:
-        if _overlap(path, key):
+        if overlap(path, key):
             return f"sweep key {shown('overrides.' + key)}"
     return "sweep key 'base'"
-
-
-def _flatten(table: dict, prefix: str = ""):
-    for key, value in table.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            yield from _flatten(value, name + ".")
-        else:
-            yield name, value
