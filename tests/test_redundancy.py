@@ -72,3 +72,30 @@ def test_joint_limit_cost_is_smallest_at_mid_range():
     near = mid.copy()
     near[0] = panda.upper_limits[0] - 1e-3
     assert cost.value(near) > 100.0
+
+
+@pytest.mark.parametrize("name", ["panda", "xarm7", "baxter_left", "planar"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_manipulability_kernel_matches_the_plain_formula_it_replaces(name, seed):
+    # The compiled kernel against the pure-Python formula it replaced (tests/
+    # manipulability_plain.py: NumPy brackets, pinv, slogdet). Measured over these 12 states
+    # (the largest difference over the largest entry): 1.0e-14 on the value, 5.3e-14 on the
+    # gradient, 2.3e-11 on Hess H v. 1e-8 leaves a factor 400; the smallest term of Hess H v,
+    # the P_J Jdot^T (J J^T)^-1 part of d(J^+)/dt, is 1.0e-2 of it at its smallest here, so
+    # dropping or mis-signing any term fails by a factor 1e6.
+    from manipulability_plain import PlainManipulability
+
+    robot = builtin_robot(name)
+    cost, plain = ManipulabilityCost(robot, weight=1.7), PlainManipulability(robot, weight=1.7)
+    q, v = _inner_state(robot, seed)
+    gradient, hessian_v = np.empty(robot.nv), np.empty(robot.nv)
+    value = cost.evaluate_into(q, v, gradient, hessian_v)
+    expected = plain.hessian_times(q, v)
+    assert value == pytest.approx(plain.value(q), rel=1e-8)
+    gradient_plain = plain.gradient(q)
+    assert np.abs(gradient - gradient_plain).max() <= 1e-8 * np.abs(gradient_plain).max()
+    assert np.abs(hessian_v - expected).max() <= 1e-8 * np.abs(expected).max()
+    np.testing.assert_allclose(cost.hessian_times(q, v), hessian_v, rtol=0, atol=0)
+    no_rate = np.full(robot.nv, np.nan)
+    cost.evaluate_into(q, None, gradient, no_rate)
+    np.testing.assert_array_equal(no_rate, 0.0)

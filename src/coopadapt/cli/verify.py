@@ -42,6 +42,7 @@ def verify(directory: str, literal: bool) -> None:
     diverged and nothing failed, 2 if there is nothing to judge.
     """
     from coopadapt.results import judge, read_trajectory, trajectory_status
+    from coopadapt.results.summary import quiet_numerics
 
     path = Path(directory) / "trajectory.h5"
     status = trajectory_status(path)  # the reader's one line on a partial run
@@ -56,7 +57,8 @@ def verify(directory: str, literal: bool) -> None:
         sys.exit(EXIT_INPUT_ERROR)
     diverged = status.state == "diverged"
     data = read_trajectory(path)
-    claims = judge(data, literal=literal)
+    with quiet_numerics():  # a diverged run's overflowed numbers are measured as they are
+        claims = judge(data, literal=literal)
     failed = False
     for name, claim in claims.items():
         click.echo(f"{name:13s} {STATUS_LABELS[claim.status]:5s}  {claim.detail}")

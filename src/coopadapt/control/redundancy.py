@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from coopadapt.errors import ParameterError, ShapeError
 from coopadapt.kernels.control import quadratic_cost_into
+from coopadapt.kernels.manipulability import manipulability_into
 from coopadapt.model.robot import Robot, bounded_joints
 
 __all__ = ["Cost", "QuadraticCost", "JointLimitCost", "ManipulabilityCost", "CostSum"]
@@ -158,7 +159,9 @@ class ManipulabilityCost(Cost):
 
     The gradient uses ``dH/dq_k = -weight tr(J^+ dJ/dq_k)`` with the derivative of each
     world-frame Jacobian column ``xi_j`` by an earlier joint k: ``ad(xi_k) xi_j``; the
-    Hessian-vector product differentiates that once more along qdot (both analytic).
+    Hessian-vector product differentiates that once more along qdot (both analytic, one
+    compiled call: :func:`coopadapt.kernels.manipulability.manipulability_into`, after
+    one Pinocchio pass for the joint twists).
     """
 
     robot: Robot
@@ -166,39 +169,9 @@ class ManipulabilityCost(Cost):
     _data: pin.Data = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        object.__setattr__(self, "_data", self.robot.create_data())
-
-    def _jacobians(self, q):
-        robot, data = self.robot, self._data
-        pin.computeJointJacobians(robot.model, data, q)
-        pin.updateFramePlacements(robot.model, data)
-        spatial = pin.getFrameJacobian(
-            robot.model, data, robot.grasp_frame_id, pin.ReferenceFrame.WORLD
-        )  # (6, n) twists at the origin
-        point = data.oMf[robot.grasp_frame_id].translation
-        return spatial, point
-
-    def value(self, q):
-        """H(q)."""
-        jac = self.robot.grasp_jacobian(self._data, q)
-        sign, logdet = np.linalg.slogdet(jac @ jac.T)
-        if sign <= 0:
-            return np.inf
-        return -0.5 * self.weight * logdet
-
-    def _derivatives(self, q, v=None):
-        """dJ_e/dq_k for every k (all six rows), (n, 6, n), and their rates along v.
-
-        World-frame (spatial) columns ``xi_j = (v0_j, w_j)``: for k a strict ancestor of
-        j, ``d xi_j / dq_k = ad(xi_k) xi_j``, else 0; along qdot = v,
-        ``xidot_j = ad(V_j) xi_j`` with V_j the spatial velocity of joint j's parent, and
-        ``d/dt ad(xi_k) xi_j = ad(xidot_k) xi_j + ad(xi_k) xidot_j``. The point-velocity
-        rows are ``v0_j + w_j x p`` with ``dp/dq_k`` the k-th of them and ``pdot = J v``.
-        """
-        spatial, p = self._jacobians(q)
-        n = spatial.shape[1]
         model = self.robot.model
         joint_of = [j for j in range(1, model.njoints) for _ in range(model.nvs[j])]
+        n = len(joint_of)
         ancestor = np.array(
             [
                 [
@@ -206,59 +179,50 @@ class ManipulabilityCost(Cost):
                     for j in range(n)
                 ]
                 for k in range(n)
-            ]
+            ],
+            dtype=bool,
         )  # [k, j]: q_k moves joint j's axis
+        object.__setattr__(self, "_data", self.robot.create_data())
+        object.__setattr__(self, "_ancestor", ancestor)
+        object.__setattr__(self, "_rows", np.asarray(self.robot.task.rows, dtype=np.int64))
+        object.__setattr__(self, "_no_rate", np.zeros(n))
 
-        def ad(a, b):  # the Lie bracket of two spatial twists (v0, w)
-            return np.concatenate(
-                [np.cross(a[3:], b[:3]) + np.cross(a[:3], b[3:]), np.cross(a[3:], b[3:])]
-            )
+    def _twists(self, q):
+        """The joints' world-frame twists at the origin (6, n) and the grasp point (3,)."""
+        robot, data = self.robot, self._data
+        pin.computeJointJacobians(robot.model, data, q)
+        pin.updateFramePlacements(robot.model, data)
+        spatial = pin.getFrameJacobian(
+            robot.model, data, robot.grasp_frame_id, pin.ReferenceFrame.WORLD
+        )  # (6, n) twists at the origin
+        return spatial, data.oMf[robot.grasp_frame_id].translation.copy()
 
-        xi = spatial.T  # (n, 6)
-        lin = spatial[:3] + np.cross(spatial[3:].T, p).T  # (3, n): v0 + w x p
-        d_xi = np.zeros((n, n, 6))  # [k, j]
-        for k in range(n):
-            for j in range(n):
-                if ancestor[k, j]:
-                    d_xi[k, j] = ad(xi[k], xi[j])
-        out = np.zeros((n, 6, n))
-        for k in range(n):
-            out[k, 3:, :] = d_xi[k, :, 3:].T
-            out[k, :3, :] = (
-                d_xi[k, :, :3] + np.cross(d_xi[k, :, 3:], p) + np.cross(xi[:, 3:], lin[:, k])
-            ).T
-        if v is None:
-            return out, None
-        xi_dot = np.array(
-            [
-                ad(sum((xi[i] * v[i] for i in range(n) if ancestor[i, j]), np.zeros(6)), xi[j])
-                for j in range(n)
-            ]
-        )  # (n, 6)
-        p_dot = lin @ v
-        lin_dot = (xi_dot[:, :3] + np.cross(xi_dot[:, 3:], p) + np.cross(xi[:, 3:], p_dot)).T
-        rate = np.zeros((n, 6, n))
-        for k in range(n):
-            for j in range(n):
-                if ancestor[k, j]:
-                    dd = ad(xi_dot[k], xi[j]) + ad(xi[k], xi_dot[j])
-                    rate[k, :3, j] = dd[:3] + np.cross(dd[3:], p) + np.cross(d_xi[k, j, 3:], p_dot)
-                    rate[k, 3:, j] = dd[3:]
-                rate[k, :3, j] += np.cross(xi_dot[j, 3:], lin[:, k]) + np.cross(
-                    xi[j, 3:], lin_dot[:, k]
-                )
-        return out, rate
+    def evaluate_into(self, q, v, gradient, hessian_v):
+        """H, grad H and Hess H v in one compiled call (see :meth:`Cost.evaluate_into`)."""
+        spatial, point = self._twists(np.asarray(q, dtype=float))
+        rate = self._no_rate if v is None else np.asarray(v, dtype=float)
+        return manipulability_into(
+            spatial,
+            point,
+            self._ancestor,
+            self._rows,
+            rate,
+            v is not None,
+            float(self.weight),
+            gradient,
+            hessian_v,
+        )
 
-    def jacobian_derivatives(self, q) -> np.ndarray:
-        """dJ_e/dq_k for every k (task rows), shape (n, m, n): [k] is the derivative by q_k."""
-        return self._derivatives(q)[0][:, list(self.robot.task.rows), :]
+    def value(self, q):
+        """H(q) (inf where ``J_e J_e^T`` is singular to within round-off)."""
+        n = self.robot.nv
+        return float(self.evaluate_into(q, None, np.empty(n), np.empty(n)))
 
     def gradient(self, q):
         """-weight tr(J^+ dJ/dq_k) for each k."""
-        jac = self.robot.grasp_jacobian(self._data, q)
-        pinv = np.linalg.pinv(jac)
-        d_jac = self.jacobian_derivatives(q)
-        return -self.weight * np.einsum("ij,kji->k", pinv, d_jac)
+        out = np.empty(self.robot.nv)
+        self.evaluate_into(q, None, out, np.empty(self.robot.nv))
+        return out
 
     def hessian_times(self, q, v):
         """Hess H v = d/dt grad H along qdot = v, analytic.
@@ -266,18 +230,9 @@ class ManipulabilityCost(Cost):
         ``-weight [tr(d(J^+)/dt dJ/dq_k) + tr(J^+ d/dt dJ/dq_k)]`` with
         ``d(J^+)/dt = -J^+ Jdot J^+ + P_J Jdot^T (J J^T)^-1``, ``Jdot = sum_k dJ/dq_k v_k``.
         """
-        rows = list(self.robot.task.rows)
-        d_full, rate_full = self._derivatives(q, v)
-        d_jac, d_rate = d_full[:, rows, :], rate_full[:, rows, :]
-        jac = self.robot.grasp_jacobian(self._data, q)
-        gram_inv = np.linalg.inv(jac @ jac.T)
-        pinv = jac.T @ gram_inv
-        proj = np.eye(jac.shape[1]) - pinv @ jac
-        jac_dot = np.einsum("kmj,k->mj", d_jac, v)
-        pinv_dot = -pinv @ jac_dot @ pinv + proj @ jac_dot.T @ gram_inv
-        return -self.weight * (
-            np.einsum("ij,kji->k", pinv_dot, d_jac) + np.einsum("ij,kji->k", pinv, d_rate)
-        )
+        out = np.empty(self.robot.nv)
+        self.evaluate_into(q, v, np.empty(self.robot.nv), out)
+        return out
 
 
 @dataclass(frozen=True)
