@@ -18,7 +18,7 @@ def format_reference() -> str:
         if doc.required:
             default = "required"
         elif doc.default is None:
-            default = "" if doc.type == "table" or doc.type.startswith("list of") else "optional"
+            default = "" if doc.type == "table" else "optional"
         else:
             default = f"default {doc.default}"
         head = "  ".join(part for part in (doc.key, doc.type, default) if part)

@@ -84,9 +84,15 @@ def _log_floor(ax, curves: list[np.ndarray]) -> None:
 
 
 def _honest_ylim(ax, curves: list[np.ndarray], floor: float) -> None:
-    """From zero to 10 % above the largest value, never less than ``floor``."""
-    peak = max([float(np.nanmax(c)) for c in curves if np.size(c)] + [floor])
-    ax.set_ylim(0.0, 1.1 * peak)
+    """From zero to 10 % above the largest finite value, never less than ``floor``.
+
+    A diverged run's last values may be inf or near the float limit: the axis ends at the
+    largest finite value drawn (matplotlib refuses an infinite limit).
+    """
+    finite = [np.asarray(c, dtype=float) for c in curves]
+    finite = [c[np.isfinite(c)] for c in finite]
+    peak = max([float(c.max()) for c in finite if c.size] + [floor])
+    ax.set_ylim(0.0, min(1.1 * peak, np.finfo(float).max))
 
 
 def load_path_panel(ax, run: RunData) -> None:
