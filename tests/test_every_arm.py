@@ -4,6 +4,7 @@ refused up front in one line (issue 13); the cases are in tests/arms.py."""
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,8 @@ import pytest
 import coopadapt as ca
 from arms import ARM_CASES, DURATION
 from notices import NoticeLog
+
+SWEEPS = Path(__file__).resolve().parents[1] / "scenarios" / "sweeps"
 
 # Measured (0.3 s runs, 2 cm lift, wrong estimates; python docs/experiments/every_arm_table.py):
 # grasp residual at most 1.1e-13 m, rad; final tracking error 0.0098 (two Pandas) to
@@ -77,3 +80,17 @@ def test_every_arm_states_its_redundancy_and_stays_within_its_limits(outcomes, c
     lower = np.concatenate([r.lower_limits for r in built.system.robots])
     upper = np.concatenate([r.upper_limits for r in built.system.robots])
     assert np.all((q > lower) & (q < upper))
+
+
+def test_the_sweep_file_of_the_docs_holds_these_cases():
+    # docs/experiments/every_arm_table.py runs scenarios/sweeps/every_arm.toml: the same cases
+    # as here (the second robot's base where find_start puts the grasps today)
+    from coopadapt.sweep import expand_cases, load_sweep
+
+    cases = expand_cases(load_sweep(SWEEPS / "every_arm.toml"))
+    ours = [c for c in ARM_CASES if not c.id.endswith(".toml")]
+    assert len(cases) == len(ours)
+    for case, arm in zip(cases, ours, strict=True):
+        expected = {key: value for key, value in arm.scenario.items() if key != "name"}
+        found = {key: value for key, value in case["scenario"].items() if key != "name"}
+        assert found == expected, arm.id

@@ -7,38 +7,33 @@ weighting capped at 10, then at 3 (its setting). Prints whether each run diverge
 final tracking error, the largest joint velocity error ``|s_r|`` late in the run (after
 3 s, or in its second half) and Theorem 1's verdict.
 
-Run from the repository root:  python docs/experiments/light_arm_gains.py
+Run from the repository root:  .venv/bin/python docs/experiments/light_arm_gains.py
 """
 
 from __future__ import annotations
 
-import copy
-import sys
 from pathlib import Path
 
 import numpy as np
 
 import coopadapt as ca
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_GAINS = {"k_r": 10.0, "k_o": 50.0, "weighting": {"kind": "capped", "w_max": 10.0}}
 
 
-def _run(label: str, base: dict, duration: float, rate: float, controller: dict) -> None:
-    scenario = copy.deepcopy(base)
-    scenario["controller"].update(controller)
-    scenario["simulation"] = {"duration": duration, "control_rate": rate}
-    scenario["outputs"] = {"report": False}
+def _run(label: str, base, duration: float, rate: float, controller: dict) -> None:
+    scenario = base.with_updates(
+        {
+            "controller": controller,  # merged key by key into the file's [controller]
+            "simulation": {"duration": duration, "control_rate": rate},
+            "outputs.report": False,
+        }
+    )
     result = ca.simulate(scenario)
     late = result["t"] >= min(3.0, 0.5 * result["t"][-1])
     s_r = np.linalg.norm(result["s_r"], axis=1)
-    theorem1 = result.summary["claims"]["theorem1"]
-    verdict = theorem1.get("status") or ("holds" if theorem1.get("passed") else "fails")
+    verdict = result.claims["theorem1"].status
     outcome = "ran" if result.failure is None else f"diverged at {result['t'][-1]:.3f} s"
     print(
         f"| {label} | {outcome} | {result.summary['final_error']:.3g} | "
@@ -48,7 +43,7 @@ def _run(label: str, base: dict, duration: float, rate: float, controller: dict)
 
 def main() -> None:
     """Run the cases and print a Markdown table."""
-    base = tomllib.loads((ROOT / "scenarios" / "two_ur5.toml").read_text())
+    base = ca.load_scenario(ROOT / "scenarios" / "two_ur5.toml")
     print("| run | outcome | final error (m, rad) | max |s_r| late (rad/s) | Theorem 1 |")
     print("|---|---|---|---|---|")
     _run("default gains, 500 Hz, 1 s", base, 1.0, 500.0, DEFAULT_GAINS)

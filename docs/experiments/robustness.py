@@ -1,10 +1,11 @@
 """The figures of README's "Results folder" section: kills, memory, a sweep's Ctrl-C.
 
-    python docs/experiments/robustness.py kill [--trials 200] [--after-file]  # SIGKILL
-    python docs/experiments/robustness.py memory                # peak RSS, 10 s against 100 s
-    python docs/experiments/robustness.py sweep-interrupt       # a terminal Ctrl-C on a sweep
+    .venv/bin/python docs/experiments/robustness.py kill [--trials 200] [--after-file]
+    .venv/bin/python docs/experiments/robustness.py memory            # peak RSS, 10 s, 100 s
+    .venv/bin/python docs/experiments/robustness.py sweep-interrupt   # Ctrl-C on a sweep
 
-``kill`` runs the planar scenario for 60 s simulated (about 2 s of work after 1.3 s of
+Each runs ``coopadapt`` on a shipped scenario, its duration set with ``-s``. ``kill`` (a
+SIGKILL) runs the planar scenario for 60 s simulated (about 2 s of work after 1.3 s of
 start-up here) and kills ``coopadapt run`` at a moment drawn uniformly over [0.3, 3.5] s;
 each ``trajectory.h5`` left must open with h5py, have one length for all its per-sample
 datasets, and hold ``n_samples`` samples on the control grid. ``memory`` runs the default
@@ -29,20 +30,23 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-import tomli_w
-
-from coopadapt.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 COOPADAPT = [sys.executable, "-m", "coopadapt"]
 
 
-def _scenario(name: str, duration: float, folder: Path) -> Path:
-    data = load_scenario(ROOT / "scenarios" / f"{name}.toml").resolved()
-    data["simulation"]["duration"] = duration
-    path = folder / f"{name}_{duration:g}.toml"
-    path.write_text(tomli_w.dumps(data))
-    return path
+def _run_command(name: str, duration: float, out: Path) -> list[str]:
+    """``coopadapt run scenarios/<name>.toml -s simulation.duration=<duration> ...``."""
+    path = ROOT / "scenarios" / f"{name}.toml"
+    return [
+        *COOPADAPT,
+        "run",
+        str(path),
+        "-s",
+        f"simulation.duration={duration}",
+        "--out",
+        str(out),
+    ]
 
 
 def _readable(h5: Path) -> bool:
@@ -66,11 +70,10 @@ def kill(trials: int, seed: int, after_file: bool) -> None:
     states: dict[str, int] = {}
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        path = _scenario("planar_4r", 60.0, folder)
         for k in range(trials):
             out = folder / f"run{k}"
             proc = subprocess.Popen(
-                [*COOPADAPT, "run", str(path), "--out", str(out), "--quiet", "--no-report"],
+                [*_run_command("planar_4r", 60.0, out), "--quiet", "--no-report"],
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
             )
@@ -102,10 +105,9 @@ def memory() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for duration in (10.0, 100.0):
-            path = _scenario("default", duration, folder)
             out = folder / f"out{duration:g}"
             proc = subprocess.Popen(
-                [*COOPADAPT, "run", str(path), "--out", str(out), "--quiet"],
+                [*_run_command("default", duration, out), "--quiet"],
                 stdout=subprocess.DEVNULL,
             )
             _, status, usage = os.wait4(proc.pid, 0)
