@@ -2,7 +2,7 @@
 
 :func:`coopadapt.simulate` with ``progress=True`` shows a tqdm bar (``tqdm.auto``: a
 widget in a notebook, text on a terminal, on stderr). The first run after installing
-compiles the numeric kernels (about a minute on 2 cores); that phase has its own line
+compiles the numeric kernels (half a minute to a minute on 2 cores); that phase has its own line
 (its elapsed time only), so the run's bar, started once the kernels are loaded, gives an
 ETA of the run alone. ``progress`` may also be a function, called with the simulated time
 (s) after each control period, as before.
@@ -16,11 +16,27 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
-__all__ = ["RunProgress"]
+__all__ = ["RunProgress", "announce_compilation"]
 
 _log = logging.getLogger("coopadapt.progress")
 
 _RUN_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]"
+
+
+def announce_compilation() -> bool:
+    """Log a notice when the kernels are about to be compiled (once per installation).
+
+    Returns whether they will be (their compiled code is not in Numba's cache).
+    """
+    from coopadapt.kernels import compiled_cache_present
+
+    if compiled_cache_present():
+        return False
+    _log.info(
+        "compiling its numeric kernels (first run after installing: half a minute to a "
+        "minute on 2 cores; cached afterwards)"
+    )
+    return True
 
 
 class RunProgress:
@@ -41,14 +57,7 @@ class RunProgress:
     @contextmanager
     def loading_kernels(self) -> Iterator[None]:
         """The kernels' loading: a phase of its own when they are compiled (first run)."""
-        from coopadapt.kernels import compiled_cache_present
-
-        compiling = not compiled_cache_present()
-        if compiling:
-            _log.info(
-                "compiling its numeric kernels (first run after installing: about a minute on "
-                "2 cores; cached afterwards)"
-            )
+        compiling = announce_compilation()
         start = time.perf_counter()
         with self._phase("compiling the numeric kernels" if compiling else None):
             yield

@@ -26,18 +26,11 @@ EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 
 
-_log = logging.getLogger("coopadapt.cli")
-
-
 def note_first_compile() -> None:
     """Say so when the numeric kernels are about to be compiled (once per installation)."""
-    from coopadapt.kernels import compiled_cache_present
+    from coopadapt.progress import announce_compilation
 
-    if not compiled_cache_present():
-        _log.info(
-            "compiling its numeric kernels (first run after installing: about a minute on 2 "
-            "cores; cached afterwards)"
-        )
+    announce_compilation()
 
 
 def _set_level(ctx: click.Context, param: click.Parameter, value: bool) -> None:
