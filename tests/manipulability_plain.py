@@ -29,14 +29,11 @@ class PlainManipulability:
         object.__setattr__(self, "_data", self.robot.create_data())
 
     def _jacobians(self, q):
-        robot, data = self.robot, self._data
-        pin.computeJointJacobians(robot.model, data, q)
-        pin.updateFramePlacements(robot.model, data)
-        spatial = pin.getFrameJacobian(
-            robot.model, data, robot.grasp_frame_id, pin.ReferenceFrame.WORLD
+        robot = self.robot
+        spatial = pin.computeFrameJacobian(
+            robot.model, self._data, q, robot.grasp_frame_id, pin.ReferenceFrame.WORLD
         )  # (6, n) twists at the origin
-        point = data.oMf[robot.grasp_frame_id].translation
-        return spatial, point
+        return spatial, robot.grasp_pose(robot.create_data(), q).translation
 
     def value(self, q):
         """H(q)."""
