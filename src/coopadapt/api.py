@@ -5,8 +5,9 @@ The results folder holds ``scenario.toml`` (the resolved scenario, defaults fill
 ``report.png`` and, on request, ``animation.mp4`` (both written by
 :func:`coopadapt.report.write_run_pictures`); every file in it comes from one run (the
 rules: :mod:`coopadapt.results.folder`). The samples stream to the file as the run goes and
-the summary is computed from the file, so memory does not grow with the duration; without a
-folder the file lives in a temporary folder that goes away with the ``Result``.
+the summary is computed from the file, so the loop's memory does not grow with the duration
+(judging the claims reads whole datasets); without a folder the file lives in a temporary
+folder that goes away with the ``Result``.
 """
 
 from __future__ import annotations

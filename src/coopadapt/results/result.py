@@ -86,6 +86,9 @@ class Result(Mapping):
     def __len__(self) -> int:
         return len(self.data) - 1
 
+    def __contains__(self, name: object) -> bool:
+        return name != "attrs" and any(name == n for n in self.data)  # reads no dataset
+
     __eq__ = object.__eq__  # a run is itself (Mapping would compare every array)
     __hash__ = object.__hash__
 
