@@ -111,7 +111,7 @@ def _summary_table(summary: dict) -> str:
     "assignments",
     multiple=True,
     metavar="KEY=VALUE",
-    help="set a scenario key (dotted, as in sweeps; a TOML value), e.g. -s controller.k_r=20 "
+    help="set a scenario key (dotted, as in sweeps; a TOML value), e.g. -s controller.k_r=5 "
     "-s controller.k_o=[40,40,40,4,4,4]; repeatable",
 )
 @logging_options
