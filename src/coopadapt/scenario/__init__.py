@@ -9,8 +9,10 @@ estimates). Units: m, rad, kg, s, N, N m everywhere; rotations as roll-pitch-yaw
 =============== =============================================================
 module          what it holds
 =============== =============================================================
-``schema``      the pydantic models of a scenario file, and ``ScenarioError``
+``schema``      the pydantic models of a scenario file, ``ScenarioError``, ``with_updates``
 ``loading``     ``load_scenario``: a file or a dict to a validated ``Scenario``
+``keys``        dotted keys (``controller.k_r``), shared by sweeps, ``with_updates``, ``-s``
+``reference``   the JSON Schema of a scenario file and every key's type, unit and text
 ``build``       ``build``: a ``Scenario`` to the objects of a run (``Built``)
 =============== =============================================================
 """
