@@ -7,26 +7,33 @@ onset of growth (exact parameters at a held pose, a 1 mm step: the peak |s_r| af
 over the step's own; past the onset the real loop grows some 200-fold and then settles
 again, so it seldom diverges). Prints a markdown table (docs/gains.md).
 
-Run from the repository root:  python docs/experiments/gain_limits_table.py   (about 2 min)
+Run from the repository root (about 2 min):
+
+    .venv/bin/python docs/experiments/gain_limits_table.py
 """
 
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tests"))
+import numpy as np
 
-from coopadapt.analysis.gain_limits import gain_limits  # noqa: E402
-from coopadapt.scenario import build, load_scenario  # noqa: E402
-from test_gain_limits import _growth, _scenario  # noqa: E402
+from coopadapt.analysis.gain_limits import gain_limits
+from coopadapt.scenario import build, load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _scenario(name, **keys):
+    """A shipped scenario with dotted keys (``controller__k_r``) set."""
+    updates = {key.replace("__", "."): value for key, value in keys.items()}
+    return load_scenario(SCENARIOS / f"{name}.toml").with_updates(updates)
 
 
 def _built(name, **keys):
-    return build(load_scenario(_scenario(name, **keys)))
+    return build(_scenario(name, **keys))
 
 
 def _limit(name, key, **keys):
@@ -36,6 +43,30 @@ def _limit(name, key, **keys):
 def _diverges(name, **keys) -> bool:
     keys.setdefault("simulation__duration", 1.0)
     return _built(name, **keys).run(record_lyapunov=False).failure is not None
+
+
+def _growth(kappa_factor: float) -> float:
+    """Peak |s_r| after the first 10 ms over the peak before (the step's own).
+
+    Exact parameters at a held pose, the adaptation rates at ``kappa_factor`` of their limit.
+    """
+    kappa = _limit("planar_4r", "controller.adaptation_robot and adaptation_load (scaled "
+                   "together)", controller__weighting={"kind": "constant"})  # fmt: skip
+    scale = kappa_factor * kappa.limit / kappa.value
+    sc = _scenario(
+        "planar_4r",
+        controller__weighting={"kind": "constant"},
+        controller__adaptation_robot=0.02 * scale,
+        controller__adaptation_load=0.5 * scale,
+        simulation__duration=0.3,
+        trajectory={"kind": "hold", "offset": {"time": 0.0, "translation": [0.001, 0, 0]}},
+        load__estimate=None,
+    )
+    sc = sc.with_updates({f"robots[{i}].parameter_error": 0.0 for i in range(len(sc.robots))})
+    log = build(sc).run(record_lyapunov=False)
+    s = np.abs(log.array("s_r")).max(axis=1)
+    t = log.array("t")
+    return float(s[t >= 0.01].max() / s[t < 0.01].max())
 
 
 def _bisect(unstable, lo, hi, steps=7, geometric=False):

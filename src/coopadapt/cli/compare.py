@@ -6,7 +6,12 @@ import sys
 
 import click
 
-from coopadapt.cli.common import EXIT_INTERRUPTED, note_first_compile
+from coopadapt.cli.common import (
+    EXIT_INTERRUPTED,
+    logging_options,
+    note_first_compile,
+    quiet_asked,
+)
 
 __all__ = ["compare"]
 
@@ -33,14 +38,13 @@ __all__ = ["compare"]
     default=None,
     help="shorten every scenario to this many seconds",
 )
-@click.option("--quiet", is_flag=True, default=False, help="no progress bar, no Dask logs")
+@logging_options
 def compare(
     scenarios: tuple[str, ...],
     variants: str,
     out: str,
     workers: int,
     duration: float | None,
-    quiet: bool,
 ) -> None:
     """Run every controller variant on SCENARIOS into OUT: comparison.md, .csv and .png.
 
@@ -59,7 +63,8 @@ def compare(
     )
     paths = list(scenarios) or list(DEFAULT_SCENARIOS)
     comparison_cases(paths, chosen, duration)  # refuse bad input before the folder exists
-    note_first_compile(quiet)
+    quiet = quiet_asked()  # no progress bar, no Dask logs
+    note_first_compile()
     bar = tqdm(unit="run", disable=quiet)
 
     def progress(done: int, total: int) -> None:
