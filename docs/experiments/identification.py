@@ -12,7 +12,9 @@ its error cut about (1 + lambda) times by the prediction term), the robot parame
 error (total, and in the directions the run excited to lambda >= 9), the final internal
 force error over the squeeze and the Theorem-1 / Theorem-2 verdicts.
 
-Run from the repository root:  python docs/experiments/identification.py  (about 2 minutes)
+Run from the repository root (about 2 minutes):
+
+    .venv/bin/python docs/experiments/identification.py
 """
 
 from __future__ import annotations

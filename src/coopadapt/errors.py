@@ -31,6 +31,7 @@ __all__ = [
     "SimulationError",
     "DivergenceError",
     "NonFiniteError",
+    "QPError",
 ]
 
 
@@ -230,16 +231,48 @@ class SimulationError(CoopAdaptError):
 
 
 class DivergenceError(SimulationError):
-    """The state became non-finite or left its physical bounds."""
+    """The state became non-finite or left its physical bounds.
 
-    def __init__(self, time: float, what: str):
+    ``crossed`` holds the diagnosis of the gains: one message per sampled-loop stability
+    limit the run's gains crossed (:func:`coopadapt.analysis.gain_limits.check_gains`),
+    each naming the gain, its limit and the fix. The first one is the message's advice;
+    with none, the message says that no gain was beyond its limit.
+    """
+
+    def __init__(self, time: float, what: str, crossed: Sequence[str] = ()):
         self.time = float(time)
         self.what = what
-        super().__init__(
-            f"simulation diverged at t = {self.time:.4g} s: {what}; lower the gains or the "
-            "time step, or use a capped weighting"
-        )
+        self.crossed = tuple(crossed)
+        if self.crossed:
+            more = len(self.crossed) - 1
+            advice = self.crossed[0] + (f" (and {more} more limit(s) crossed)" if more else "")
+        else:
+            advice = (
+                "no gain was beyond its sampled-loop limit at the start (docs/gains.md); "
+                "lower the gains or raise simulation.control_rate, and check the faults"
+            )
+        super().__init__(f"simulation diverged at t = {self.time:.4g} s: {what}; {advice}")
 
 
 class NonFiniteError(SimulationError):
     """A computation met non-finite numbers (the plant turns it into a DivergenceError)."""
+
+
+class QPError(SimulationError):
+    """The task-space QP controller's problem has no solution at a sample (or none found)."""
+
+    def __init__(self, time: float, status: str, iterations: int):
+        self.time = float(time)
+        self.status = status
+        self.iterations = int(iterations)
+        if "INFEASIBLE" in status:
+            why = (
+                "no motion of the load keeps every torque within its limits; raise the torque "
+                "limits (faults.torque_limit_scale) or slow the trajectory"
+            )
+        else:
+            why = (
+                f"ProxQP stopped after {self.iterations} iterations; raise "
+                "controller.qp.max_iterations or controller.qp.tolerance"
+            )
+        super().__init__(f"the task-space QP failed at t = {self.time:.4g} s ({status}): {why}")

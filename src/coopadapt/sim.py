@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
+from coopadapt.control.base import Controller, check_controller
 from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
 from coopadapt.kernels.linalg import max_abs
 from coopadapt.kernels.lyapunov import lyapunov_value
@@ -122,7 +124,7 @@ def lyapunov_terms(
 @np.errstate(over="ignore", invalid="ignore")  # a divergence is detected and reported
 def run_closed_loop(
     plant: Plant,
-    controller: AdaptiveController,
+    controller: Controller,
     initial_state: PlantState,
     estimates: ControllerState,
     duration: float,
@@ -135,8 +137,13 @@ def run_closed_loop(
     on_sample=None,
     load_change: tuple[float, RigidLoad] | None = None,
     timings: dict[str, float] | None = None,
+    crossed_limits: Sequence[str] = (),
 ) -> SimulationLog:
     """Run the closed loop for ``duration`` seconds at ``control_period`` (s).
+
+    ``controller`` is any member of the family (:class:`coopadapt.control.base.Controller`);
+    V and its balance are recorded where it has the paper's Lyapunov function
+    (``has_lyapunov``), NaN where it has none (a baseline).
 
     A divergence (non-finite numbers, a task error above 10 m or rad, a singular grasp
     Jacobian) stops the run; the samples so far are kept and ``log.failure`` says why.
@@ -145,7 +152,8 @@ def run_closed_loop(
     ``(time, load)`` swaps the plant's load at that time (a payload change). ``timings``, if
     given, receives the wall seconds spent in each part of the loop: ``sensors``,
     ``controller``, ``record`` (checks, V and the row) and ``plant`` (the plant and the
-    estimate update).
+    estimate update). ``crossed_limits``: the gains' crossed sampled-loop limits
+    (:func:`coopadapt.analysis.gain_limits.check_gains`), which a divergence's diagnosis names.
     """
     if not control_period > 0.0:
         raise ParameterError("control period", control_period, "a positive number of seconds")
@@ -161,6 +169,7 @@ def run_closed_loop(
         )
     sensors = Sensors(plant) if sensors is None else sensors
     log = SimulationLog() if log is None else log
+    lyapunov = check_controller(controller).has_lyapunov
     state = initial_state
     tau_prev = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
     dissipated = 0.0
@@ -186,7 +195,9 @@ def run_closed_loop(
             if err > DIVERGENCE_ERROR_LIMIT:
                 raise DivergenceError(state.t, f"the load error reached {err:.3g} m or rad")
             row = _sample_row(plant, state, meas, out, estimates, tau_prev)
-            if record_lyapunov:
+            if record_lyapunov and not lyapunov:  # a baseline: no V to balance
+                row["V"] = row["dissipation"] = row["V_balance"] = math.nan
+            elif record_lyapunov:
                 v, rate = lyapunov_terms(plant, controller, state, out, estimates, row)
                 if last_rate is not None:
                     dissipated += 0.5 * control_period * (rate + last_rate)
@@ -219,12 +230,14 @@ def run_closed_loop(
         if isinstance(err.__cause__, KeyboardInterrupt):
             raise KeyboardInterrupt from err
         raise
+    except DivergenceError as err:  # the diagnosis names the gain limits that were crossed
+        log.failure = str(DivergenceError(err.time, err.what, crossed_limits))
     except NonFiniteError as err:
-        log.failure = str(DivergenceError(state.t, str(err)))
+        log.failure = str(DivergenceError(state.t, str(err), crossed_limits))
     except CoopAdaptError as err:
         log.failure = str(err)
     except _NUMERICAL_ERRORS as err:  # a backend's numerical failure: a diagnosis, not a crash
-        log.failure = str(DivergenceError(state.t, f"{type(err).__name__}: {err}"))
+        log.failure = str(DivergenceError(state.t, f"{type(err).__name__}: {err}", crossed_limits))
     log.final_state = state
     log.final_estimates = estimates
     if timings is not None:

@@ -1,4 +1,10 @@
-"""What the controller knows: measurements, kinematics and its own estimates."""
+"""What the controller knows: measurements, kinematics and its own estimates.
+
+The family (:mod:`coopadapt.control.base`): the paper's law and its ablations
+(:class:`AdaptiveController`), the object-impedance baseline
+(:class:`ObjectImpedanceController`) and the task-space QP baseline
+(:class:`TaskSpaceQPController`), all driven the same way by the loop.
+"""
 
 from coopadapt.control.adaptive import (
     VARIANTS,
@@ -8,7 +14,9 @@ from coopadapt.control.adaptive import (
     Gains,
     InternalState,
 )
+from coopadapt.control.base import Controller, check_controller
 from coopadapt.control.composite import Composite, CompositeController
+from coopadapt.control.impedance import Impedance, ObjectImpedanceController
 from coopadapt.control.redundancy import (
     CostSum,
     JointLimitCost,
@@ -16,13 +24,30 @@ from coopadapt.control.redundancy import (
     QuadraticCost,
 )
 from coopadapt.control.robust import Robust
+from coopadapt.control.task_qp import QPSettings, TaskSpaceQPController
 from coopadapt.control.weighting import Weighting
+
+#: every registered ``controller.variant``: the paper's law and its ablations, the composite
+#: law, then the baselines (what ``coopadapt compare`` runs by default)
+CONTROLLER_VARIANTS = (
+    *AdaptiveController.VARIANTS,
+    *CompositeController.LAW_VARIANTS,
+    *ObjectImpedanceController.VARIANTS,
+    *TaskSpaceQPController.VARIANTS,
+)
 
 __all__ = [
     "VARIANTS",
+    "CONTROLLER_VARIANTS",
+    "Controller",
+    "check_controller",
     "AdaptiveController",
     "Composite",
     "CompositeController",
+    "ObjectImpedanceController",
+    "Impedance",
+    "TaskSpaceQPController",
+    "QPSettings",
     "ControlOutput",
     "ControllerState",
     "CostSum",

@@ -151,6 +151,8 @@ class AdaptiveController:
 
     LAW_VARIANTS: ClassVar[tuple[str, ...]] = VARIANTS  # the variants this class runs
 
+    VARIANTS = VARIANTS  # the variants this class runs (the family registry reads it)
+
     def __post_init__(self):
         system = self.system
         if self.variant not in self.LAW_VARIANTS:
@@ -238,6 +240,11 @@ class AdaptiveController:
             "_torque_layout",
             tuple(slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)),
         )
+
+    @property
+    def has_lyapunov(self) -> bool:
+        """Whether the loop records V (Eq. 53): True but for the computed-torque baseline."""
+        return self.variant != "computed_torque"
 
     @property
     def adaptation_gains(self) -> tuple[np.ndarray, np.ndarray]:

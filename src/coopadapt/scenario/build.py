@@ -8,17 +8,23 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from coopadapt.analysis.gain_limits import check_gains
 from coopadapt.control import (
     AdaptiveController,
     Composite,
     CompositeController,
+    Controller,
     ControllerState,
     CostSum,
     Gains,
+    Impedance,
     JointLimitCost,
     ManipulabilityCost,
+    ObjectImpedanceController,
+    QPSettings,
     QuadraticCost,
     Robust,
+    TaskSpaceQPController,
     Weighting,
 )
 from coopadapt.errors import (
@@ -63,13 +69,14 @@ class Built:
     system: CooperativeSystem
     load: RigidLoad
     plant: Plant
-    controller: AdaptiveController
+    controller: Controller
     initial_state: PlantState
     estimates: ControllerState
     sensors: Sensors
     control_period: float
     load_pose: pin.SE3
     load_change: tuple[float, RigidLoad] | None = None
+    crossed_limits: tuple[str, ...] = ()  # the gains' crossed sampled-loop limits (warned)
 
     def warm_up(self) -> None:
         """Load the compiled kernels (from Numba's cache, or compile them) before a timed run.
@@ -111,6 +118,7 @@ class Built:
             self.control_period,
             sensors=self.sensors,
             load_change=self.load_change,
+            crossed_limits=self.crossed_limits,
             **options,
         )
 
@@ -306,6 +314,46 @@ def _squeeze(system: CooperativeSystem, newtons: float) -> np.ndarray:
     return out
 
 
+_PER_ROW = {"impedance": ("mass", "damping", "stiffness"), "qp": ("kp", "kd")}
+
+
+def _per_row(c: ControllerSpec, table: str, key: str, size: int) -> np.ndarray:
+    """A baseline sub-table's per-row value as an array, or the error naming its key."""
+    value = getattr(getattr(c, table), key)
+    if isinstance(value, list) and len(value) != size:
+        raise ScenarioError(
+            f"controller.{table}.{key}", f"expected one number or {size} numbers", value
+        )
+    return np.asarray(value, dtype=float)
+
+
+def _baseline(c: ControllerSpec, system, trajectory, costs, squeeze, limits) -> Controller:
+    """The object-impedance or task-space QP baseline of a scenario's controller table."""
+    m = system.task.dim
+    common = {
+        "costs": costs,
+        "internal_force": squeeze,
+        "k_f": c.k_f,
+        "null_space_gain": c.null_space_gain,
+    }
+    if c.variant == "object_impedance":
+        spec = c.impedance
+        impedance = Impedance(
+            *(_per_row(c, "impedance", key, m) for key in _PER_ROW["impedance"]),
+            self_motion_gain=spec.self_motion_gain,
+        )
+        return ObjectImpedanceController(system, trajectory, impedance, **common)
+    spec = c.qp
+    settings = QPSettings(
+        *(_per_row(c, "qp", key, m) for key in _PER_ROW["qp"]),
+        **spec.model_dump(exclude=set(_PER_ROW["qp"])),
+    )
+    if limits is None:  # the actuators' own limits (a URDF without them: none)
+        limits = np.concatenate([r.effort_limits for r in system.robots])
+        limits = np.where(np.isfinite(limits) & (limits > 0.0), limits, np.inf)
+    return TaskSpaceQPController(system, trajectory, settings, limits, **common)
+
+
 def build(scenario: Scenario) -> Built:
     """Robots, system, plant, controller, initial state and estimates of a scenario."""
     robots = [_robot(spec, i) for i, spec in enumerate(scenario.robots)]
@@ -378,6 +426,7 @@ def build(scenario: Scenario) -> Built:
             raise ScenarioError(
                 f"controller.{key}", f"expected one number or {size} numbers", value
             )
+
     costs = [
         _costs(c, r, state.q[s], i)
         for i, (r, s) in enumerate(zip(robots, system.slices, strict=True))
@@ -391,21 +440,25 @@ def build(scenario: Scenario) -> Built:
         ),
         estimate.parameters,
     )
-    law = dict(variant=c.variant)  # the composite law is its own class (control.composite)
-    if c.variant == "composite":
-        law = dict(composite=Composite(**c.composite.model_dump()))
-    controller = (CompositeController if c.variant == "composite" else AdaptiveController)(
-        system,
-        _trajectory(scenario.trajectory, load_pose),
-        gains,
-        Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
-        costs=costs,
-        internal_force=_squeeze(system, c.squeeze),
-        robust=Robust(**c.robust.model_dump()),
-        reference_estimates=estimates,
-        control_period=period,
-        **law,
-    )
+    trajectory = _trajectory(scenario.trajectory, load_pose)
+    if c.variant in (*AdaptiveController.VARIANTS, *CompositeController.LAW_VARIANTS):
+        law = dict(variant=c.variant)  # the composite law is its own class (control.composite)
+        if c.variant == "composite":
+            law = dict(composite=Composite(**c.composite.model_dump()))
+        controller = (CompositeController if c.variant == "composite" else AdaptiveController)(
+            system,
+            trajectory,
+            gains,
+            Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
+            costs=costs,
+            internal_force=_squeeze(system, c.squeeze),
+            robust=Robust(**c.robust.model_dump()),
+            reference_estimates=estimates,
+            control_period=period,
+            **law,
+        )
+    else:
+        controller = _baseline(c, system, trajectory, costs, _squeeze(system, c.squeeze), limits)
     sensors = Sensors(
         plant, NoiseModel(**scenario.sensors.model_dump()), delay=faults.measurement_delay
     )
@@ -414,7 +467,7 @@ def build(scenario: Scenario) -> Built:
     if change is not None:  # same geometry: the inertia scales with the mass
         scale = change.mass / load.mass
         load_change = (change.time, RigidLoad(change.mass, load.com, load.inertia_com * scale))
-    return Built(
+    built = Built(
         scenario,
         system,
         load,
@@ -427,3 +480,5 @@ def build(scenario: Scenario) -> Built:
         load_pose,
         load_change,
     )
+    built.crossed_limits = tuple(check_gains(built))  # warnings: gains beyond their limits
+    return built
