@@ -1,0 +1,64 @@
+"""``coopadapt bench``: timings of the controller, the plant and a whole run, on this machine.
+
+Everything is measured in the same process, side by side, so the ratios mean something. The
+figures come in sections, one module each, run in this order; each module's docstring lists
+its keys in the JSON (``coopadapt bench --out FILE.json``):
+
+* :mod:`coopadapt.bench.steps`: one controller step, one plant step, the Pinocchio floor,
+  by number of robots and of joints;
+* :mod:`coopadapt.bench.loop`: the default scenario's real-time factor and where a control
+  period's time goes;
+* :mod:`coopadapt.bench.mujoco_peer`: MuJoCo stepping the same chain;
+* :mod:`coopadapt.bench.sweep`: a sweep on 1 and 2 workers (``--sweep FILE`` only).
+
+Shared pieces: :mod:`coopadapt.bench.stats` (percentiles, medians with their spread) and
+:mod:`coopadapt.bench.systems` (k Pandas around one box).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from coopadapt.bench import loop, mujoco_peer, steps, sweep
+from coopadapt.bench.sweep import sweep_scaling
+
+__all__ = ["SECTIONS", "run_benchmarks", "format_table", "write_json", "sweep_scaling"]
+
+#: the bench's sections in the order they run: modules with ``measure(quick) -> dict`` and
+#: ``describe(result) -> list[str]``
+SECTIONS = (steps, loop, mujoco_peer)
+
+
+def run_benchmarks(quick: bool = False) -> dict:
+    """Every section's figures in one dict, with the machine's library versions."""
+    out: dict = {
+        "machine": {
+            "python": sys.version.split()[0],
+            "pinocchio": pin.__version__,
+            "numpy": np.__version__,
+            "numba": __import__("numba").__version__,
+        }
+    }
+    for section in SECTIONS:
+        out |= section.measure(quick)
+    if out["mujoco_step_us"]["us"]:
+        out["plant_over_mujoco"] = out["plant_step_us"]["p50"] / out["mujoco_step_us"]["us"]
+    return out
+
+
+def format_table(result: dict) -> str:
+    """The benchmark figures as a short table, section by section."""
+    lines = []
+    for section in (*SECTIONS, sweep):
+        lines += section.describe(result)
+    return "\n".join(lines)
+
+
+def write_json(result: dict, path: Path) -> None:
+    """Write the figures as JSON."""
+    Path(path).write_text(json.dumps(result, indent=2) + "\n")

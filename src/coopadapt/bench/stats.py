@@ -1,0 +1,43 @@
+"""Timing helpers of the bench: repeated calls, percentiles, medians with their spread."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+__all__ = ["percentiles", "time_calls", "median_spread"]
+
+
+def percentiles(samples_s: list[float]) -> dict[str, float]:
+    """p50, p99 and p999 of timings given in seconds, in microseconds, and their count."""
+    us = np.asarray(samples_s) * 1e6
+    return {
+        "p50": float(np.percentile(us, 50)),
+        "p99": float(np.percentile(us, 99)),
+        "p999": float(np.percentile(us, 99.9)),
+        "n": int(us.size),
+    }
+
+
+def time_calls(fn, n: int) -> list[float]:
+    """Wall seconds of ``n`` calls of ``fn``, one by one."""
+    out = []
+    for _ in range(n):
+        start = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - start)
+    return out
+
+
+def median_spread(values: list[float]) -> dict[str, float | list[float]]:
+    """The median of repeated measurements, their range and the range over the median."""
+    arr = np.asarray(values, dtype=float)
+    median = float(np.median(arr))
+    return {
+        "median": median,
+        "min": float(arr.min()),
+        "max": float(arr.max()),
+        "spread": float((arr.max() - arr.min()) / median) if median else 0.0,
+        "runs": arr.tolist(),
+    }
