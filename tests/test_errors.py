@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -157,3 +158,18 @@ def test_bad_values_say_what_is_required(call, fragment):
     with pytest.raises(ParameterError) as err:
         call()
     assert fragment in _one_line(err)
+
+
+@pytest.mark.parametrize(
+    ("value", "fragment"),
+    [(float("inf"), "expected a finite number"), ("x", "expected a number")],
+    ids=["inf", "text"],
+)
+def test_a_bad_locked_joint_value_names_the_joint(value, fragment):
+    # a key of a table of numbers is a key, not a union tag: the message names the joint
+    sc = ca.load_scenario(Path(__file__).parents[1] / "scenarios/tiago_arm_and_panda.toml")
+    with pytest.raises(ca.ScenarioError) as err:
+        sc.with_updates({"robots[0].locked_joints.torso_lift_joint": value})
+    assert str(err.value).startswith(
+        f"scenario key 'robots[0].locked_joints.torso_lift_joint': {fragment}"
+    )

@@ -77,14 +77,15 @@ def _walk(root: type[BaseModel], loc: tuple) -> tuple[tuple, type[BaseModel] | N
     """The real keys of a location, the model holding the last one, its first tag's index.
 
     A tag names a union member or a validator, not a key; ``len(loc)`` when there is none.
+    The part after a ``dict[...]`` member's tag is a key of that table.
     """
     parts: list = []
     node: type[BaseModel] | None = root
     holder: type[BaseModel] | None = root
     tag = len(loc)
     for i, part in enumerate(loc):
-        if isinstance(part, int):
-            parts.append(part)
+        if isinstance(part, int) or (i and str(loc[i - 1]).startswith("dict[")):
+            parts.append(part)  # a list index, or a key of a table of numbers (locked_joints)
         elif node is not None and part in node.model_fields:
             parts.append(part)
             holder = node
