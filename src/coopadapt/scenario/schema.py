@@ -541,10 +541,18 @@ class QPSpec(_Strict):
 class CompositeSpec(_Strict):
     """The composite law's prediction term (``variant = "composite"``): see control.composite."""
 
-    bandwidth: Positive = 10.0  # rad/s, of the filter l / (s + l)
-    load_force_gain: NonNegative = 1.0  # m/(N s), R on the load's force rows
-    load_moment_gain: NonNegative = 100.0  # 1/(N m s), R on the load's moment rows
-    robot_gain: NonNegative = 10.0  # 1/(N m s), R on every joint row
+    bandwidth: Positive = Field(10.0, description="l of the prediction filter l / (s + l) [rad/s]")
+    load_force_gain: NonNegative = Field(
+        1.0, description="R on the load's force rows of the prediction error [m/(N s)]"
+    )
+    load_moment_gain: NonNegative = Field(
+        100.0, description="R on the load's moment rows of the prediction error [1/(N m s)]"
+    )
+    robot_gain: NonNegative = Field(
+        10.0,
+        description="R on every joint row of the prediction error [1/(N m s); 1/(N s) for a "
+        "prismatic joint]",
+    )
 
 
 class ControllerSpec(_Strict):
