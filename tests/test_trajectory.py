@@ -11,9 +11,17 @@ from coopadapt.trajectory import Circle, FigureEight, Hold, Waypoints
 
 START = se3((0.1, 0.2, 0.3), rpy=(0.1, -0.2, 0.3))
 PATHS = [
-    pytest.param(Waypoints((0.0, 1.0, 2.5), (START, START * se3((0.1, 0, 0.05), rpy=(0, 0, 0.4)),
-                                             START * se3((0, 0.1, 0), rpy=(0.2, 0, 0)))),
-                 id="waypoints"),
+    pytest.param(
+        Waypoints(
+            (0.0, 1.0, 2.5),
+            (
+                START,
+                START * se3((0.1, 0, 0.05), rpy=(0, 0, 0.4)),
+                START * se3((0, 0.1, 0), rpy=(0.2, 0, 0)),
+            ),
+        ),
+        id="waypoints",
+    ),
     pytest.param(Circle(START, 0.05, 2.0, (0, 2), ramp=0.5), id="circle"),
     pytest.param(FigureEight(START, 0.1, 3.0, (0, 1), ramp=0.7), id="figure-eight"),
     pytest.param(Hold(START), id="hold"),

@@ -50,6 +50,17 @@ def _floats(value, size: int) -> list[float]:
     return np.broadcast_to(np.asarray(value, dtype=float), (size,)).tolist()
 
 
+def _composite(controller) -> dict[str, Any] | None:
+    """The composite law's settings and its R over ``[load task rows; joints]``, or None."""
+    settings = getattr(controller, "composite", None)
+    if settings is None:
+        return None
+    return {
+        "bandwidth": float(settings.bandwidth),
+        "prediction_weights": controller.prediction_weights.tolist(),
+    }
+
+
 def run_conditions(built) -> dict[str, Any]:
     """The conditions of a built run (:class:`coopadapt.scenario.Built`), JSON-ready.
 
@@ -59,7 +70,9 @@ def run_conditions(built) -> dict[str, Any]:
     per grasp, load axes), the remedies, sensor noise and delay, the plant's faults and the
     time of a payload change. A baseline describes its own parameters (its ``describe()``:
     ``impedance`` or ``qp``, with K_f, k_H and zero adaptation rates; the paper's gains
-    ``gamma``, ``k_r``, ``k_o`` are None).
+    ``gamma``, ``k_r``, ``k_o`` are None). The paper's law adds the internal-force
+    integral ``k_i`` and, for the composite law, its filter bandwidth and prediction
+    weights R (``composite``: None for other variants).
     """
     controller, plant, sensors, system = built.controller, built.plant, built.sensors, built.system
     k, m = system.n_robots, system.task.dim
@@ -117,6 +130,8 @@ def _paper_law(controller, k: int, m: int) -> dict[str, Any]:
         "k_r": k_r.tolist(),
         "k_o": k_o.tolist(),
         "k_f": _floats(gains.k_f, m * k),
+        "k_i": _floats(gains.k_i, m * k),
+        "composite": _composite(controller),
         "adaptation_robot": rate_r.tolist(),
         "adaptation_load": rate_o.tolist(),
         "null_space_gain": null_space,

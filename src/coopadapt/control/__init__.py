@@ -12,8 +12,10 @@ from coopadapt.control.adaptive import (
     ControllerState,
     ControlOutput,
     Gains,
+    InternalState,
 )
 from coopadapt.control.base import Controller, check_controller
+from coopadapt.control.composite import Composite, CompositeController
 from coopadapt.control.impedance import Impedance, ObjectImpedanceController
 from coopadapt.control.redundancy import (
     CostSum,
@@ -25,10 +27,11 @@ from coopadapt.control.robust import Robust
 from coopadapt.control.task_qp import QPSettings, TaskSpaceQPController
 from coopadapt.control.weighting import Weighting
 
-#: every registered ``controller.variant``: the paper's law and its ablations, then the
-#: baselines (what ``coopadapt compare`` runs by default)
+#: every registered ``controller.variant``: the paper's law and its ablations, the composite
+#: law, then the baselines (what ``coopadapt compare`` runs by default)
 CONTROLLER_VARIANTS = (
     *AdaptiveController.VARIANTS,
+    *CompositeController.LAW_VARIANTS,
     *ObjectImpedanceController.VARIANTS,
     *TaskSpaceQPController.VARIANTS,
 )
@@ -39,6 +42,8 @@ __all__ = [
     "Controller",
     "check_controller",
     "AdaptiveController",
+    "Composite",
+    "CompositeController",
     "ObjectImpedanceController",
     "Impedance",
     "TaskSpaceQPController",
@@ -47,6 +52,7 @@ __all__ = [
     "ControllerState",
     "CostSum",
     "Gains",
+    "InternalState",
     "JointLimitCost",
     "ManipulabilityCost",
     "QuadraticCost",

@@ -11,6 +11,8 @@ import pinocchio as pin
 from coopadapt.analysis.gain_limits import check_gains
 from coopadapt.control import (
     AdaptiveController,
+    Composite,
+    CompositeController,
     Controller,
     ControllerState,
     CostSum,
@@ -417,6 +419,7 @@ def build(scenario: Scenario) -> Built:
         adaptation_robot=c.adaptation_robot,
         adaptation_load=c.adaptation_load,
         null_space_gain=c.null_space_gain,
+        k_i=c.k_i,
     )
     for key, value, size in (("k_r", c.k_r, system.nv), ("k_o", c.k_o, m)):
         if isinstance(value, list) and len(value) != size:
@@ -438,17 +441,21 @@ def build(scenario: Scenario) -> Built:
         estimate.parameters,
     )
     trajectory = _trajectory(scenario.trajectory, load_pose)
-    if c.variant in AdaptiveController.VARIANTS:
-        controller = AdaptiveController(
+    if c.variant in (*AdaptiveController.VARIANTS, *CompositeController.LAW_VARIANTS):
+        law = dict(variant=c.variant)  # the composite law is its own class (control.composite)
+        if c.variant == "composite":
+            law = dict(composite=Composite(**c.composite.model_dump()))
+        controller = (CompositeController if c.variant == "composite" else AdaptiveController)(
             system,
             trajectory,
             gains,
             Weighting(c.weighting.kind, c.weighting.rate, c.weighting.w_max),
             costs=costs,
             internal_force=_squeeze(system, c.squeeze),
-            variant=c.variant,
             robust=Robust(**c.robust.model_dump()),
             reference_estimates=estimates,
+            control_period=period,
+            **law,
         )
     else:
         controller = _baseline(c, system, trajectory, costs, _squeeze(system, c.squeeze), limits)

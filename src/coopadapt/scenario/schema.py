@@ -538,6 +538,23 @@ class QPSpec(_Strict):
     )
 
 
+class CompositeSpec(_Strict):
+    """The composite law's prediction term (``variant = "composite"``): see control.composite."""
+
+    bandwidth: Positive = Field(10.0, description="l of the prediction filter l / (s + l) [rad/s]")
+    load_force_gain: NonNegative = Field(
+        1.0, description="R on the load's force rows of the prediction error [m/(N s)]"
+    )
+    load_moment_gain: NonNegative = Field(
+        100.0, description="R on the load's moment rows of the prediction error [1/(N m s)]"
+    )
+    robot_gain: NonNegative = Field(
+        10.0,
+        description="R on every joint row of the prediction error [1/(N m s); 1/(N s) for a "
+        "prismatic joint]",
+    )
+
+
 class ControllerSpec(_Strict):
     """The controller: variant, gains, weighting, redundancy costs, desired internal force.
 
@@ -560,6 +577,14 @@ class ControllerSpec(_Strict):
     k_f: NonNegative = Field(
         0.0, description="internal-force error gain K_f, below 1 when sampled; 0: feed-forward"
     )
+    k_i: NonNegative = Field(
+        0.0,
+        description="integral gain on the internal-force error, any variant; needs "
+        "k_i T < 1 + k_f [1/s]",
+    )
+    composite: CompositeSpec = Field(
+        CompositeSpec(), description="the composite law's filter and prediction weights"
+    )
     adaptation_robot: NonNegative = Field(
         0.05, description="Gamma_r^-1, the robot parameters' adaptation rate"
     )
@@ -581,6 +606,33 @@ class ControllerSpec(_Strict):
         ImpedanceSpec(), description="the object-impedance baseline's parameters"
     )
     qp: QPSpec = Field(QPSpec(), description="the task-space QP baseline's parameters")
+
+    @model_validator(mode="after")
+    def _composite_keys(self):
+        if self.variant != "composite" and self.composite != CompositeSpec():
+            raise KeyedValueError(
+                "composite",
+                f'[controller.composite] applies to variant = "composite", found variant '
+                f"{shown(self.variant)}",
+            )
+        if self.variant == "composite" and not (self.adaptation_robot and self.adaptation_load):
+            key = "adaptation_robot" if not self.adaptation_robot else "adaptation_load"
+            raise KeyedValueError(
+                key, "the composite law needs positive adaptation rates (they set Gamma(0))"
+            )
+        if self.variant == "composite" and (self.robust.sigma or self.robust.dead_zone):
+            raise KeyedValueError(
+                "robust",
+                "the composite law takes no sigma or dead_zone (its least-squares gain "
+                "replaces them); set them to 0",
+            )
+        if self.k_i and self.variant in ("object_impedance", "task_space_qp"):
+            raise KeyedValueError(
+                "k_i",
+                f"the internal-force integral applies to the paper's law and the composite law, "
+                f"not to the baseline {shown(self.variant)}; set k_i = 0",
+            )
+        return self
 
 
 class SimulationSpec(_Strict):
