@@ -159,6 +159,10 @@ def _parents(path: str) -> tuple[str, ...]:
     return tuple(out)
 
 
+# list keys that also take one number for every row (gains, the baselines' per-row tables)
+SCALAR_OR_LIST = {"k_r", "k_o", "mass", "damping", "stiffness", "kp", "kd"}
+
+
 def _bad_values(path: str, value) -> list[tuple[str, object]]:
     """Bad replacements of one value, by its kind and what its key means."""
     name = _name(path)
@@ -200,7 +204,9 @@ def _bad_values(path: str, value) -> list[tuple[str, object]]:
         numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
         if not numbers or not value:
             return []
-        out += [("scalar", value[0]), ("nested", [value]), ("strings", [str(v) for v in value])]
+        if name not in SCALAR_OR_LIST:  # one number for every row is valid there
+            out.append(("scalar", value[0]))
+        out += [("nested", [value]), ("strings", [str(v) for v in value])]
         out += [("one-more", value + [value[-1]]), ("one-fewer", value[:-1]), ("empty", [])]
         return out
     if isinstance(value, dict):

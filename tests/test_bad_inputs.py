@@ -138,7 +138,7 @@ def test_bad_input_is_refused_in_one_line_and_writes_nothing(case, tmp_path, mon
 
 @pytest.mark.skipif(
     not os.environ.get("COOPADAPT_EXHAUSTIVE"),
-    reason="every mutation of every key (20 412 inputs, about a minute): COOPADAPT_EXHAUSTIVE=1",
+    reason="every mutation of every key (31 920 inputs, about 75 s): COOPADAPT_EXHAUSTIVE=1",
 )
 def test_every_mutation_of_every_key_is_refused(tmp_path, monkeypatch, invoke):
     import random

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import re
 from pathlib import Path
 
@@ -173,3 +174,22 @@ def test_a_bad_locked_joint_value_names_the_joint(value, fragment):
     assert str(err.value).startswith(
         f"scenario key 'robots[0].locked_joints.torso_lift_joint': {fragment}"
     )
+
+
+def test_a_refused_build_logs_no_notice_and_an_accepted_one_logs_them_in_order(caplog):
+    # planar_4r with its grasps moved off the bar: a sanity warning per robot; a k_r list
+    # one entry short is refused after those checks ran, and must come alone
+    from coopadapt.scenario import build
+
+    sc = ca.load_scenario(Path(__file__).parents[1] / "scenarios/planar_4r.toml").with_updates(
+        {"load.size": [0.2, 0.05, 0.05], "simulation.duration": 0.1}
+    )
+    with caplog.at_level(logging.INFO, logger="coopadapt"):
+        build(sc)
+    accepted = [r.getMessage() for r in caplog.records if r.name.startswith("coopadapt")]
+    assert sum("outside its box" in m for m in accepted) == 2, accepted
+    refused = sc.with_updates({"controller.k_r": [10.0] * 7})  # valid alone: a list of gains
+    caplog.clear()
+    with caplog.at_level(logging.INFO, logger="coopadapt"), pytest.raises(ca.ScenarioError):
+        build(refused)
+    assert [r for r in caplog.records if r.name.startswith("coopadapt")] == []

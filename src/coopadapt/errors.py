@@ -25,6 +25,7 @@ __all__ = [
     "ShapeError",
     "as_vector",
     "ParameterError",
+    "LockedJointError",
     "KinematicsError",
     "UnreachablePoseError",
     "SingularJacobianError",
@@ -183,6 +184,15 @@ class ParameterError(CoopAdaptError, ValueError):
         self.value = value
         self.requirement = requirement
         super().__init__(f"{name} must be {requirement}, got {shown(value)}")
+
+
+class LockedJointError(ParameterError):
+    """A locked joint's position that the joint cannot take (``joint``: its URDF name)."""
+
+    def __init__(self, joint: str, robot: str, value: object, requirement: str):
+        self.joint = joint
+        self.robot = robot
+        super().__init__(f"locked position of joint {joint!r} of {robot!r}", value, requirement)
 
 
 class KinematicsError(CoopAdaptError):

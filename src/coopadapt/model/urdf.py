@@ -34,9 +34,9 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import (
+    LockedJointError,
     MissingInertiaError,
     ModelError,
-    ParameterError,
     UnknownFrameError,
     UrdfNotFoundError,
 )
@@ -258,18 +258,14 @@ def reduce_model(
         value = values.get(name)
         if model.nqs[joint_id] != 1 or model.nvs[joint_id] != 1:
             if value is not None:
-                raise ParameterError(
-                    f"locked position of joint {name!r}", value, "omitted (it is not one angle)"
-                )
+                raise LockedJointError(name, robot, value, "omitted (it is not one angle)")
             continue  # locked at its neutral configuration
         value = default_lock_position(model, joint_id) if value is None else float(value)
         index = model.idx_qs[joint_id]
         lo, hi = model.lowerPositionLimit[index], model.upperPositionLimit[index]
         if not (np.isfinite(value) and lo <= value <= hi):
-            raise ParameterError(
-                f"locked position of joint {name!r} of {robot!r}",
-                value,
-                f"a finite number within its limits [{lo:.6g}, {hi:.6g}]",
+            raise LockedJointError(
+                name, robot, value, f"a finite number within its limits [{lo:.6g}, {hi:.6g}]"
             )
         q_ref[index] = value
         out.append((name, value))

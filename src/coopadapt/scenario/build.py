@@ -30,6 +30,7 @@ from coopadapt.control import (
 from coopadapt.errors import (
     CoopAdaptError,
     KinematicsError,
+    LockedJointError,
     ParameterError,
     UnknownFrameError,
     UnknownRobotError,
@@ -41,6 +42,7 @@ from coopadapt.model.load import RigidLoad
 from coopadapt.model.robot import Robot
 from coopadapt.model.start import find_start
 from coopadapt.model.system import CooperativeSystem, check_redundancy
+from coopadapt.notices import held_notices
 from coopadapt.plant import NoiseModel, Plant, PlantState, Sensors
 from coopadapt.plant.faults import PlantFaults
 from coopadapt.scenario.sanity import check_scene
@@ -232,6 +234,8 @@ def _robot_key(err: CoopAdaptError, index: int) -> str:
     key = f"robots[{index}]"
     if isinstance(err, UnknownFrameError):
         return f"{key}.locked_joints" if err.kind == "joint" else f"{key}.grasp_frame"
+    if isinstance(err, LockedJointError):
+        return f"{key}.locked_joints.{err.joint}"
     if isinstance(err, UrdfNotFoundError | UnknownRobotError):
         return f"{key}.model"
     if isinstance(err, ParameterError) and err.name == "grasp_frame":
@@ -355,7 +359,16 @@ def _baseline(c: ControllerSpec, system, trajectory, costs, squeeze, limits) -> 
 
 
 def build(scenario: Scenario) -> Built:
-    """Robots, system, plant, controller, initial state and estimates of a scenario."""
+    """Robots, system, plant, controller, initial state and estimates of a scenario.
+
+    Its notices (choices made, doubtful inputs) are logged once the scenario is accepted;
+    a refusal (:class:`ScenarioError`) comes alone (:func:`coopadapt.notices.held_notices`).
+    """
+    with held_notices():
+        return _build(scenario)
+
+
+def _build(scenario: Scenario) -> Built:
     robots = [_robot(spec, i) for i, spec in enumerate(scenario.robots)]
     tasks = {r.task.name for r in robots}
     if len(tasks) > 1:
