@@ -50,7 +50,7 @@ def test_payload_change_estimates_move_and_the_error_recovers():
 def test_torque_limits_are_never_exceeded_in_the_plant():
     scenario = _scenario(FAULTS / "torque_limits.toml", duration=2.0)
     result = ca.simulate(scenario)
-    limits = 0.14 * np.concatenate(
+    limits = scenario.faults.torque_limit_scale * np.concatenate(
         [r.effort_limits for r in ca.scenario.build(scenario).system.robots]
     )
     assert np.all(np.abs(result["tau_applied"]) <= limits + 1e-12)
