@@ -56,3 +56,21 @@ def test_compare_refuses_an_unknown_variant_before_writing(tmp_path):
     assert "pid" in result.stderr and "object_impedance" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "cmp").exists()
+
+
+def test_a_variant_that_refuses_a_scenario_gets_a_row_saying_why(tmp_path):
+    # payload_change freezes the robot estimates (adaptation_robot = 0): the composite law
+    # needs positive rates, so its case is not run; the comparison goes on without it
+    from coopadapt.comparison import comparison_cases
+
+    cases = comparison_cases(["scenarios/payload_change.toml"], ["adaptive", "composite"], 0.1)
+    assert ["not_run" in c for c in cases] == [False, True]
+    assert "controller.adaptation_robot" in cases[1]["not_run"]
+    out = tmp_path / "cmp"
+    result = _compare("scenarios/payload_change.toml", "--variants", "adaptive,composite",
+                      "--duration", "0.1", "--workers", "1", "-q", "--out", str(out))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "2 runs: 1 not run, 1 ran" in result.stdout
+    with open(out / "comparison.csv") as f:
+        rows = {r["variant"]: r for r in csv.DictReader(f)}
+    assert rows["composite"]["outcome"].startswith("not run: key 'controller.adaptation_robot'")

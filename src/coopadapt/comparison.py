@@ -100,8 +100,10 @@ def comparison_cases(
 ) -> list[dict]:
     """The cases of a comparison: ``{"id", "values", "scenario"}``, scenarios first.
 
-    Every case's scenario is validated here, so a bad file or variant is refused before
-    anything runs. ``duration`` (s), if given, shortens every scenario.
+    Every scenario file is validated here, so a bad file or variant name is refused before
+    anything runs. A variant that refuses a scenario's settings (the composite law with an
+    adaptation rate of zero) gives a case with ``"not_run"``: the reason, its row says so.
+    ``duration`` (s), if given, shortens every scenario.
     """
     from coopadapt.control import CONTROLLER_VARIANTS
     from coopadapt.scenario import load_scenario
@@ -116,15 +118,20 @@ def comparison_cases(
         if not path.is_file():
             raise ScenarioError("(file)", "no such file; check the path", file=str(path))
         base = _scenario_table(path)
+        load_scenario(base)  # a bad file is refused now, with its key, before anything runs
         for variant in variants:
             scenario = copy.deepcopy(base)
             scenario.setdefault("controller", {})["variant"] = variant
             if duration is not None:
                 scenario.setdefault("simulation", {})["duration"] = float(duration)
             scenario.setdefault("outputs", {})["report"] = False
-            load_scenario(scenario)  # refused now, with its key, rather than in a worker
             values = {"scenario": path.stem, "controller.variant": variant}
-            cases.append({"id": case_id(scenario), "values": values, "scenario": scenario})
+            case = {"id": case_id(scenario), "values": values, "scenario": scenario}
+            try:
+                load_scenario(scenario)
+            except ScenarioError as err:  # this variant cannot run this scenario as it is
+                case["not_run"] = str(err).removeprefix("scenario ")
+            cases.append(case)
     return cases
 
 
@@ -182,6 +189,8 @@ def _row(case: dict, result: dict, step_us: float) -> dict:
     elif status == "diverged":
         at = re.search(r"at t = ([0-9.eE+-]+) s", error)
         outcome = "diverged" + (f" at {at.group(1)} s" if at else "")
+    elif status == "not_run":
+        outcome = f"not run: {error[:100]}"
     else:
         outcome = f"error: {error[:60]}"
     return {
@@ -216,11 +225,17 @@ def compare(
     from coopadapt.sweep import run_cases
 
     cases = comparison_cases(scenarios, variants, duration)
+    runnable = [case for case in cases if "not_run" not in case]
     out_dir = Path(out_dir)
-    results = run_cases(cases, out_dir, _METRICS, workers=workers, progress=progress, quiet=quiet)
+    results = run_cases(
+        runnable, out_dir, _METRICS, workers=workers, progress=progress, quiet=quiet
+    )
     by_id = {r["case_id"]: r for r in results}
     rows = []
     for case in cases:
+        if "not_run" in case:
+            rows.append(_row(case, {"status": "not_run", "error": case["not_run"]}, math.nan))
+            continue
         try:
             step = step_times(case["scenario"])
         except CoopAdaptError:
@@ -267,16 +282,15 @@ _PANELS = (
 def write_figure(rows: list[dict], path: Path) -> None:
     """The table as bars: one panel per figure, a group per scenario, a bar per variant."""
     import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # not pyplot: no global backend, no open figure
 
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
     variants = list(dict.fromkeys(r["variant"] for r in rows))
     table = {(r["scenario"], r["variant"]): r for r in rows}
-    fig, axes = plt.subplots(len(_PANELS), 1, figsize=(10, 2.3 * len(_PANELS)), sharex=True)
+    fig = Figure(figsize=(10, 2.3 * len(_PANELS)))
+    axes = fig.subplots(len(_PANELS), 1, sharex=True)
     width = 0.8 / len(variants)
-    colours = plt.get_cmap("tab10")
+    colours = matplotlib.colormaps["tab10"]
     for ax, (key, label) in zip(axes, _PANELS, strict=True):
         for j, variant in enumerate(variants):
             heights, diverged = [], []
@@ -301,7 +315,6 @@ def write_figure(rows: list[dict], path: Path) -> None:
     fig.suptitle("coopadapt compare: every controller on every scenario (x: diverged)", y=0.995)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    plt.close(fig)
 
 
 def describe(rows: list[dict]) -> str:

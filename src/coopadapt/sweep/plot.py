@@ -77,11 +77,8 @@ def write_summary_plot(out_dir: Path, spec: dict, rows: list[dict]) -> Path | No
     Cases that failed are marked with a cross; with no finished case (every one failed),
     or no numeric axis, there is nothing to draw and no summary.png (None).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import pandas as pd
+    from matplotlib.figure import Figure  # not pyplot: no global backend, no open figure
 
     frame = pd.DataFrame(rows)
     metric = spec["metrics"][0]
@@ -96,7 +93,8 @@ def write_summary_plot(out_dir: Path, spec: dict, rows: list[dict]) -> Path | No
         return None
     x = numeric[0]
     group = next((a for a in axes if a != x and a in frame), None)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig = Figure(figsize=(7, 4.5))
+    ax = fig.subplots()
     groups = [(None, frame)] if group is None else list(frame.groupby(group))
     for label, part in groups:
         part = part.sort_values(x)
@@ -125,6 +123,4 @@ def write_summary_plot(out_dir: Path, spec: dict, rows: list[dict]) -> Path | No
     ax.legend(fontsize=8, title=readable_key(group) if group else None)
     ax.set_title(spec.get("name", "sweep"))
     fig.tight_layout()
-    path = write_atomic(Path(out_dir) / "summary.png", lambda tmp: fig.savefig(tmp, dpi=100))
-    plt.close(fig)
-    return path
+    return write_atomic(Path(out_dir) / "summary.png", lambda tmp: fig.savefig(tmp, dpi=100))

@@ -9,14 +9,11 @@ from __future__ import annotations
 
 import itertools
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure  # not pyplot: no global backend, no open figure
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from coopadapt.viz.scene import ACTUAL_COLOUR, DESIRED_COLOUR, LOAD_COLOUR, RunScene  # noqa: E402
+from coopadapt.viz.scene import ACTUAL_COLOUR, DESIRED_COLOUR, LOAD_COLOUR, RunScene
 
 __all__ = ["FallbackRenderer", "FALLBACK_NOTE"]
 
@@ -58,7 +55,8 @@ class FallbackRenderer:
         self.scene = scene
         self.forces = forces
         dpi = 100
-        self.fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+        self.fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
+        FigureCanvasAgg(self.fig)  # draws into memory, whatever pyplot's backend is
         planar = scene.planar
         self.ax = (
             self.fig.add_subplot(111) if planar else self.fig.add_subplot(111, projection="3d")
@@ -103,5 +101,5 @@ class FallbackRenderer:
         return np.asarray(self.fig.canvas.buffer_rgba())[:, :, :3].copy()
 
     def close(self) -> None:
-        """Close the figure."""
-        plt.close(self.fig)
+        """Let the figure go (it belongs to no pyplot window)."""
+        self.fig.clear()
