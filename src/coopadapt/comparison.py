@@ -279,6 +279,9 @@ _PANELS = (
 )
 
 
+_MARKS = (("diverged", "x"), ("not run", "n/a"))  # a bar's outcome, marked above it
+
+
 def write_figure(rows: list[dict], path: Path) -> None:
     """The table as bars: one panel per figure, a group per scenario, a bar per variant."""
     import matplotlib
@@ -293,26 +296,30 @@ def write_figure(rows: list[dict], path: Path) -> None:
     colours = matplotlib.colormaps["tab10"]
     for ax, (key, label) in zip(axes, _PANELS, strict=True):
         for j, variant in enumerate(variants):
-            heights, diverged = [], []
+            heights, marks = [], []
             for scenario in scenarios:
                 row = table.get((scenario, variant), {})
                 value = row.get(key)
                 ok = isinstance(value, float | int) and math.isfinite(value) and value > 0
                 heights.append(value if ok else np.nan)
-                diverged.append(str(row.get("outcome", "")).startswith("diverged"))
+                outcome = str(row.get("outcome", ""))
+                marks.append(next((m for o, m in _MARKS if outcome.startswith(o)), ""))
             x = np.arange(len(scenarios)) + (j - (len(variants) - 1) / 2) * width
             ax.bar(x, heights, width, label=variant, color=colours(j))
-            for xi, bad in zip(x, diverged, strict=True):
-                if bad:
-                    ax.text(xi, 1.0, "x", transform=ax.get_xaxis_transform(), ha="center",
-                            va="top", color=colours(j), fontsize=9)  # fmt: skip
+            for xi, mark in zip(x, marks, strict=True):
+                if mark:
+                    ax.text(xi, 0.97, mark, transform=ax.get_xaxis_transform(), ha="center",
+                            va="top", color=colours(j), fontsize=8, rotation=90)  # fmt: skip
         ax.set_yscale("log")
         ax.set_ylabel(label, fontsize=8)
         ax.grid(axis="y", alpha=0.3)
     axes[0].legend(fontsize=7, ncol=min(len(variants), 6), loc="upper center",
                    bbox_to_anchor=(0.5, 1.45))  # fmt: skip
     axes[-1].set_xticks(np.arange(len(scenarios)), scenarios, fontsize=8)
-    fig.suptitle("coopadapt compare: every controller on every scenario (x: diverged)", y=0.995)
+    fig.suptitle(
+        "coopadapt compare: every controller on every scenario (x: diverged, n/a: not run)",
+        y=0.995,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=90)
 
