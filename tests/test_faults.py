@@ -48,7 +48,7 @@ def test_payload_change_estimates_move_and_the_error_recovers():
 
 
 def test_torque_limits_are_never_exceeded_in_the_plant():
-    scenario = _scenario(FAULTS / "torque_limits.toml", duration=2.0)
+    scenario = _scenario(FAULTS / "torque_limits.toml", duration=3.0)  # clipping from 2.09 s
     result = ca.simulate(scenario)
     limits = scenario.faults.torque_limit_scale * np.concatenate(
         [r.effort_limits for r in ca.scenario.build(scenario).system.robots]
