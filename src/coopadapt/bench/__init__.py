@@ -9,6 +9,7 @@ its keys in the JSON (``coopadapt bench --out FILE.json``):
 * :mod:`coopadapt.bench.loop`: the default scenario's real-time factor and where a control
   period's time goes;
 * :mod:`coopadapt.bench.mujoco_peer`: MuJoCo stepping the same chain;
+* :mod:`coopadapt.bench.realtime`: the controller at 1 kHz against the plant in another process;
 * :mod:`coopadapt.bench.sweep`: a sweep on 1 and 2 workers (``--sweep FILE`` only).
 
 Shared pieces: :mod:`coopadapt.bench.stats` (percentiles, medians with their spread) and
@@ -24,14 +25,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.bench import loop, mujoco_peer, steps, sweep
+from coopadapt.bench import loop, mujoco_peer, realtime, steps, sweep
 from coopadapt.bench.sweep import sweep_scaling
 
 __all__ = ["SECTIONS", "run_benchmarks", "format_table", "write_json", "sweep_scaling"]
 
 #: the bench's sections in the order they run: modules with ``measure(quick) -> dict`` and
 #: ``describe(result) -> list[str]``
-SECTIONS = (steps, loop, mujoco_peer)
+SECTIONS = (steps, loop, mujoco_peer, realtime)
 
 
 def run_benchmarks(quick: bool = False) -> dict:

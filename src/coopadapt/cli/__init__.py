@@ -21,6 +21,7 @@ import click
 from coopadapt.cli.bench import bench
 from coopadapt.cli.common import EXIT_INPUT_ERROR, EXIT_INTERRUPTED, configure_logging
 from coopadapt.cli.compare import compare
+from coopadapt.cli.realtime import realtime
 from coopadapt.cli.render import render
 from coopadapt.cli.robots import robots
 from coopadapt.cli.run import run
@@ -43,7 +44,7 @@ def cli() -> None:
     """Adaptive control of redundant robots in cooperative manipulation."""
 
 
-for _command in (run, verify, show, schema, robots, sweep, compare, bench, render, view):
+for _command in (run, verify, show, schema, robots, sweep, compare, bench, render, view, realtime):
     cli.add_command(_command)
 
 

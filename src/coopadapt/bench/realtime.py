@@ -1,0 +1,51 @@
+"""The 1 kHz loop figures: the controller against the exact plant in another process.
+
+* ``realtime_1khz``: the default scenario controlled at 1 kHz by
+  :func:`coopadapt.realtime.run_simulated` (the runner and the simulated robot each pinned
+  to a CPU of their own), over 10^5 periods (2000 with ``--quick``): the controller's
+  latency percentiles ``p50_us``, ``p99_us``, ``p999_us``, ``max_us`` (from reading a sample
+  to writing its torque), ``missed_fraction`` (samples whose torque was written after their
+  deadline, or never), ``cycles``, the response times from the period's start
+  (``response_*_us``), the robot's own step times and tick lateness (``robot``), the
+  settings used and the goal (p99.9 <= 300 us, misses <= 0.1 %). docs/realtime.md defines
+  each figure.
+"""
+
+from __future__ import annotations
+
+from coopadapt.realtime import at_rate, run_simulated
+from coopadapt.scenario import DEFAULT_SCENARIO, load_scenario
+
+__all__ = ["measure", "describe", "SETTINGS", "GOAL"]
+
+CYCLES = {False: 100_000, True: 2_000}  # full, quick
+#: how the bench runs the loop (run_simulated's options)
+SETTINGS = {"spin_s": 2e-4, "priority": None}
+#: issue 18's goal for two Pandas
+GOAL = {"p999_us": 300.0, "missed_fraction": 1e-3}
+
+
+def measure(quick: bool = False) -> dict:
+    """The ``realtime_1khz`` figures above, as a dict."""
+    scenario = at_rate(load_scenario(DEFAULT_SCENARIO), 1000.0)
+    report = run_simulated(scenario, CYCLES[quick], **SETTINGS)
+    return {"realtime_1khz": report.figures() | {"settings": dict(SETTINGS), "goal": GOAL}}
+
+
+def describe(result: dict) -> list[str]:
+    """The 1 kHz loop figures as table lines."""
+    f = result.get("realtime_1khz")
+    if f is None:
+        return []
+    met = f["p999_us"] <= GOAL["p999_us"] and f["missed_fraction"] <= GOAL["missed_fraction"]
+    robot = f["robot"]
+    return [
+        f"1 kHz loop ({f['cycles']} periods)    latency p50 {f['p50_us']:.0f} us, p99 "
+        f"{f['p99_us']:.0f}, p99.9 {f['p999_us']:.0f}, max {f['max_us']:.0f}; missed "
+        f"{100 * f['missed_fraction']:.3f} % ({f['late']} late, {f['skipped']} skipped); "
+        f"goal p99.9 <= 300 us, missed <= 0.1 %: {'met' if met else 'not met'}",
+        f"  plant process (us)           step p50 {robot.get('plant_p50_us', float('nan')):.0f}"
+        f", p99.9 {robot.get('plant_p999_us', float('nan')):.0f}; tick late p99.9 "
+        f"{robot.get('tick_late_p999_us', float('nan')):.0f}; torques held "
+        f"{robot.get('held', 0)} of {robot.get('ticks', 0)} ticks",
+    ]

@@ -1,0 +1,75 @@
+"""A whole fixed-rate session against the simulated robot: scenario in, :class:`LoopReport` out."""
+
+from __future__ import annotations
+
+import logging
+
+from coopadapt.realtime.runner import LoopReport, run_fixed_rate
+from coopadapt.realtime.scheduling import spare_cpus
+from coopadapt.realtime.simulated import SimulatedRobot
+
+__all__ = ["at_rate", "run_simulated"]
+
+_log = logging.getLogger("coopadapt.realtime.session")
+
+
+def at_rate(scenario, rate_hz: float = 1000.0):
+    """``scenario`` controlled at ``rate_hz``, the plant stepping once per period.
+
+    The plant's step is shortened to the period where it was longer.
+    """
+    period = 1.0 / rate_hz
+    updates = {"simulation.control_rate": float(rate_hz)}
+    step = scenario.simulation.plant_step
+    if step is None or step > period:
+        updates["simulation.plant_step"] = period
+    return scenario.with_updates(updates)
+
+
+def run_simulated(
+    scenario,
+    cycles: int,
+    *,
+    lockstep: bool = False,
+    record: bool = False,
+    pin: bool = True,
+    spin_s: float = 2e-4,
+    poll_sleep_s: float = 0.0,
+    priority: int | None = None,
+) -> LoopReport:
+    """Run ``cycles`` samples of ``scenario`` against its plant in another process.
+
+    At the scenario's own control rate; with ``pin``, the runner and the robot on two
+    different CPUs. The options are :func:`run_fixed_rate`'s and :class:`SimulatedRobot`'s.
+    """
+    from coopadapt.scenario import build
+
+    built = build(scenario)
+    built.warm_up()
+    cpus = spare_cpus() if pin else []
+    runner_cpu, robot_cpu = (cpus[0], cpus[1]) if len(cpus) >= 2 else (None, None)
+    if pin and runner_cpu is None:
+        _log.info("fewer than two CPUs available: the runner and the robot are not pinned")
+    with SimulatedRobot(
+        built, lockstep=lockstep, cpu=robot_cpu, spin_s=spin_s, priority=priority
+    ) as robot:
+        _log.info(
+            "running %d periods of %g ms against the simulated robot (pid %d%s)",
+            cycles,
+            1e3 * built.control_period,
+            robot.pid,
+            "" if runner_cpu is None else f"; CPU {runner_cpu} runner, CPU {robot_cpu} robot",
+        )
+        report = run_fixed_rate(
+            robot,
+            built.controller,
+            built.estimates,
+            cycles,
+            spin_s=spin_s,
+            cpu=runner_cpu,
+            record=record,
+            poll_sleep_s=poll_sleep_s,
+            priority=priority,
+        )
+    report.robot = {"ticks": robot.ticks, "held": robot.held, **robot.figures}
+    return report
