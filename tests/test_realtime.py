@@ -267,6 +267,7 @@ def test_missed_deadlines_count_late_writes_and_skipped_samples():
     )
     figures = report.figures()
     assert (figures["late"], figures["skipped"], figures["missed"]) == (2, 2, 4)
+    assert figures["read_late"] == 1  # the third: read 1130 us into a 1000 us period
     assert figures["missed_fraction"] == 4 / 8
     assert figures["p50_us"] == 75.0 and figures["max_us"] == 1000.0
     lines = describe({"realtime_1khz": figures})

@@ -31,9 +31,16 @@ __all__ = ["realtime"]
 @click.option(
     "--spin-us",
     type=click.FloatRange(min=0.0),
+    default=800.0,
+    show_default=True,
+    help="how long before a deadline the runner stops sleeping and spins (us)",
+)
+@click.option(
+    "--robot-spin-us",
+    type=click.FloatRange(min=0.0),
     default=200.0,
     show_default=True,
-    help="how long before a tick each side stops sleeping and spins (us)",
+    help="the same for the simulated robot's ticks (us)",
 )
 @click.option(
     "--priority",
@@ -57,7 +64,7 @@ __all__ = ["realtime"]
     "--out", type=click.Path(dir_okay=False), default=None, help="also write the figures as JSON"
 )
 @logging_options
-def realtime(file, cycles, rate, spin_us, priority, no_pin, lockstep, out) -> None:
+def realtime(file, cycles, rate, spin_us, robot_spin_us, priority, no_pin, lockstep, out) -> None:
     """Run FILE's controller every period against its plant in another process.
 
     Prints the controller's latency percentiles (reading a sample to writing its torque)
@@ -75,6 +82,7 @@ def realtime(file, cycles, rate, spin_us, priority, no_pin, lockstep, out) -> No
         lockstep=lockstep,
         pin=not no_pin,
         spin_s=spin_us * 1e-6,
+        robot_spin_s=robot_spin_us * 1e-6,
         priority=priority,
     )
     figures = report.figures()

@@ -33,7 +33,13 @@ from multiprocessing import resource_tracker
 
 import numpy as np
 
-from coopadapt.realtime.scheduling import fine_timer_slack, pin_to_cpu, raise_priority, sleep_until
+from coopadapt.realtime.scheduling import (
+    CollectorPaused,
+    fine_timer_slack,
+    pin_to_cpu,
+    raise_priority,
+    sleep_until,
+)
 from coopadapt.realtime.shm import COMMAND, FIGURE_NAMES, STATUS, SharedBlock
 
 __all__ = ["robot_process", "main"]
@@ -76,12 +82,10 @@ def _serve(block: SharedBlock, scenario, cpu, parent_pid: int, spin_s: float, pr
 
     built = build(scenario)
     built.warm_up()  # the compiled kernels loaded before the first tick
-    plant, sensors, period = built.plant, built.sensors, built.control_period
-    load_change = built.load_change
+    plant = built.plant
     state = built.initial_state
     tau = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
     v = block.v
-    lockstep = bool(v["lockstep"][0])
     pin_to_cpu(cpu)
     raise_priority(priority)
     fine_timer_slack()
@@ -94,6 +98,17 @@ def _serve(block: SharedBlock, scenario, cpu, parent_pid: int, spin_s: float, pr
         time.sleep(1e-3)
     if command[0] == COMMAND["stop"]:
         return
+    with CollectorPaused():  # no collection inside a tick, as in the runner
+        _tick(block, built, state, tau, parent_pid, spin_s)
+
+
+def _tick(block: SharedBlock, built, state, tau, parent_pid: int, spin_s: float) -> None:
+    """Latch, step, publish at every tick until the runner says stop (or disappears)."""
+    plant, sensors, period = built.plant, built.sensors, built.control_period
+    load_change = built.load_change
+    v = block.v
+    command = v["command"]
+    lockstep = bool(v["lockstep"][0])
     epoch = time.monotonic() + START_MARGIN_S
     v["epoch"][0] = epoch
     v["status"][0] = STATUS["running"]
@@ -116,7 +131,7 @@ def _serve(block: SharedBlock, scenario, cpu, parent_pid: int, spin_s: float, pr
             while v["tau_index"][0] < k - 1 and command[0] != COMMAND["stop"]:
                 polls += 1
                 if polls % _PARENT_CHECK_TICKS == 0 and _parent_gone(parent_pid):
-                    return
+                    return  # nobody is left to read the figures
                 time.sleep(_LOCKSTEP_POLL_S)
         else:
             sleep_until(tick, spin_s)
@@ -139,7 +154,7 @@ def _serve(block: SharedBlock, scenario, cpu, parent_pid: int, spin_s: float, pr
         v["ticks"][0] = k
         v["held"][0] = held
         if k % _PARENT_CHECK_TICKS == 0 and _parent_gone(parent_pid):
-            return
+            break
     kept = slice(1, min(k, _STATS_CAPACITY))  # the ticks that stepped the plant
     _write_figures(block, plant_s[kept], late_s[kept], lockstep)
     v["status"][0] = STATUS["stopped"]

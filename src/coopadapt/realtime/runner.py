@@ -16,7 +16,9 @@ own share; **response** = ``t_write - (deadline - T)``, the time from the period
 with the robot's publishing and the runner's wake-up; a **missed deadline** = a sample whose
 torque was written after its deadline (``t_write > deadline_i``), or never written because
 a newer sample had replaced it when the runner came to read (a skipped index).
-``missed_fraction`` = missed / (samples from the first to the last handled). Meanwhile the
+``missed_fraction`` = missed / (samples from the first to the last handled); ``read_late``
+counts the late ones that were already late when read (the robot published late), and
+``held_fraction`` is the robot's own count of ticks that found no new torque. Meanwhile the
 garbage collector is paused (:class:`coopadapt.realtime.scheduling.CollectorPaused`) and the
 runner pinned to its CPU.
 """
@@ -81,6 +83,13 @@ class LoopReport:
         return int(np.count_nonzero(self.slack_us[: self.cycles] < 0.0))
 
     @property
+    def read_late(self) -> int:
+        """Handled samples read after their deadline had passed (late before the controller ran)."""
+        n = self.cycles
+        read_us = self.response_us[:n] - self.latency_us[:n]  # from the period's start
+        return int(np.count_nonzero(read_us > self.period_s * 1e6))
+
+    @property
     def skipped(self) -> int:
         """Samples never handled: a newer one had replaced them."""
         return self.periods - self.cycles
@@ -92,6 +101,7 @@ class LoopReport:
         p = np.percentile(lat, [50, 99, 99.9]) if n else [math.nan] * 3
         r = np.percentile(resp, [50, 99, 99.9]) if n else [math.nan] * 3
         missed = self.late + self.skipped
+        ticks, held = self.robot.get("ticks", 0), self.robot.get("held", 0)
         return {
             "p50_us": float(p[0]),
             "p99_us": float(p[1]),
@@ -100,7 +110,9 @@ class LoopReport:
             "missed_fraction": missed / self.periods if n else math.nan,
             "missed": missed,
             "late": self.late,
+            "read_late": self.read_late,
             "skipped": self.skipped,
+            "held_fraction": held / ticks if ticks else math.nan,
             "cycles": n,
             "period_s": self.period_s,
             "response_p50_us": float(r[0]),
@@ -118,7 +130,7 @@ def run_fixed_rate(
     estimates: ControllerState,
     cycles: int,
     *,
-    spin_s: float = 2e-4,
+    spin_s: float = 8e-4,
     cpu: int | None = None,
     record: bool = False,
     link_timeout_s: float = 1.0,

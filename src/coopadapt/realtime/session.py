@@ -33,14 +33,18 @@ def run_simulated(
     lockstep: bool = False,
     record: bool = False,
     pin: bool = True,
-    spin_s: float = 2e-4,
+    spin_s: float = 8e-4,
+    robot_spin_s: float = 2e-4,
     poll_sleep_s: float = 0.0,
     priority: int | None = None,
 ) -> LoopReport:
     """Run ``cycles`` samples of ``scenario`` against its plant in another process.
 
     At the scenario's own control rate; with ``pin``, the runner and the robot on two
-    different CPUs. The options are :func:`run_fixed_rate`'s and :class:`SimulatedRobot`'s.
+    different CPUs. ``spin_s``: how long before a deadline the runner stops sleeping (on
+    this machine a controller woken from a sleep computes 2-3 times slower than one kept
+    busy: docs/realtime.md), ``robot_spin_s`` the same for the robot's ticks; the other
+    options are :func:`run_fixed_rate`'s and :class:`SimulatedRobot`'s.
     """
     from coopadapt.scenario import build
 
@@ -51,7 +55,7 @@ def run_simulated(
     if pin and runner_cpu is None:
         _log.info("fewer than two CPUs available: the runner and the robot are not pinned")
     with SimulatedRobot(
-        built, lockstep=lockstep, cpu=robot_cpu, spin_s=spin_s, priority=priority
+        built, lockstep=lockstep, cpu=robot_cpu, spin_s=robot_spin_s, priority=priority
     ) as robot:
         _log.info(
             "running %d periods of %g ms against the simulated robot (pid %d%s)",
