@@ -121,6 +121,16 @@ def test_a_sample_being_written_is_never_read():
         block.close()
 
 
+def test_a_torque_left_half_written_reads_as_none_not_a_hang():
+    block = SharedBlock.create(Layout(3, 3, 2), 1e-3, lockstep=False)
+    try:
+        block.write_torque(4, np.ones(3))
+        block.v["tau_lock"][0] += 1  # the runner died mid-write
+        assert block.read_torque()[0] == -1  # the robot holds its last torque
+    finally:
+        block.close()
+
+
 def test_bad_dims_and_foreign_segments_are_refused():
     with pytest.raises(ParameterError, match="dims"):
         Layout(14, 0, 2)

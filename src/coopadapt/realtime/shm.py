@@ -60,6 +60,7 @@ STATUS = {"starting": 0, "ready": 1, "running": 2, "stopped": 3, "failed": 4}
 #: runner requests in ``command``
 COMMAND = {"wait": 0, "go": 1, "stop": 2}
 _CACHE_LINE = 64
+_TORQUE_TRIES = 100_000  # reads of an odd torque lock before giving up for this tick
 _names = itertools.count()
 
 
@@ -196,16 +197,22 @@ class SharedBlock:
         v["tau_lock"][0] += 1
 
     def read_torque(self) -> tuple[int, np.ndarray]:
-        """``(index, tau)`` of the last whole torque written (index -1: none yet)."""
+        """``(index, tau)`` of the last whole torque written (index -1: none, or none whole).
+
+        The runner holds the lock for a copy of n numbers, so a retry at once finds it free;
+        a lock that stays odd (a runner killed mid-write) gives index -1 after a bounded
+        number of tries, never a hang.
+        """
         v = self.v
         lock = v["tau_lock"]
-        while True:  # the runner holds the lock for a copy of n numbers: retry at once
+        for _ in range(_TORQUE_TRIES):
             before = int(lock[0])
             if before & 1:
                 continue
             index, tau = int(v["tau_index"][0]), v["tau"].copy()
             if int(lock[0]) == before:
                 return index, tau
+        return -1, v["tau"].copy()
 
     # -- the error message ----------------------------------------------------------------
     def set_error(self, message: str) -> None:
