@@ -9,6 +9,8 @@ its keys in the JSON (``coopadapt bench --out FILE.json``):
 * :mod:`coopadapt.bench.loop`: the default scenario's real-time factor and where a control
   period's time goes;
 * :mod:`coopadapt.bench.mujoco_peer`: MuJoCo stepping the same chain;
+* :mod:`coopadapt.bench.work_precision`: accuracy against cost, coopadapt and MuJoCo
+  replaying the same torques on the same chain;
 * :mod:`coopadapt.bench.sweep`: a sweep on 1 and 2 workers (``--sweep FILE`` only).
 
 Shared pieces: :mod:`coopadapt.bench.stats` (percentiles, medians with their spread) and
@@ -24,14 +26,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.bench import loop, mujoco_peer, steps, sweep
+from coopadapt.bench import loop, mujoco_peer, steps, sweep, work_precision
 from coopadapt.bench.sweep import sweep_scaling
 
 __all__ = ["SECTIONS", "run_benchmarks", "format_table", "write_json", "sweep_scaling"]
 
 #: the bench's sections in the order they run: modules with ``measure(quick) -> dict`` and
 #: ``describe(result) -> list[str]``
-SECTIONS = (steps, loop, mujoco_peer)
+SECTIONS = (steps, loop, mujoco_peer, work_precision)
 
 
 def run_benchmarks(quick: bool = False) -> dict:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import gc
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -20,12 +22,16 @@ def percentiles(samples_s: list[float]) -> dict[str, float]:
     }
 
 
-def time_calls(fn, n: int) -> list[float]:
-    """Wall seconds of ``n`` calls of ``fn``, one by one."""
+def time_calls(fn: Callable[[int], object], n: int) -> list[float]:
+    """Wall seconds of ``fn(0) .. fn(n - 1)``, one by one, after a garbage collection.
+
+    ``fn`` gets the call's index (to cycle through prepared inputs).
+    """
+    gc.collect()
     out = []
-    for _ in range(n):
+    for j in range(n):
         start = time.perf_counter()
-        fn()
+        fn(j)
         out.append(time.perf_counter() - start)
     return out
 

@@ -1,23 +1,32 @@
 """The step figures: one controller step, one plant step, the Pinocchio floor, by k and n.
 
-* ``controller_step_us``: one controller step (p50, p99, p999 over many states of a run);
+* ``controller_step_us``: one controller step of two Pandas (p50, p99, p999 over many
+  states of a run);
 * ``floor_us``: the Pinocchio calls that one controller step needs, timed alone: the floor
   that the Python overhead sits on (``overhead_ratio`` = p50 / floor);
-* ``plant_step_us``: one RK4 plant step with the grasp check (and projection where needed),
-  from states and torques of a run;
-* ``controller_step_us_by_k``: k = 2, 3, 4, 8 Pandas around one load, and
-  ``plant_step_us_by_k`` for the same systems (``controller_k8_over_k2``);
-* ``controller_step_us_by_joints``: two planar arms of 3 to 8 links.
+* ``plant_step_us``: one RK4 plant step of 2 ms with the grasp check (and projection where
+  needed), from states and torques of a run;
+* ``controller_step_us_by_k``: the controller's p50 for k = 2, 3, 4, 8 Pandas around one
+  load, and ``plant_step_us_by_k`` for the same systems (``controller_k8_over_k2``);
+* ``controller_step_us_by_joints``: the controller's p50 for two planar arms of 3 to 8 links.
+
+Every figure is the median over ``steps_rounds`` interleaved rounds (each round times every
+system once, in an order rotated from round to round, so that a slow phase of the machine
+falls on all figures alike rather than on one); ``*_spread`` keys carry
+:func:`coopadapt.bench.stats.median_spread` of the rounds (median, min, max, range over
+median, the rounds' values), ``p50_spread`` and ``p50_runs`` sit inside the percentile
+dicts. p99 and p999 pool the samples of all rounds.
 """
 
 from __future__ import annotations
 
-import time
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.bench.stats import percentiles, time_calls
+from coopadapt.bench.stats import median_spread, percentiles, time_calls
 from coopadapt.bench.systems import bench_load, controller_and_state, pandas_around_load
 from coopadapt.model.library import planar_robot
 from coopadapt.model.system import CooperativeSystem
@@ -25,47 +34,46 @@ from coopadapt.plant import Sensors
 from coopadapt.sim import run_closed_loop
 from coopadapt.spatial import se3
 
-__all__ = ["measure", "describe", "controller_and_plant_step"]
+__all__ = ["measure", "describe", "StepCase", "step_case", "floor_calls", "K_VALUES", "LINKS"]
+
+K_VALUES = (2, 3, 4, 8)  # robots around the load
+LINKS = (3, 4, 6, 8)  # links of each planar arm
 
 
-def controller_and_plant_step(system, q, pose, load, n: int) -> tuple[dict, dict]:
-    """Percentiles of ``n`` controller steps and of some plant steps, on states of a run."""
+@dataclass(frozen=True)
+class StepCase:
+    """One system's timed calls: a controller step and a plant step, each by sample index."""
+
+    controller: Callable[[int], object]
+    plant: Callable[[int], object]
+
+
+def step_case(system, q, pose, load) -> StepCase:
+    """The controller at measurements along a 0.2 s run, the plant at the run's states.
+
+    The plant steps start at the run's own states with its torques (each step starts at a
+    new state, so its first stage cannot share the grasp check's Pinocchio pass as it does
+    in a run).
+    """
     plant, state, controller, estimates = controller_and_state(system, q, pose, load)
     log = run_closed_loop(plant, controller, state, estimates, 0.2, 2e-3, record_lyapunov=False)
     sensors = Sensors(plant)
     meas = [sensors.measure(state, np.zeros(system.nv))]
     rng = np.random.default_rng(0)
-    qs, qds = log.array("q"), log.array("qd")
+    ts, qs, qds, taus = log.array("t"), log.array("q"), log.array("qd"), log.array("tau")
     for i in rng.integers(0, len(qs), 20):  # measurements along the run
-        meas.append(
-            sensors.measure(
-                type(state)(float(log.array("t")[i]), qs[i], qds[i]), log.array("tau")[i]
-            )
-        )
-    samples = []
-    for j in range(n):
-        m = meas[j % len(meas)]
-        start = time.perf_counter()
-        controller.compute(m, estimates)
-        samples.append(time.perf_counter() - start)
-    # the plant from the run's own states and torques (each step starts at a new state, so
-    # its first stage cannot share the grasp check's Pinocchio pass as it does in a run)
-    states = [
-        type(state)(float(t), q_i, qd_i)
-        for t, q_i, qd_i in zip(log.array("t"), qs, qds, strict=True)
-    ]
-    taus = log.array("tau")
-    plant_samples = []
-    for j in range(max(50, n // 20)):
-        i = j % (len(states) - 1)
-        start = time.perf_counter()
-        plant.step(states[i], taus[i], 2e-3)
-        plant_samples.append(time.perf_counter() - start)
-    return percentiles(samples), percentiles(plant_samples)
+        meas.append(sensors.measure(type(state)(float(ts[i]), qs[i], qds[i]), taus[i]))
+    states = [type(state)(float(t), a, b) for t, a, b in zip(ts, qs, qds, strict=True)]
+    return StepCase(
+        controller=lambda j: controller.compute(meas[j % len(meas)], estimates),
+        plant=lambda j: plant.step(
+            states[j % (len(states) - 1)], taus[j % (len(states) - 1)], 2e-3
+        ),
+    )
 
 
-def floor_us(system, q, n: int) -> float:
-    """The Pinocchio calls of one controller step, timed alone (us).
+def floor_calls(system, q) -> Callable[[int], None]:
+    """The Pinocchio calls of one controller step, to be timed alone.
 
     One pass on the robots' stacked model each: joint Jacobians and their rates, the grasp
     placements, and the two regressors of the polarised Y_r.
@@ -74,14 +82,14 @@ def floor_us(system, q, n: int) -> float:
     model, data = stacked.model, stacked.model.createData()
     v = np.full(system.nv, 0.1)
 
-    def calls():
+    def calls(_j: int) -> None:
         pin.computeJointJacobiansTimeVariation(model, data, q, v)
         for frame in stacked.grasp_frame_ids:
             pin.updateFramePlacement(model, data, frame)
         pin.computeJointTorqueRegressor(model, data, q, v, v)
         pin.computeJointTorqueRegressor(stacked.weightless, data, q, v, v)
 
-    return float(np.median(time_calls(calls, n)) * 1e6)
+    return calls
 
 
 def _planar_pair(links: int):
@@ -102,48 +110,90 @@ def _planar_pair(links: int):
     return CooperativeSystem.from_configuration(arms, q_arm, pose), q_arm, pose
 
 
+def _with_spread(samples_by_round: list[list[float]]) -> dict:
+    """Percentiles of the pooled samples, the p50 the median of the rounds' p50s."""
+    pooled = percentiles([x for r in samples_by_round for x in r])
+    p50 = median_spread([percentiles(r)["p50"] for r in samples_by_round])
+    return pooled | {"p50": p50["median"], "p50_spread": p50["spread"], "p50_runs": p50["runs"]}
+
+
 def measure(quick: bool = False) -> dict:
     """The step figures above, as a dict."""
-    n = 300 if quick else 3000
+    rounds, n_main, n_each = (2, 150, 60) if quick else (7, 600, 300)
     load = bench_load()
-    out: dict = {}
-    system, q, pose = pandas_around_load(2)
-    out["controller_step_us"], out["plant_step_us"] = controller_and_plant_step(
-        system, q, pose, load, n
-    )
-    out["floor_us"] = floor_us(system, q, n)
-    out["overhead_ratio"] = out["controller_step_us"]["p50"] / out["floor_us"]
-    by_k, plant_by_k = {}, {}
-    for k in (2, 3, 4, 8):
+    cases: dict[str, StepCase] = {}
+    floors: dict[str, Callable[[int], None]] = {}
+    for k in K_VALUES:
         sys_k, q_k, pose_k = pandas_around_load(k)
-        ctrl, plant_t = controller_and_plant_step(sys_k, q_k, pose_k, load, max(100, n // 5))
-        by_k[str(k)], plant_by_k[str(k)] = ctrl["p50"], plant_t["p50"]
-    out["controller_step_us_by_k"] = by_k
-    out["plant_step_us_by_k"] = plant_by_k
-    out["controller_k8_over_k2"] = by_k["8"] / by_k["2"]
-    by_joints = {}
-    for links in (3, 4, 6, 8):
-        sys_j, q_j, pose_j = _planar_pair(links)
-        ctrl, _ = controller_and_plant_step(sys_j, q_j, pose_j, load, max(100, n // 5))
-        by_joints[str(links)] = ctrl["p50"]
-    out["controller_step_us_by_joints"] = by_joints
+        cases[f"k{k}"] = step_case(sys_k, q_k, pose_k, load)
+        if k == 2:
+            floors["k2"] = floor_calls(sys_k, q_k)
+    for links in LINKS:
+        cases[f"n{links}"] = step_case(*_planar_pair(links), load)
+    names = list(cases)
+    ctrl: dict[str, list[list[float]]] = {name: [] for name in names}
+    plant: dict[str, list[list[float]]] = {name: [] for name in names}
+    floor: list[float] = []
+    for r in range(rounds):
+        for name in names[r % len(names) :] + names[: r % len(names)]:
+            n = n_main if name == "k2" else n_each
+            ctrl[name].append(time_calls(cases[name].controller, n))
+            if name.startswith("k"):
+                plant[name].append(time_calls(cases[name].plant, max(50, n // 5)))
+        floor.append(float(np.median(time_calls(floors["k2"], n_main))) * 1e6)
+    main = _with_spread(ctrl["k2"])
+    floor_stats = median_spread(floor)
+    out: dict = {
+        "steps_rounds": rounds,
+        "controller_step_us": main,
+        "plant_step_us": _with_spread(plant["k2"]),
+        "floor_us": floor_stats["median"],
+        "floor_us_spread": floor_stats,
+        "overhead_ratio": main["p50"] / floor_stats["median"],
+    }
+    for key, source, keys in (
+        ("controller_step_us_by_k", ctrl, [f"k{k}" for k in K_VALUES]),
+        ("plant_step_us_by_k", plant, [f"k{k}" for k in K_VALUES]),
+        ("controller_step_us_by_joints", ctrl, [f"n{n}" for n in LINKS]),
+    ):
+        stats = {
+            name[1:]: median_spread([percentiles(r)["p50"] for r in source[name]]) for name in keys
+        }
+        out[key] = {label: s["median"] for label, s in stats.items()}
+        out[f"{key}_spread"] = stats
+    out["controller_k8_over_k2"] = (
+        out["controller_step_us_by_k"]["8"] / out["controller_step_us_by_k"]["2"]
+    )
     return out
 
 
+def _range(result: dict, key: str) -> str:
+    """The largest range over median of a figure's rounds, in percent."""
+    return f"{100 * max(s['spread'] for s in result[key + '_spread'].values()):.0f} %"
+
+
 def describe(result: dict) -> list[str]:
-    """The step figures as table lines."""
+    """The step figures as table lines (medians of the rounds, their widest range)."""
     c, p = result["controller_step_us"], result["plant_step_us"]
+    rounds = result["steps_rounds"]
     return [
         f"controller step (2 Pandas)     p50 {c['p50']:8.1f} us  p99 {c['p99']:8.1f} us  "
-        f"p999 {c['p999']:8.1f} us",
+        f"p999 {c['p999']:8.1f} us  (median of {rounds} rounds, range "
+        f"{100 * c['p50_spread']:.0f} %)",
         f"Pinocchio floor of that step   {result['floor_us']:8.1f} us  "
-        f"(controller / floor = {result['overhead_ratio']:.1f})",
-        f"plant step (RK4, 2 ms)         p50 {p['p50']:8.1f} us  p99 {p['p99']:8.1f} us",
+        f"(controller / floor = {result['overhead_ratio']:.1f}; range "
+        f"{100 * result['floor_us_spread']['spread']:.0f} %)",
+        f"plant step (RK4, 2 ms)         p50 {p['p50']:8.1f} us  p99 {p['p99']:8.1f} us  "
+        f"(range {100 * p['p50_spread']:.0f} %)",
         "controller step by k (us)      "
         + "  ".join(f"k={k}: {v:.0f}" for k, v in result["controller_step_us_by_k"].items())
-        + f"   (k=8 / k=2 = {result['controller_k8_over_k2']:.2f})",
+        + f"   (k=8 / k=2 = {result['controller_k8_over_k2']:.2f}; widest range "
+        + _range(result, "controller_step_us_by_k")
+        + ")",
         "plant step by k (us)           "
-        + "  ".join(f"k={k}: {v:.0f}" for k, v in result["plant_step_us_by_k"].items()),
+        + "  ".join(f"k={k}: {v:.0f}" for k, v in result["plant_step_us_by_k"].items())
+        + f"   (widest range {_range(result, 'plant_step_us_by_k')})",
         "controller step by joints (us) "
-        + "  ".join(f"n={k}: {v:.0f}" for k, v in result["controller_step_us_by_joints"].items()),
+        + "  ".join(f"n={k}: {v:.0f}" for k, v in result["controller_step_us_by_joints"].items())
+        + f"   (widest range {_range(result, 'controller_step_us_by_joints')})",
     ]
