@@ -1,14 +1,20 @@
-"""Timing helpers of the bench: repeated calls, percentiles, medians with their spread."""
+"""Timing helpers of the bench: repeated calls, percentiles, medians with their spread.
+
+:class:`OthersLoad` measures how busy the machine was with other processes while a block
+ran (Linux: ``/proc/stat`` less this process's own CPU time), so that a figure taken on a
+busy machine can be told from one taken on a quiet machine.
+"""
 
 from __future__ import annotations
 
 import gc
+import os
 import time
 from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["percentiles", "time_calls", "median_spread"]
+__all__ = ["percentiles", "time_calls", "median_spread", "OthersLoad"]
 
 
 def percentiles(samples_s: list[float]) -> dict[str, float]:
@@ -47,3 +53,40 @@ def median_spread(values: list[float]) -> dict[str, float | list[float]]:
         "spread": float((arr.max() - arr.min()) / median) if median else 0.0,
         "runs": arr.tolist(),
     }
+
+
+def _busy_seconds() -> float | None:
+    """CPU seconds all processes have used since boot (all cores), or None without /proc."""
+    try:
+        with open("/proc/stat") as f:
+            fields = [int(x) for x in f.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return None
+    user, nice, system, _idle, _iowait, irq, softirq, steal = fields
+    return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
+
+
+class OthersLoad:
+    """Cores' worth of CPU that other processes used during a ``with`` block (``cores``).
+
+    ``cores`` is None where ``/proc/stat`` cannot be read; it is accurate to about one clock
+    tick (10 ms) of CPU per block.
+    """
+
+    cores: float | None = None
+
+    def __enter__(self) -> OthersLoad:
+        self._start = (_busy_seconds(), _own_seconds(), time.perf_counter())
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        busy, own, wall = _busy_seconds(), _own_seconds(), time.perf_counter()
+        if busy is None or self._start[0] is None or wall <= self._start[2]:
+            return
+        others = (busy - self._start[0]) - (own - self._start[1])
+        self.cores = max(0.0, others / (wall - self._start[2]))
+
+
+def _own_seconds() -> float:
+    times = os.times()
+    return times.user + times.system

@@ -12,22 +12,28 @@
 
 Every figure is the median over ``steps_rounds`` interleaved rounds (each round times every
 system once, in an order rotated from round to round, so that a slow phase of the machine
-falls on all figures alike rather than on one); ``*_spread`` keys carry
-:func:`coopadapt.bench.stats.median_spread` of the rounds (median, min, max, range over
-median, the rounds' values), ``p50_spread`` and ``p50_runs`` sit inside the percentile
-dicts. p99 and p999 pool the samples of all rounds.
+falls on all figures alike rather than on one), run in ``steps_processes`` fresh processes
+one after the other; ``*_spread`` keys carry :func:`coopadapt.bench.stats.median_spread` of
+the rounds (median, min, max, range over median, the rounds' values), ``p50_spread`` and
+``p50_runs`` sit inside the percentile dicts. p99 and p999 pool the samples of all rounds.
+``steps_others_cores``: the CPU (in cores) that other processes used during each round
+(:class:`coopadapt.bench.stats.OthersLoad`), to tell a quiet run from a busy one.
 """
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.bench.stats import median_spread, percentiles, time_calls
+from coopadapt.bench.stats import OthersLoad, median_spread, percentiles, time_calls
 from coopadapt.bench.systems import bench_load, controller_and_state, pandas_around_load
+from coopadapt.errors import CoopAdaptError
 from coopadapt.model.library import planar_robot
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant import Sensors
@@ -117,34 +123,77 @@ def _with_spread(samples_by_round: list[list[float]]) -> dict:
     return pooled | {"p50": p50["median"], "p50_spread": p50["spread"], "p50_runs": p50["runs"]}
 
 
-def measure(quick: bool = False) -> dict:
-    """The step figures above, as a dict."""
-    rounds, n_main, n_each = (2, 150, 60) if quick else (7, 600, 300)
+def timed_rounds(rounds: int, n_main: int, n_each: int, offset: int = 0) -> dict:
+    """The raw timings of ``rounds`` interleaved rounds in this process (s, per call).
+
+    Returns ``{"controller": {name: [samples per round]}, "plant": {...}, "floor": [median
+    per round], "others": [cores per round]}`` with names ``k2 .. k8``, ``n3 .. n8``;
+    ``offset`` shifts the rotation of the order.
+    """
     load = bench_load()
     cases: dict[str, StepCase] = {}
-    floors: dict[str, Callable[[int], None]] = {}
     for k in K_VALUES:
-        sys_k, q_k, pose_k = pandas_around_load(k)
-        cases[f"k{k}"] = step_case(sys_k, q_k, pose_k, load)
-        if k == 2:
-            floors["k2"] = floor_calls(sys_k, q_k)
+        cases[f"k{k}"] = step_case(*pandas_around_load(k), load)
     for links in LINKS:
         cases[f"n{links}"] = step_case(*_planar_pair(links), load)
+    system, q, _ = pandas_around_load(2)
+    floor_call = floor_calls(system, q)
     names = list(cases)
-    ctrl: dict[str, list[list[float]]] = {name: [] for name in names}
-    plant: dict[str, list[list[float]]] = {name: [] for name in names}
-    floor: list[float] = []
-    for r in range(rounds):
-        for name in names[r % len(names) :] + names[: r % len(names)]:
-            n = n_main if name == "k2" else n_each
-            ctrl[name].append(time_calls(cases[name].controller, n))
-            if name.startswith("k"):
-                plant[name].append(time_calls(cases[name].plant, max(50, n // 5)))
-        floor.append(float(np.median(time_calls(floors["k2"], n_main))) * 1e6)
+    out: dict = {"controller": {name: [] for name in names}, "plant": {}, "floor": [], "others": []}
+    for r in range(offset, offset + rounds):
+        with OthersLoad() as load_of_others:
+            for name in names[r % len(names) :] + names[: r % len(names)]:
+                n = n_main if name == "k2" else n_each
+                out["controller"][name].append(time_calls(cases[name].controller, n))
+                if name.startswith("k"):
+                    samples = time_calls(cases[name].plant, max(50, n // 5))
+                    out["plant"].setdefault(name, []).append(samples)
+            out["floor"].append(float(np.median(time_calls(floor_call, n_main))))
+        out["others"].append(load_of_others.cores)
+    return out
+
+
+def _in_fresh_process(rounds: int, n_main: int, n_each: int, offset: int) -> dict:
+    """:func:`timed_rounds` in a new Python process (its result as JSON on its stdout)."""
+    code = (
+        "import json, sys; from coopadapt.bench.steps import timed_rounds; "
+        f"json.dump(timed_rounds({rounds}, {n_main}, {n_each}, {offset}), sys.stdout)"
+    )
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True
+        )
+    except subprocess.CalledProcessError as err:
+        raise CoopAdaptError(
+            f"a timing process failed: {err.stderr.strip().splitlines()[-1:]}"
+        ) from err
+    return json.loads(done.stdout)
+
+
+def measure(quick: bool = False) -> dict:
+    """The step figures above, as a dict.
+
+    The full bench runs its rounds in ``processes`` fresh processes one after the other (a
+    process's figures can sit 10 to 25 % off another's for its whole life, so rounds in one
+    process are not independent repeats); ``--quick`` runs two rounds here.
+    """
+    if quick:
+        raw, processes, rounds = [timed_rounds(2, 150, 60)], 1, 2
+    else:
+        processes, rounds = 3, 3
+        raw = [_in_fresh_process(rounds, 600, 300, i * rounds) for i in range(processes)]
+    ctrl = {
+        name: [r for part in raw for r in part["controller"][name]] for name in raw[0]["controller"]
+    }
+    plant = {name: [r for part in raw for r in part["plant"][name]] for name in raw[0]["plant"]}
+    floor = [1e6 * f for part in raw for f in part["floor"]]
+    others = [c for part in raw for c in part["others"]]
     main = _with_spread(ctrl["k2"])
     floor_stats = median_spread(floor)
     out: dict = {
-        "steps_rounds": rounds,
+        "steps_rounds": rounds * processes,
+        "steps_processes": processes,
+        "steps_others_cores": others,
         "controller_step_us": main,
         "plant_step_us": _with_spread(plant["k2"]),
         "floor_us": floor_stats["median"],
@@ -172,6 +221,12 @@ def _range(result: dict, key: str) -> str:
     return f"{100 * max(s['spread'] for s in result[key + '_spread'].values()):.0f} %"
 
 
+def _others(result: dict) -> str:
+    """The other processes' CPU over the rounds, as "min .. max" cores."""
+    cores = [c for c in result.get("steps_others_cores", []) if c is not None]
+    return f"{min(cores):.2f} .. {max(cores):.2f}" if cores else "n/a"
+
+
 def describe(result: dict) -> list[str]:
     """The step figures as table lines (medians of the rounds, their widest range)."""
     c, p = result["controller_step_us"], result["plant_step_us"]
@@ -179,7 +234,7 @@ def describe(result: dict) -> list[str]:
     return [
         f"controller step (2 Pandas)     p50 {c['p50']:8.1f} us  p99 {c['p99']:8.1f} us  "
         f"p999 {c['p999']:8.1f} us  (median of {rounds} rounds, range "
-        f"{100 * c['p50_spread']:.0f} %)",
+        f"{100 * c['p50_spread']:.0f} %; other processes used {_others(result)} cores)",
         f"Pinocchio floor of that step   {result['floor_us']:8.1f} us  "
         f"(controller / floor = {result['overhead_ratio']:.1f}; range "
         f"{100 * result['floor_us_spread']['spread']:.0f} %)",
