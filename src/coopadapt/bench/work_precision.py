@@ -223,7 +223,7 @@ def measure(quick: bool = False) -> dict:
         import mujoco  # noqa: F401
     except ImportError:
         return {"work_precision": [], "work_precision_note": "mujoco is not installed"}
-    horizon, fine, rounds = (0.2, 16, 1) if quick else (1.0, 64, 3)
+    horizon, fine, rounds = (0.2, 16, 1) if quick else (1.0, 64, 5)
     case = default_replay(horizon)
     reference = plant_replay(case, fine)
     half = plant_replay(case, fine // 2)

@@ -22,7 +22,12 @@ __all__ = ["bench"]
     default=None,
     help="also write the figures as JSON",
 )
-@click.option("--quick", is_flag=True, default=False, help="fewer samples, a 1 s default run")
+@click.option(
+    "--quick",
+    is_flag=True,
+    default=False,
+    help="fewer samples and rounds, a 1 s default run, 0.2 s of work-precision",
+)
 @click.option(
     "--sweep",
     "sweep_file",
