@@ -180,7 +180,7 @@ def measure(quick: bool = False) -> dict:
     if quick:
         raw, processes, rounds = [timed_rounds(2, 150, 60)], 1, 2
     else:
-        processes, rounds = 3, 3
+        processes, rounds = 5, 2
         raw = [_in_fresh_process(rounds, 600, 300, i * rounds) for i in range(processes)]
     ctrl = {
         name: [r for part in raw for r in part["controller"][name]] for name in raw[0]["controller"]
