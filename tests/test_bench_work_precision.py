@@ -18,7 +18,7 @@ import pytest
 from coopadapt.bench.mujoco_peer import set_chain_state, welded_chain
 from coopadapt.bench.work_precision import (
     LINES,
-    cheapest_at,
+    cost_at,
     default_replay,
     mujoco_replay,
     path_errors,
@@ -140,12 +140,15 @@ def test_mujoco_soft_weld_error_is_the_weld_not_the_timestep(case, reference):
     assert same_tc == pytest.approx(coarse, rel=1e-3)
 
 
-def test_cheapest_at_picks_the_cheapest_point_within_the_accuracy():
+def test_cost_at_interpolates_between_the_points_that_bracket_the_accuracy():
     points = [
-        {"label": "a", "error_m": 1e-7, "us_per_sim_s": 10.0},
-        {"label": "a", "error_m": 1e-9, "us_per_sim_s": 40.0},
+        {"label": "a", "error_m": 1e-6, "us_per_sim_s": 10.0},
+        {"label": "a", "error_m": 1e-8, "us_per_sim_s": 100.0},
         {"label": "b", "error_m": 1e-5, "us_per_sim_s": 1.0},
+        {"label": "c", "error_m": 1e-12, "us_per_sim_s": 50.0},
     ]
-    assert cheapest_at(points, 1e-6) == {"a": 10.0, "b": None}
-    assert cheapest_at(points, 1e-8) == {"a": 40.0, "b": None}
-    assert cheapest_at(points, 1e-4) == {"a": 10.0, "b": 1.0}
+    costs = cost_at(points, 1e-7)  # halfway in log between a's points: sqrt(10 * 100)
+    assert costs["a"] == pytest.approx(np.sqrt(1000.0), rel=1e-12)
+    assert costs["b"] is None and costs["c"] == 50.0
+    assert cost_at(points, 1e-6)["a"] == 10.0
+    assert cost_at(points, 1e-9) == {"a": None, "b": None, "c": 50.0}

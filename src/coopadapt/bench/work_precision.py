@@ -26,8 +26,8 @@ stepping alone (the replay's loop, no recording), per simulated second, the medi
 Section keys: ``work_precision`` (a list of points: ``simulator``, ``integrator``,
 ``label``, ``step_s``, ``weld_timeconst_s``, ``error_m``, ``error_rad``, ``us_per_sim_s``
 with ``us_per_sim_s_spread`` and ``us_per_sim_s_runs``), ``work_precision_reference``
-(the reference and its self-convergence) and ``work_precision_at`` (the cheapest measured
-cost of each line at 1e-6 .. 1e-9 m).
+(the reference and its self-convergence) and ``work_precision_at`` (each line's cost at
+1e-6 .. 1e-9 m, :func:`cost_at`).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ __all__ = [
     "plant_replay",
     "mujoco_replay",
     "path_errors",
-    "cheapest_at",
+    "cost_at",
     "LINES",
     "ACCURACIES_M",
     "measure",
@@ -103,7 +103,7 @@ class Line:
 #: the lines of the comparison (MuJoCo's welds at the stiffest impedance unless said)
 LINES = (
     Line("coopadapt (rigid chain, RK4)", "coopadapt", "RK4", (1, 2, 3)),
-    Line("MuJoCo RK4, weld tc = 2 dt", "mujoco", "RK4", (1, 2, 4, 8, 16), 2.0),
+    Line("MuJoCo RK4, weld tc = 2 dt", "mujoco", "RK4", (1, 2, 4, 8, 16, 32), 2.0),
     Line(
         "MuJoCo RK4, weld tc = dt/2 (refsafe off)",
         "mujoco",
@@ -198,16 +198,29 @@ def path_errors(path: Path, reference: Path) -> tuple[float, float]:
     return position, angle
 
 
-def cheapest_at(points: list[dict], accuracy: float) -> dict[str, float | None]:
-    """Each line's cheapest measured cost (us per simulated s) with an error <= ``accuracy``."""
+def cost_at(points: list[dict], accuracy: float) -> dict[str, float | None]:
+    """Each line's cost (us per simulated s) to reach an error of ``accuracy`` (m), or None.
+
+    The cheapest point of the line within the accuracy, or, where the accuracy falls between
+    that point and the next cheaper one, the log-log interpolation between the two (the cost
+    at which the line crosses it). No extrapolation: a line whose every point is more
+    accurate costs its cheapest point (it cannot step coarser than the control period), one
+    whose every point is less accurate gets None.
+    """
     out: dict[str, float | None] = {}
-    for point in points:
-        label = point["label"]
-        out.setdefault(label, None)
-        if point["error_m"] <= accuracy and (
-            out[label] is None or point["us_per_sim_s"] < out[label]
-        ):
-            out[label] = point["us_per_sim_s"]
+    for label in dict.fromkeys(p["label"] for p in points):
+        line = sorted((p for p in points if p["label"] == label), key=lambda p: p["us_per_sim_s"])
+        within = [i for i, p in enumerate(line) if p["error_m"] <= accuracy]
+        if not within:
+            out[label] = None
+            continue
+        i = within[0]
+        if i == 0:
+            out[label] = line[0]["us_per_sim_s"]
+            continue
+        (c0, e0), (c1, e1) = ((line[j]["us_per_sim_s"], line[j]["error_m"]) for j in (i - 1, i))
+        f = np.log(accuracy / e0) / np.log(e1 / e0)
+        out[label] = float(np.exp(np.log(c0) + f * np.log(c1 / c0)))
     return out
 
 
@@ -272,7 +285,7 @@ def measure(quick: bool = False) -> dict:
             "rounds": rounds,
             "note": f"the plant at the period / {fine // 2} against it: the reference's error",
         },
-        "work_precision_at": {f"{a:.0e}": cheapest_at(points, a) for a in ACCURACIES_M},
+        "work_precision_at": {f"{a:.0e}": cost_at(points, a) for a in ACCURACIES_M},
     }
 
 
