@@ -97,3 +97,14 @@ def test_every_work_precision_line_gets_more_accurate_with_a_smaller_step(quick_
         )
         errors = [p["error_m"] for p in line]
         assert errors == sorted(errors, reverse=True), (label, errors)
+
+
+def test_the_full_bench_times_its_steps_in_a_fresh_process():
+    """The full bench's rounds run in new processes; one tiny round gives every system."""
+    from coopadapt.bench.steps import K_VALUES, LINKS, _in_fresh_process
+
+    raw = _in_fresh_process(1, 3, 3, 0)
+    assert set(raw["controller"]) == {f"k{k}" for k in K_VALUES} | {f"n{n}" for n in LINKS}
+    assert set(raw["plant"]) == {f"k{k}" for k in K_VALUES}
+    assert all(len(r) == 1 and len(r[0]) == 3 for r in raw["controller"].values())
+    assert len(raw["floor"]) == len(raw["others"]) == 1 and raw["floor"][0] > 0.0
