@@ -78,7 +78,7 @@ class ReplayCase:
 
 
 @dataclass(frozen=True)
-class Path:
+class LoadPath:
     """The load's path at the ends of the periods, and the wall time of the stepping."""
 
     positions: np.ndarray  # (N + 1, 3), m, world
@@ -138,7 +138,7 @@ def default_replay(horizon: float) -> ReplayCase:
     return ReplayCase(built.plant, built.initial_state, torques, built.control_period)
 
 
-def plant_replay(case: ReplayCase, divisions: int) -> Path:
+def plant_replay(case: ReplayCase, divisions: int) -> LoadPath:
     """The coopadapt plant over the case at the period / ``divisions``."""
     source = case.plant
     plant = Plant(source.system, source.load, step=case.period / divisions)
@@ -151,12 +151,12 @@ def plant_replay(case: ReplayCase, divisions: int) -> Path:
         states.append(state)
     wall = time.perf_counter() - start
     poses = [plant.load_pose(s) for s in states]
-    return Path(
+    return LoadPath(
         np.array([p.translation for p in poses]), np.array([p.rotation for p in poses]), wall
     )
 
 
-def mujoco_replay(case: ReplayCase, line: Line, divisions: int) -> Path:
+def mujoco_replay(case: ReplayCase, line: Line, divisions: int) -> LoadPath:
     """MuJoCo over the case at dt = the period / ``divisions``, the line's weld."""
     import mujoco
 
@@ -185,10 +185,10 @@ def mujoco_replay(case: ReplayCase, line: Line, divisions: int) -> Path:
         qpos[j + 1] = data.qpos
     wall = time.perf_counter() - start
     rotations = np.array([pin.Quaternion(*q[n + 3 : n + 7]).matrix() for q in qpos])
-    return Path(qpos[:, n : n + 3], rotations, wall)
+    return LoadPath(qpos[:, n : n + 3], rotations, wall)
 
 
-def path_errors(path: Path, reference: Path) -> tuple[float, float]:
+def path_errors(path: LoadPath, reference: LoadPath) -> tuple[float, float]:
     """Largest position (m) and orientation (rad) distance of the load to the reference."""
     position = float(np.linalg.norm(path.positions - reference.positions, axis=1).max())
     angle = max(
@@ -224,7 +224,7 @@ def cost_at(points: list[dict], accuracy: float) -> dict[str, float | None]:
     return out
 
 
-def _run(case: ReplayCase, line: Line, divisions: int) -> Path:
+def _run(case: ReplayCase, line: Line, divisions: int) -> LoadPath:
     if line.simulator == "coopadapt":
         return plant_replay(case, divisions)
     return mujoco_replay(case, line, divisions)
