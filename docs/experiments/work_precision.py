@@ -40,7 +40,7 @@ def draw(result: dict, path: Path) -> None:
     """The figure of a bench result's ``work_precision`` points."""
     points = result["work_precision"]
     ref = result["work_precision_reference"]
-    fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=110)
+    fig, ax = plt.subplots(figsize=(10.0, 5.0), dpi=110)
     labels = list(dict.fromkeys(p["label"] for p in points))
     for label in labels:
         line = sorted((p for p in points if p["label"] == label), key=lambda p: p["us_per_sim_s"])
@@ -62,6 +62,8 @@ def draw(result: dict, path: Path) -> None:
             )
     ax.axhspan(1e-9, 1e-6, color="0.92", zorder=0, label="accuracies judged (1e-9 .. 1e-6 m)")
     ax.axhline(ref["self_convergence_m"], color="0.5", linewidth=0.8, linestyle="-.")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
     ax.annotate(
         "reference's self-convergence",
         (ax.get_xlim()[0], ref["self_convergence_m"]),
@@ -70,8 +72,6 @@ def draw(result: dict, path: Path) -> None:
         fontsize=7,
         color="0.4",
     )
-    ax.set_xscale("log")
-    ax.set_yscale("log")
     ax.set_xlabel("cost: wall time per simulated second (ms/s), median of repeats")
     ax.set_ylabel("max load position error over the run (m)")
     ax.set_title(
@@ -80,7 +80,7 @@ def draw(result: dict, path: Path) -> None:
         fontsize=9,
     )
     ax.grid(True, which="both", linewidth=0.3)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
