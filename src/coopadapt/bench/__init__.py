@@ -1,7 +1,8 @@
 """``coopadapt bench``: timings of the controller, the plant and a whole run, on this machine.
 
-Everything is measured in the same process, side by side, so the ratios mean something. The
-figures come in sections, one module each, run in this order; each module's docstring lists
+Everything is measured in one bench run, side by side, so the ratios mean something (the
+step figures in fresh processes, the 1 kHz loop against a second process). The figures come
+in sections, one module each, run in this order; each module's docstring lists
 its keys in the JSON (``coopadapt bench --out FILE.json``):
 
 * :mod:`coopadapt.bench.steps`: one controller step, one plant step, the Pinocchio floor,
@@ -9,6 +10,8 @@ its keys in the JSON (``coopadapt bench --out FILE.json``):
 * :mod:`coopadapt.bench.loop`: the default scenario's real-time factor and where a control
   period's time goes;
 * :mod:`coopadapt.bench.mujoco_peer`: MuJoCo stepping the same chain;
+* :mod:`coopadapt.bench.work_precision`: accuracy against cost, coopadapt and MuJoCo
+  replaying the same torques on the same chain;
 * :mod:`coopadapt.bench.realtime`: the controller at 1 kHz against the plant in another process;
 * :mod:`coopadapt.bench.sweep`: a sweep on 1 and 2 workers (``--sweep FILE`` only).
 
@@ -25,14 +28,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.bench import loop, mujoco_peer, realtime, steps, sweep
+from coopadapt.bench import loop, mujoco_peer, realtime, steps, sweep, work_precision
 from coopadapt.bench.sweep import sweep_scaling
 
 __all__ = ["SECTIONS", "run_benchmarks", "format_table", "write_json", "sweep_scaling"]
 
 #: the bench's sections in the order they run: modules with ``measure(quick) -> dict`` and
 #: ``describe(result) -> list[str]``
-SECTIONS = (steps, loop, mujoco_peer, realtime)
+SECTIONS = (steps, loop, mujoco_peer, work_precision, realtime)
 
 
 def run_benchmarks(quick: bool = False) -> dict:
