@@ -57,6 +57,10 @@ def test_bench_quick_writes_every_documented_key(quick_bench):
     assert set(data["controller_step_us_by_k"]) == {"2", "3", "4", "8"}
     assert data["controller_step_us"]["p50"] > data["floor_us"] > 0.0
     assert "controller step (2 Pandas)" in output and "work-precision" in output
+    realtime = data["realtime_1khz"]  # the four keys, and the cycles they cover
+    assert set(realtime) >= {"p50_us", "p99_us", "p999_us", "missed_fraction", "cycles"}
+    assert 0.0 < realtime["p50_us"] <= realtime["p99_us"] <= realtime["p999_us"]
+    assert 0.0 <= realtime["missed_fraction"] <= 1.0
 
 
 @pytest.mark.parametrize("key", BY)
