@@ -1,0 +1,98 @@
+"""Where a control period of the default scenario goes: the figures of docs/hot_path.md.
+
+Not run by pytest. Times, on the default scenario's initial state (medians of 9 rounds,
+microseconds per call): the Pinocchio calls the plant and the controller need (the floor),
+the compiled closed-chain solve with and without the shared factors, one plant step, one
+controller step; then the controller inside the loop (its first call in each period)
+against the same call repeated at once (warm caches). Run it alone on the machine:
+
+    flock -x /work/coord/cpu.lock python tools/hot_path_probe.py
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from coopadapt.kernels.closed_chain import closed_chain_accelerations
+from coopadapt.model.robot import polarised_regressor_terms
+from coopadapt.model.system import SINGULAR_BOUND
+from coopadapt.scenario import DEFAULT_SCENARIO, build, load_scenario
+
+
+def _us(fn, n: int = 2000) -> float:
+    """Median over 9 rounds of the mean wall time of ``n`` calls, in microseconds."""
+    for _ in range(200):
+        fn()
+    rounds = []
+    for _ in range(9):
+        start = time.perf_counter()
+        for _ in range(n):
+            fn()
+        rounds.append((time.perf_counter() - start) / n * 1e6)
+    return float(np.median(rounds))
+
+
+def main() -> None:
+    """Print the figures."""
+    built = build(load_scenario(DEFAULT_SCENARIO).with_updates({"simulation.duration": 2.0}))
+    built.warm_up()
+    plant, state, controller = built.plant, built.initial_state, built.controller
+    chain, q, v = plant._chain, state.q, state.qdot
+    tau = plant.holding_torques(state, np.zeros(12))
+    model, data = chain._model, chain._data
+    frames = chain._frames
+
+    def plant_pass():  # what each RK4 stage asks of Pinocchio
+        pin.crba(model, data, q)
+        pin.nonLinearEffects(model, data, q, v)
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        for frame in frames:
+            pin.updateFramePlacement(model, data, frame)
+
+    stacked, cdata = controller._stacked, controller._data
+    half = np.full(q.size, 0.1)
+
+    def controller_calls():  # the controller's Pinocchio calls
+        pin.computeJointJacobiansTimeVariation(stacked.model, cdata, q, v)
+        for frame in stacked.grasp_frame_ids:
+            pin.updateFramePlacement(stacked.model, cdata, frame)
+        polarised_regressor_terms(stacked.model, stacked.weightless, cdata, q, half, half, half)
+
+    floor_plant, floor_controller = _us(plant_pass), _us(controller_calls)
+    print(f"Pinocchio floor: plant 4 x {floor_plant:.1f} us, controller {floor_controller:.1f} us")
+    chain._terms(q, v)
+    args = (*chain._head, v, *chain._middle, tau, chain._no_wrench, SINGULAR_BOUND)
+    print(f"closed-chain solve, whole: {_us(lambda: closed_chain_accelerations(*args)):.1f} us")
+    chain.solve(q, v, tau)
+    reused = _us(lambda: chain.solve(q, v, tau, None, False, False))
+    print(f"closed-chain solve at a factored state (a second torque): {reused:.1f} us")
+    step = _us(lambda: plant.step(state, tau, 2e-3), 500)
+    print(f"plant step (5 Pinocchio passes here, 4 in a run): {step:.1f} us")
+    meas = built.sensors.measure(state, tau)
+    isolated = _us(lambda: controller.compute(meas, built.estimates), 1000)
+    print(f"controller step, the same sample repeated: {isolated:.1f} us")
+    first, again = [], []
+    compute = controller.compute
+
+    def twice(meas, estimates):
+        start = time.perf_counter()
+        out = compute(meas, estimates)
+        middle = time.perf_counter()
+        compute(meas, estimates)
+        first.append(middle - start)
+        again.append(time.perf_counter() - middle)
+        return out
+
+    object.__setattr__(controller, "compute", twice)
+    built.run()
+    print(
+        f"controller in the loop: first call p50 {np.median(first) * 1e6:.1f} us, "
+        f"the same call again at once p50 {np.median(again) * 1e6:.1f} us"
+    )
+
+
+if __name__ == "__main__":
+    main()
