@@ -2,7 +2,7 @@
 
 Not run by pytest. Times, on the default scenario's initial state (medians of 9 rounds,
 microseconds per call): the Pinocchio calls the plant and the controller need (the floor),
-the compiled closed-chain solve with and without the shared factors, one plant step, one
+the compiled closed-chain solve alone and as the plant calls it, one plant step, one
 controller step; then the controller inside the loop (its first call in each period)
 against the same call repeated at once (warm caches). Run it alone on the machine:
 
@@ -66,9 +66,8 @@ def main() -> None:
     chain._terms(q, v)
     args = (*chain._head, v, *chain._middle, tau, chain._no_wrench, SINGULAR_BOUND)
     print(f"closed-chain solve, whole: {_us(lambda: closed_chain_accelerations(*args)):.1f} us")
-    chain.solve(q, v, tau)
-    reused = _us(lambda: chain.solve(q, v, tau, None, False, False))
-    print(f"closed-chain solve at a factored state (a second torque): {reused:.1f} us")
+    shared = _us(lambda: chain.solve(q, v, tau, None, False, False))
+    print(f"closed-chain solve at a state whose Pinocchio pass is shared: {shared:.1f} us")
     step = _us(lambda: plant.step(state, tau, 2e-3), 500)
     print(f"plant step (5 Pinocchio passes here, 4 in a run): {step:.1f} us")
     meas = built.sensors.measure(state, tau)

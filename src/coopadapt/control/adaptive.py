@@ -230,8 +230,6 @@ class AdaptiveController:
         object.__setattr__(self, "_columns", np.asarray(system.task_columns, dtype=np.int64))
         starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
         object.__setattr__(self, "_starts", starts)
-        parameter_starts = np.cumsum([0] + [r.n_parameters for r in system.robots])
-        object.__setattr__(self, "_parameter_starts", parameter_starts.astype(np.int64))
         object.__setattr__(self, "_gradients", np.zeros(n))
         object.__setattr__(self, "_hessian_qdot", np.zeros(n))
         object.__setattr__(self, "_layout", reference_layout(m, n, k))
@@ -455,7 +453,6 @@ class AdaptiveController:
             integral,
             self._integral,
             self._starts,
-            self._parameter_starts,
             self._stacked.supports,
             self._joint_jacobians,
             grasps,

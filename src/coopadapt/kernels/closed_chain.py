@@ -4,8 +4,8 @@ The KKT system of :mod:`coopadapt.plant.dynamics` (unknowns qdd, xdd, F_e)
 
     D qdd + J^T F = tau - h,    M xdd - G F = w_ext - b_o,    J qdd - G^T xdd = c - Jdot qdot
 
-is solved (:mod:`coopadapt.kernels.kkt`) through the Schur complement of the wrenches: with
-``r_r = tau - h``, ``r_o = w_ext - b_o`` and ``r_c = c - Jdot qdot``,
+is solved through the Schur complement of the wrenches: with ``r_r = tau - h``,
+``r_o = w_ext - b_o`` and ``r_c = c - Jdot qdot``,
 
     (J D^-1 J^T + G^T M^-1 G) F = J D^-1 r_r - G^T M^-1 r_o - r_c,
     qdd = D^-1 (r_r - J^T F),   xdd = M^-1 (G F + r_o).
@@ -35,12 +35,12 @@ from coopadapt.kernels.geometry import (
     matvec3,
     restrict_rows,
 )
-from coopadapt.kernels.kkt import factor_size, factor_views, kkt_factor, kkt_resolve, kkt_solve
 from coopadapt.kernels.linalg import (
     cholesky_solve,
     eigenvalues_above,
     gram,
     matmul,
+    matmul_tn,
     matvec,
     matvec_t,
 )
@@ -49,15 +49,80 @@ from coopadapt.kernels.so3 import log3
 __all__ = [
     "kkt_solve",
     "closed_chain_accelerations",
-    "closed_chain_factored",
-    "closed_chain_resolve",
-    "factor_size",
     "grasp_errors",
     "position_steps",
     "velocity_mismatches",
     "velocity_steps",
     "closure_check",
 ]
+
+
+@njit(cache=True)
+def kkt_solve(starts, mass_matrix, bias, jacobian, drift, load_mass, load_bias, grasp,
+              rotation_drift, tau, load_wrench, singular_bound):  # fmt: skip
+    """``(qdd, xdd, F_e, ok)`` of the KKT system above (task rows; ``ok`` False if singular).
+
+    ``ok`` is False too when a robot's ``J_i J_i^T`` has an eigenvalue at or below
+    ``singular_bound`` (assumption A4, the same test as the controller's): the chain could
+    be solved through one robot's singularity, but the model is taken to fail there.
+
+    ``mass_matrix`` D (n, n) symmetric block-diagonal and ``jacobian`` the block-diagonal
+    J_e (m k, n), robot i's blocks at joints ``starts[i]:starts[i + 1]``; ``load_mass`` M
+    (m, m), ``grasp`` G (m, m k); ``load_wrench`` an external wrench on the load (m,). The
+    robots' part of the Schur matrix, ``J D^-1 J^T``, is block-diagonal and built per robot.
+    """
+    n = bias.size
+    mk = drift.size
+    m = load_bias.size
+    k = starts.size - 1
+    r_r = tau - bias
+    r_o = load_wrench - load_bias
+    schur = np.zeros((mk, mk))
+    rhs = np.empty(mk)
+    solved = np.empty((n, 1 + m))  # robot i's rows: D_i^-1 [r_i, J_i^T], (n_i, 1 + m)
+    for i in range(k):
+        a, b = starts[i], starts[i + 1]
+        rows_i = slice(i * m, (i + 1) * m)
+        jac_i = np.ascontiguousarray(jacobian[rows_i, a:b])  # (m, n_i)
+        if not eigenvalues_above(gram(jac_i), singular_bound):
+            return np.zeros(n), np.zeros(m), np.zeros(mk), False
+        rhs_i = np.empty((b - a, 1 + m))
+        rhs_i[:, 0] = r_r[a:b]
+        rhs_i[:, 1:] = jac_i.T
+        x_i, ok = cholesky_solve(np.ascontiguousarray(mass_matrix[a:b, a:b]), rhs_i)
+        if not ok:
+            return np.zeros(n), np.zeros(m), np.zeros(mk), False
+        solved[a:b] = x_i
+        jx = matmul(jac_i, x_i)  # [J D^-1 r, J D^-1 J^T], (m, 1 + m)
+        for r in range(m):
+            rhs[i * m + r] = jx[r, 0] - (rotation_drift[i * m + r] - drift[i * m + r])
+            for c in range(m):
+                schur[i * m + r, i * m + c] = jx[r, 1 + c]
+    rhs_m = np.empty((m, 1 + mk))  # M^-1 [r_o, G]
+    rhs_m[:, 0] = r_o
+    rhs_m[:, 1:] = grasp
+    m_inv, ok_m = cholesky_solve(load_mass, rhs_m)
+    if not ok_m:
+        return np.zeros(n), np.zeros(m), np.zeros(mk), False
+    gm = matmul_tn(grasp, m_inv)  # [G^T M^-1 r_o, G^T M^-1 G], (m k, 1 + m k)
+    for r in range(mk):
+        rhs[r] -= gm[r, 0]
+        for c in range(mk):
+            schur[r, c] += gm[r, 1 + c]
+    sol, ok = cholesky_solve(schur, rhs.reshape(mk, 1))
+    if not ok:
+        return np.zeros(n), np.zeros(m), np.zeros(mk), False
+    wrenches = sol[:, 0]
+    qdd = np.empty(n)
+    for i in range(k):
+        a, b = starts[i], starts[i + 1]
+        for j in range(a, b):
+            acc = solved[j, 0]
+            for c in range(m):
+                acc -= solved[j, 1 + c] * wrenches[i * m + c]
+            qdd[j] = acc
+    xdd = m_inv[:, 0] + matvec(np.ascontiguousarray(m_inv[:, 1:]), wrenches)
+    return qdd, xdd, wrenches, True
 
 
 @njit(cache=True)
@@ -91,7 +156,7 @@ def load_state(grasp0, load_to_grasp0, grasp_points, grasp_twist0):
 
 
 @njit(cache=True)
-def _chain_terms(
+def closed_chain_accelerations(
     rows,
     task_columns,
     starts,
@@ -107,12 +172,27 @@ def _chain_terms(
     load_mass_body,
     load_parameters,
     gravity,
+    tau,
     load_wrench6,
+    singular_bound,
 ):
-    """The KKT system's terms at a state from Pinocchio's (see closed_chain_accelerations).
+    """The closed chain's accelerations and wrenches from Pinocchio's per-robot terms.
 
-    ``(mass, jacobian, drift, load_mass, load_bias, load_wrench, grasp, rotation_drift,
-    position, rotation, twist6)``.
+    ``mass_upper``: the block-diagonal D with each block's upper triangle filled (as
+    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``joint_jacobians`` and
+    ``joint_jacobian_rates``: Pinocchio's ``data.J`` and ``data.dJ``, ``supports`` and
+    ``grasps`` (k, 4, 4) the grasp placements, from which
+    :func:`~coopadapt.kernels.geometry.frame_jacobian_rates` gives the grasp Jacobians and
+    their rates, so each robot's drift is ``Jdot_e qdot``;
+    ``load_mass_body``: the load's spatial inertia about its frame origin in its own axes
+    (6, 6), so ``M = X M_body X^T`` with ``X = diag(R, R)``; the load's bias ``N xdot + G_l
+    = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18); ``load_wrench6``: an external wrench on the load
+    (world axes, about its origin).
+
+    Returns one flat array ``[qdd (n), xdd (m), F_e (m k), p (3), R (9, row-major),
+    xdot (m)]`` (the last three: the load's pose and twist) and False if the chain is
+    singular, a robot is (``singular_bound``: see :func:`kkt_solve`), or the accelerations
+    are not finite.
     """
     n = bias.size
     m = rows.size
@@ -161,166 +241,22 @@ def _chain_terms(
         for j in range(m):
             load_mass[i, j] = load_mass6[rows[i], rows[j]]
     grasp = restrict_rows(grasp_matrix6(offsets), rows)[:, task_columns]  # G, (m, m k)
-    return (mass, jacobian, drift, load_mass, load_bias, load_wrench, grasp, rotation_drift,
-            position, rotation, twist6)  # fmt: skip
-
-
-@njit(cache=True)
-def _flat_output(qdd, xdd, wrenches, tail, ok):
-    """``[qdd, xdd, F_e, tail]`` as one array, and ok (False too if qdd is not finite)."""
+    qdd, xdd, wrenches, ok = kkt_solve(
+        starts, mass, bias, jacobian, drift, load_mass, load_bias, grasp, rotation_drift, tau,
+        load_wrench, singular_bound,
+    )  # fmt: skip
     if ok and not np.isfinite(qdd.sum()):
         ok = False
-    n, m, mk = qdd.size, xdd.size, wrenches.size
-    out = np.empty(n + m + mk + tail.size)
+    out = np.empty(n + m + mk + 12 + m)
     out[:n] = qdd
     out[n : n + m] = xdd
     out[n + m : n + m + mk] = wrenches
-    out[n + m + mk :] = tail
+    at = n + m + mk
+    out[at : at + 3] = position
+    out[at + 3 : at + 12] = rotation.ravel()
+    for j in range(m):
+        out[at + 12 + j] = twist6[rows[j]]
     return out, ok
-
-
-@njit(cache=True)
-def _load_tail(rows, position, rotation, twist6, tail):
-    """Write ``[p (3), R (9, row-major), xdot (task rows)]`` into ``tail``."""
-    tail[:3] = position
-    tail[3:12] = rotation.ravel()
-    for j in range(rows.size):
-        tail[12 + j] = twist6[rows[j]]
-
-
-@njit(cache=True)
-def closed_chain_accelerations(
-    rows,
-    task_columns,
-    starts,
-    supports,
-    qdot,
-    mass_upper,
-    bias,
-    joint_jacobians,
-    joint_jacobian_rates,
-    grasps,
-    load_to_grasp0,
-    grasp_points,
-    load_mass_body,
-    load_parameters,
-    gravity,
-    tau,
-    load_wrench6,
-    singular_bound,
-):
-    """The closed chain's accelerations and wrenches from Pinocchio's per-robot terms.
-
-    ``mass_upper``: the block-diagonal D with each block's upper triangle filled (as
-    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``joint_jacobians`` and
-    ``joint_jacobian_rates``: Pinocchio's ``data.J`` and ``data.dJ``, ``supports`` and
-    ``grasps`` (k, 4, 4) the grasp placements, from which
-    :func:`~coopadapt.kernels.geometry.frame_jacobian_rates` gives the grasp Jacobians and
-    their rates, so each robot's drift is ``Jdot_e qdot``;
-    ``load_mass_body``: the load's spatial inertia about its frame origin in its own axes
-    (6, 6), so ``M = X M_body X^T`` with ``X = diag(R, R)``; the load's bias ``N xdot + G_l
-    = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18); ``load_wrench6``: an external wrench on the load
-    (world axes, about its origin).
-
-    Returns one flat array ``[qdd (n), xdd (m), F_e (m k), p (3), R (9, row-major),
-    xdot (m)]`` (the last three: the load's pose and twist) and False if the chain is
-    singular, a robot is (``singular_bound``: see :func:`kkt_solve`), or the accelerations
-    are not finite.
-    """
-    m = rows.size
-    work = np.zeros(factor_size(bias.size, m, starts.size - 1))
-    return closed_chain_factored(
-        rows,
-        task_columns,
-        starts,
-        supports,
-        qdot,
-        mass_upper,
-        bias,
-        joint_jacobians,
-        joint_jacobian_rates,
-        grasps,
-        load_to_grasp0,
-        grasp_points,
-        load_mass_body,
-        load_parameters,
-        gravity,
-        tau,
-        load_wrench6,
-        singular_bound,
-        work,
-    )
-
-
-@njit(cache=True)
-def closed_chain_factored(
-    rows,
-    task_columns,
-    starts,
-    supports,
-    qdot,
-    mass_upper,
-    bias,
-    joint_jacobians,
-    joint_jacobian_rates,
-    grasps,
-    load_to_grasp0,
-    grasp_points,
-    load_mass_body,
-    load_parameters,
-    gravity,
-    tau,
-    load_wrench6,
-    singular_bound,
-    work,
-):
-    """:func:`closed_chain_accelerations`, keeping the state's factors in ``work``.
-
-    ``work`` (:func:`~coopadapt.kernels.kkt.factor_size` of n, m, k) receives the factors
-    (:func:`~coopadapt.kernels.kkt.factor_views`) and the load's pose and twist, so that
-    :func:`closed_chain_resolve` can solve for another torque at this state.
-    """
-    n = bias.size
-    m = rows.size
-    k = starts.size - 1
-    (mass, jacobian, drift, load_mass, load_bias, load_wrench, grasp, rotation_drift,
-     position, rotation, twist6) = _chain_terms(
-        rows,
-        task_columns,
-        starts,
-        supports,
-        qdot,
-        mass_upper,
-        bias,
-        joint_jacobians,
-        joint_jacobian_rates,
-        grasps,
-        load_to_grasp0,
-        grasp_points,
-        load_mass_body,
-        load_parameters,
-        gravity,
-        load_wrench6,
-    )  # fmt: skip
-    tail = factor_views(work, n, m, k)[-1]
-    _load_tail(rows, position, rotation, twist6, tail)
-    if not kkt_factor(starts, mass, bias, jacobian, drift, load_mass, load_bias, grasp,
-                      rotation_drift, load_wrench, singular_bound, work):  # fmt: skip
-        return _flat_output(np.zeros(n), np.zeros(m), np.zeros(m * k), tail, False)
-    qdd, xdd, wrenches = kkt_resolve(starts, tau, work, m, k)
-    return _flat_output(qdd, xdd, wrenches, tail, True)
-
-
-@njit(cache=True)
-def closed_chain_resolve(starts, m, tau, work):
-    """:func:`closed_chain_factored`'s output for the torque ``tau`` at the factored state.
-
-    ``work`` holds the factors of a successful :func:`closed_chain_factored` call (same
-    external load wrench); the numbers are those of a whole solve, bit for bit.
-    """
-    k = starts.size - 1
-    qdd, xdd, wrenches = kkt_resolve(starts, tau, work, m, k)
-    return _flat_output(qdd, xdd, wrenches, factor_views(work, tau.size, m, k)[-1], True)
 
 
 @njit(cache=True)

@@ -27,8 +27,6 @@ from coopadapt.kernels.geometry import (
     restrict_rows,
 )
 from coopadapt.kernels.linalg import (
-    block_diagonal_matvec,
-    block_diagonal_matvec_t,
     cholesky_solve,
     eigenvalues_above,
     gram,
@@ -315,7 +313,6 @@ def torques_and_rates(
     force_integral,
     use_integral,
     starts,
-    parameter_starts,
     supports,
     joint_jacobians,
     grasps,
@@ -323,8 +320,7 @@ def torques_and_rates(
     """Torques (Eqs. 43-44) and estimate rates (Eqs. 45-46) of one control sample.
 
     ``Y_r = regressor_plus - regressor_minus`` is the block-diagonal regressor (n, p) of all
-    robots (:func:`coopadapt.model.robot.polarised_regressor_terms`), robot i's parameters
-    at ``parameter_starts[i]:parameter_starts[i + 1]``, (k + 1,); ``grasp_points`` and
+    robots (:func:`coopadapt.model.robot.polarised_regressor_terms`); ``grasp_points`` and
     the grasp Jacobians' inputs as in :func:`reference_signals`; ``internal_force_load``
     the desired internal wrenches per grasp in load axes, (k, 6); ``wrenches`` the measured
     F_e (m k,). Returns one flat array ``[tau, rate_r, rate_o, F_I, F_Id]`` with
@@ -341,15 +337,10 @@ def torques_and_rates(
     m = rows.size
     k = starts.size - 1
     w2 = weight * weight
-    # Y_r = regressor_plus - regressor_minus (the polarised regressor, Eq. 17), robot i's
-    # block at joints starts[i]:starts[i + 1] and parameters parameter_starts[i]:[i + 1]
-    tau = block_diagonal_matvec(
-        regressor_plus, robot_parameters, starts, parameter_starts
-    ) - block_diagonal_matvec(regressor_minus, robot_parameters, starts, parameter_starts)
+    # Y_r = regressor_plus - regressor_minus (the polarised regressor, Eq. 17)
+    tau = matvec(regressor_plus, robot_parameters) - matvec(regressor_minus, robot_parameters)
     tau -= k_r * s_r
-    y_s = block_diagonal_matvec_t(
-        regressor_plus, s_r, starts, parameter_starts
-    ) - block_diagonal_matvec_t(regressor_minus, s_r, starts, parameter_starts)  # Y_r^T s_r
+    y_s = matvec_t(regressor_plus, s_r) - matvec_t(regressor_minus, s_r)  # Y_r^T s_r
     rate_r = -w2 * robot_rate_gains * y_s  # Eq. (45)
     y_o6 = load_regressor6(rotation, twist6, load_velocity_ff6, load_acceleration6, gravity)
     y_o = restrict_rows(y_o6, rows)  # (m, 10)

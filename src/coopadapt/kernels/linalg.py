@@ -10,8 +10,6 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "cholesky_factor",
-    "cholesky_substitute",
     "cholesky_solve",
     "eigenvalues_above",
     "matmul",
@@ -19,8 +17,6 @@ __all__ = [
     "gram",
     "matvec",
     "matvec_t",
-    "block_diagonal_matvec",
-    "block_diagonal_matvec_t",
     "quadratic_form_upper",
     "max_abs",
 ]
@@ -51,29 +47,21 @@ def _cholesky_lower(a, shift, floor):
 
 
 @njit(cache=True)
-def cholesky_factor(a):
-    """``(L, ok)`` with ``L L^T = A`` for a symmetric positive-definite A (m, m).
+def cholesky_solve(a, b):
+    """``(X, ok)`` with ``A X = B`` for a symmetric positive-definite A (m, m), B (m, c).
 
-    ``ok`` is False when a pivot is below ``1e-13`` times the largest diagonal entry, that
-    is when A is singular or indefinite to within round-off (a condition number beyond
-    about 1e13), or not finite.
+    ``ok`` is False (and X undefined) when a pivot is below ``1e-13`` times the largest
+    diagonal entry, that is when A is singular or indefinite to within round-off (a
+    condition number beyond about 1e13), or not finite.
     """
     m = a.shape[0]
+    c = b.shape[1]
     scale = 0.0
     for j in range(m):
         scale = max(scale, abs(a[j, j]))
-    return _cholesky_lower(a, 0.0, 1e-13 * scale)
-
-
-@njit(cache=True)
-def cholesky_substitute(low, b):
-    """X with ``L L^T X = B``, B (m, c), by forward and back substitution.
-
-    Each column of X depends on its own column of B only, through the same operations:
-    solving column by column gives the same numbers as solving all at once.
-    """
-    m = low.shape[0]
-    c = b.shape[1]
+    low, ok = _cholesky_lower(a, 0.0, 1e-13 * scale)
+    if not ok:
+        return np.empty((m, c)), False
     x = np.empty((m, c))
     for i in range(m):  # forward: L y = b, all columns at once
         for col in range(c):
@@ -93,19 +81,7 @@ def cholesky_substitute(low, b):
         inv = 1.0 / low[i, i]
         for col in range(c):
             x[i, col] *= inv
-    return x
-
-
-@njit(cache=True)
-def cholesky_solve(a, b):
-    """``(X, ok)`` with ``A X = B`` for a symmetric positive-definite A (m, m), B (m, c).
-
-    ``ok`` is False (and X undefined) as :func:`cholesky_factor` says.
-    """
-    low, ok = cholesky_factor(a)
-    if not ok:
-        return np.empty((a.shape[0], b.shape[1])), False
-    return cholesky_substitute(low, b), True
+    return x, True
 
 
 @njit(cache=True)
@@ -185,39 +161,6 @@ def matvec_t(a, x):
         xt = x[t]
         for i in range(p):
             out[i] += a[t, i] * xt
-    return out
-
-
-@njit(cache=True)
-def block_diagonal_matvec(a, x, row_starts, column_starts):
-    """``A x`` for a block-diagonal A, skipping the zeros off its blocks.
-
-    Block i lies at rows ``row_starts[i]:row_starts[i + 1]`` and columns
-    ``column_starts[i]:column_starts[i + 1]``. The sums run in :func:`matvec`'s order
-    without its zero terms: the same numbers, bit for bit, for finite x (tested).
-    """
-    out = np.zeros(a.shape[0])
-    for i in range(row_starts.size - 1):
-        for r in range(row_starts[i], row_starts[i + 1]):
-            s = 0.0
-            for t in range(column_starts[i], column_starts[i + 1]):
-                s += a[r, t] * x[t]
-            out[r] = s
-    return out
-
-
-@njit(cache=True)
-def block_diagonal_matvec_t(a, x, row_starts, column_starts):
-    """``A^T x`` for a block-diagonal A (blocks as :func:`block_diagonal_matvec`).
-
-    The sums run in :func:`matvec_t`'s order without its zero terms (bit for bit, tested).
-    """
-    out = np.zeros(a.shape[1])
-    for i in range(row_starts.size - 1):
-        for t in range(row_starts[i], row_starts[i + 1]):
-            xt = x[t]
-            for c in range(column_starts[i], column_starts[i + 1]):
-                out[c] += a[t, c] * xt
     return out
 
 

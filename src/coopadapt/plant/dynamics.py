@@ -9,7 +9,7 @@ F_e (m k) applied by the robots on the load at their grasp points (world axes):
 
 with ``c_i = [w x (w x r_i); 0]`` (task rows): the acceleration of the grasp point from the
 rotation of r_i. The matrix is symmetric; it is regular when every J_e has full row rank.
-:func:`forward_dynamics` solves it with :func:`coopadapt.kernels.kkt.kkt_solve`
+:func:`forward_dynamics` solves it with :func:`coopadapt.kernels.closed_chain.kkt_solve`
 (the Schur complement of the wrenches), the solve the plant's KKT backend runs.
 """
 
@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from coopadapt.errors import NonFiniteError, SingularJacobianError
-from coopadapt.kernels.kkt import kkt_solve
+from coopadapt.kernels.closed_chain import kkt_solve
 from coopadapt.model.grasp import (
     grasp_matrix_from_offsets,
     grasp_matrix_pinv,

@@ -9,9 +9,7 @@ Jacobians, their drift ``Jdot_e qdot`` and the load's terms and solves the KKT s
 gives what ``forward_dynamics`` gives (tested to round-off), as does the
 ``constraintDynamics`` backend (:mod:`coopadapt.plant.constrained`) it is checked against.
 Consecutive calls at one state (the grasp check, the sensors, RK4's first stage) share one
-Pinocchio pass, and the solves at one state share the KKT factors
-(:mod:`coopadapt.kernels.kkt`): RK4's first stage, under the new torque, finishes the
-sensors' solve under the old one in a few substitutions, with the same numbers.
+Pinocchio pass.
 """
 
 from __future__ import annotations
@@ -20,12 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError
-from coopadapt.kernels.closed_chain import (
-    closed_chain_factored,
-    closed_chain_resolve,
-    closure_check,
-    factor_size,
-)
+from coopadapt.kernels.closed_chain import closed_chain_accelerations, closure_check
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
@@ -58,9 +51,6 @@ class KktChain:
         self._load_parameters = load.parameters
         self._no_wrench = np.zeros(6)
         self._key = b""  # the (q, qdot) of the terms in data, as bytes
-        self._work = np.zeros(factor_size(n, m, k))  # the KKT factors of the last solve
-        self._factored = None  # the load wrench of the factors in _work, None if stale
-        self._m = m
         self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
         cuts = np.cumsum([0, n, m, m * k, 3, 9, m]).tolist()
@@ -87,7 +77,6 @@ class KktChain:
 
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         """Pinocchio on the stacked model: D, C qdot + G, the grasp placements, J_e, Jdot_e."""
-        self._factored = None  # the factors were of the last state
         model, data = self._model, self._data
         pin.crba(model, data, q)  # D, upper triangle
         pin.nonLinearEffects(model, data, q, qdot)  # C qdot + G
@@ -151,16 +140,15 @@ class KktChain:
             self._terms(q, qdot)
         else:
             self._ensure_terms(q, qdot)
-        wrench = self._no_wrench if load_wrench is None else load_wrench
-        if self._factored is wrench:  # a second torque at this state: the factors serve
-            out, ok = closed_chain_resolve(self._starts, self._m, tau, self._work)
-        else:
-            out, ok = closed_chain_factored(
-                *self._head, qdot, *self._middle, tau, wrench, SINGULAR_BOUND, self._work
-            )
-            self._factored = wrench if ok else None
+        out, ok = closed_chain_accelerations(
+            *self._head,
+            qdot,
+            *self._middle,
+            tau,
+            self._no_wrench if load_wrench is None else load_wrench,
+            SINGULAR_BOUND,
+        )
         if not ok:
-            self._factored = None
             jac6 = np.empty((6, system.nv))
             frame_jacobians(self._joint_jacobians, self._supports, self._starts, self._grasps, jac6)
             if not (np.isfinite(out).all() and np.isfinite(jac6).all()):
