@@ -29,7 +29,28 @@ from coopadapt.model.load import RigidLoad
 from coopadapt.plant.plant import Plant, PlantState
 from coopadapt.plant.sensors import Sensors
 
-__all__ = ["SimulationLog", "run_closed_loop", "lyapunov_terms"]
+__all__ = ["SimulationLog", "run_closed_loop", "lyapunov_terms", "advance_estimates"]
+
+
+def advance_estimates(
+    controller, estimates: ControllerState, out, period: float
+) -> ControllerState:
+    """The estimates one control period on: an explicit step of the update law's rates.
+
+    Eqs. (45)-(46) integrated over ``period`` (s) from the controller's output ``out``, its
+    internal states (filters, integrators) taken from ``out.next_internal`` when it has any,
+    then the controller's projection (robust adaptation). Shared by the offline loop and the
+    fixed-rate loop (:mod:`coopadapt.realtime.runner`).
+    """
+    internal = estimates.internal if out.next_internal is None else out.next_internal
+    return controller.project(
+        ControllerState(
+            estimates.robot_parameters + period * out.robot_parameter_rate,
+            estimates.load_parameters + period * out.load_parameter_rate,
+            internal,
+        )
+    )
+
 
 DIVERGENCE_ERROR_LIMIT = 10.0  # m or rad: a task error beyond this is a divergence
 # what Python and NumPy raise on numbers they cannot handle (overflow, a singular solve)
@@ -214,14 +235,7 @@ def run_closed_loop(
             if step == steps:
                 break
             state = plant.advance(state, out.tau, control_period)
-            internal = estimates.internal if out.next_internal is None else out.next_internal
-            estimates = controller.project(
-                ControllerState(
-                    estimates.robot_parameters + control_period * out.robot_parameter_rate,
-                    estimates.load_parameters + control_period * out.load_parameter_rate,
-                    internal,
-                )
-            )
+            estimates = advance_estimates(controller, estimates, out, control_period)
             tau_prev = out.tau
             spent[3] += clock() - t3
             if progress is not None:

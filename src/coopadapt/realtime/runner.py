@@ -43,7 +43,7 @@ from coopadapt.realtime.scheduling import (
     restore_cpus,
     restore_priority,
 )
-from coopadapt.sim import DIVERGENCE_ERROR_LIMIT
+from coopadapt.sim import DIVERGENCE_ERROR_LIMIT, advance_estimates
 
 __all__ = ["run_fixed_rate", "LoopReport"]
 
@@ -189,7 +189,7 @@ def run_fixed_rate(
                         out.tau,
                         sample.measurement.t,
                     )
-                estimates = _next_estimates(controller, estimates, out, period)
+                estimates = advance_estimates(controller, estimates, out, period)
                 wake = sample.deadline - spin_s
     finally:
         restore_priority(previous_policy)
@@ -231,14 +231,3 @@ def _diverged(sample: Sample, out) -> str | None:
         return str(DivergenceError(t, f"the load error reached {err:.3g} m or rad"))
     return None
 
-
-def _next_estimates(controller, estimates: ControllerState, out, period: float) -> ControllerState:
-    """The offline loop's explicit step of the estimates (:func:`coopadapt.sim.run_closed_loop`)."""
-    internal = estimates.internal if out.next_internal is None else out.next_internal
-    return controller.project(
-        ControllerState(
-            estimates.robot_parameters + period * out.robot_parameter_rate,
-            estimates.load_parameters + period * out.load_parameter_rate,
-            internal,
-        )
-    )
