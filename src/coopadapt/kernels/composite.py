@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from coopadapt.kernels.geometry import grasp_matrix6, matvec3, restrict_rows
+from coopadapt.kernels.geometry import grasp_matrix6, inertia_action, matvec3, restrict_rows
 from coopadapt.kernels.linalg import matvec
 
 __all__ = [
@@ -31,16 +31,6 @@ def _skew_times(a, m):
         out[0, j] = a[1] * m[2, j] - a[2] * m[1, j]
         out[1, j] = a[2] * m[0, j] - a[0] * m[2, j]
         out[2, j] = a[0] * m[1, j] - a[1] * m[0, j]
-    return out
-
-
-@njit(cache=True)
-def _inertia_columns(x):
-    """L(x), (3, 6): ``L(x) [xx, xy, yy, xz, yz, zz] = I x`` for a symmetric I."""
-    out = np.zeros((3, 6))
-    out[0, 0], out[0, 1], out[0, 3] = x[0], x[1], x[2]
-    out[1, 1], out[1, 2], out[1, 4] = x[0], x[1], x[2]
-    out[2, 3], out[2, 4], out[2, 5] = x[0], x[1], x[2]
     return out
 
 
@@ -69,7 +59,7 @@ def load_prediction_terms(
     body_w = np.empty(3)  # R^T w
     for j in range(3):
         body_w[j] = rotation[0, j] * w[0] + rotation[1, j] * w[1] + rotation[2, j] * w[2]
-    lw = _inertia_columns(body_w)
+    lw = inertia_action(body_w)
     for i in range(3):
         for j in range(6):
             y_p[3 + i, 4 + j] = (
@@ -142,7 +132,7 @@ def robot_prediction_terms(
             local[i, 0] = lin[i]
         local[:3, 1:4] = _skew_times(ang, np.eye(3))
         local[3:, 1:4] = -_skew_times(lin, np.eye(3))
-        local[3:, 4:] = _inertia_columns(ang)
+        local[3:, 4:] = inertia_action(ang)
         world = np.empty((6, 10))  # X^* A: [R f; R n + p x R f]
         for j in range(10):
             f = matvec3(rot, local[:3, j])

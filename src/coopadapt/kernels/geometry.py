@@ -12,6 +12,7 @@ from numba import njit
 __all__ = [
     "cross3",
     "matvec3",
+    "inertia_action",
     "load_regressor6",
     "grasp_matrix6",
     "restrict_rows",
@@ -88,8 +89,8 @@ def load_regressor6(rotation, twist, velocity_ref, acceleration_ref, gravity):
         b[j] = bx * rotation[0, j] + by * rotation[1, j] + bz * rotation[2, j]
         c[j] = ux * rotation[0, j] + uy * rotation[1, j] + uz * rotation[2, j]
     # L(x) I-parameters -> I x, in the order [xx, xy, yy, xz, yz, zz]
-    lb = _inertia_action(b)
-    lc = _inertia_action(c)
+    lb = inertia_action(b)
+    lc = inertia_action(c)
     # moment rows: R L(R^T b) + S(w) R L(R^T u)
     sw_r = np.empty((3, 3))
     for j in range(3):
@@ -106,7 +107,7 @@ def load_regressor6(rotation, twist, velocity_ref, acceleration_ref, gravity):
 
 
 @njit(cache=True)
-def _inertia_action(x):
+def inertia_action(x):
     """L(x), (3, 6): ``L(x) [xx, xy, yy, xz, yz, zz] = I x`` for a symmetric I."""
     out = np.zeros((3, 6))
     out[0, 0], out[0, 1], out[0, 3] = x[0], x[1], x[2]

@@ -230,4 +230,3 @@ def _diverged(sample: Sample, out) -> str | None:
     if err > DIVERGENCE_ERROR_LIMIT:
         return str(DivergenceError(t, f"the load error reached {err:.3g} m or rad"))
     return None
-
