@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coopadapt.analysis.gain_limits import delay_bound, gain_limits
+from coopadapt.analysis.gain_limits import adaptation_growth, delay_bound, gain_limits
 from coopadapt.scenario import build, load_scenario
 from coopadapt.scenario.loading import read_toml
 from coopadapt.scenario.schema import ScenarioError
@@ -68,26 +68,8 @@ def test_the_velocity_loop_limit_of_k_o_on_the_pandas():
 
 
 def _growth(kappa_factor: float) -> float:
-    """Peak |s_r| after the first 10 ms over the peak before (the step's own), exact
-    parameters at a held pose, the adaptation rates at ``kappa_factor`` of their limit."""
-    base = build(load_scenario(_scenario("planar_4r", controller__weighting={"kind": "constant"})))
-    kappa = _limit(base, "controller.adaptation_robot and adaptation_load (scaled together)")
-    scale = kappa_factor * kappa.limit / kappa.value
-    data = _scenario(
-        "planar_4r",
-        controller__weighting={"kind": "constant"},
-        controller__adaptation_robot=0.02 * scale,
-        controller__adaptation_load=0.5 * scale,
-        simulation__duration=0.3,
-        trajectory={"kind": "hold", "offset": {"time": 0.0, "translation": [0.001, 0, 0]}},
-    )
-    del data["load"]["estimate"]
-    for robot in data["robots"]:
-        robot["parameter_error"] = 0.0
-    log = build(load_scenario(data)).run(record_lyapunov=False)
-    s = np.abs(log.array("s_r")).max(axis=1)
-    t = log.array("t")
-    return float(s[t >= 0.01].max() / s[t < 0.01].max())
+    """Peak |s_r| after the first 10 ms over the step's own (analysis.adaptation_growth)."""
+    return adaptation_growth(load_scenario(SCENARIOS / "planar_4r.toml"), kappa_factor)
 
 
 def test_the_adaptation_loop_limit_predicts_the_onset_of_growth():

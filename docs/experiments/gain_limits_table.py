@@ -18,9 +18,7 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
-
-from coopadapt.analysis.gain_limits import gain_limits
+from coopadapt.analysis.gain_limits import ADAPTATION_KEY, adaptation_growth, gain_limits
 from coopadapt.scenario import build, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
@@ -43,30 +41,6 @@ def _limit(name, key, **keys):
 def _diverges(name, **keys) -> bool:
     keys.setdefault("simulation__duration", 1.0)
     return _built(name, **keys).run(record_lyapunov=False).failure is not None
-
-
-def _growth(kappa_factor: float) -> float:
-    """Peak |s_r| after the first 10 ms over the peak before (the step's own).
-
-    Exact parameters at a held pose, the adaptation rates at ``kappa_factor`` of their limit.
-    """
-    kappa = _limit("planar_4r", "controller.adaptation_robot and adaptation_load (scaled "
-                   "together)", controller__weighting={"kind": "constant"})  # fmt: skip
-    scale = kappa_factor * kappa.limit / kappa.value
-    sc = _scenario(
-        "planar_4r",
-        controller__weighting={"kind": "constant"},
-        controller__adaptation_robot=0.02 * scale,
-        controller__adaptation_load=0.5 * scale,
-        simulation__duration=0.3,
-        trajectory={"kind": "hold", "offset": {"time": 0.0, "translation": [0.001, 0, 0]}},
-        load__estimate=None,
-    )
-    sc = sc.with_updates({f"robots[{i}].parameter_error": 0.0 for i in range(len(sc.robots))})
-    log = build(sc).run(record_lyapunov=False)
-    s = np.abs(log.array("s_r")).max(axis=1)
-    t = log.array("t")
-    return float(s[t >= 0.01].max() / s[t < 0.01].max())
 
 
 def _bisect(unstable, lo, hi, steps=7, geometric=False):
@@ -115,10 +89,10 @@ def main() -> None:
                                         simulation__control_rate=float(round(r))),
                 1.25 * pred, 0.8 * pred, steps=6)[::-1],
         "the rotation rows: light wrists, light load")  # fmt: skip
-    key = "controller.adaptation_robot and adaptation_load (scaled together)"
-    base = _limit("planar_4r", key, controller__weighting={"kind": "constant"})
+    base = _limit("planar_4r", ADAPTATION_KEY, controller__weighting={"kind": "constant"})
     pred = base.limit / base.value
-    found = _bisect(lambda f: _growth(f) > 10.0, 0.7, 1.3, geometric=True)
+    planar = _scenario("planar_4r")
+    found = _bisect(lambda f: adaptation_growth(planar, f) > 10.0, 0.7, 1.3, geometric=True)
     row("`planar_4r`, adaptation rates scaled together (w = 1)", pred,
         (found[0] * pred, found[1] * pred), "onset of growth")  # fmt: skip
     pred = 1.0

@@ -33,6 +33,8 @@ Each is evaluated at the initial state (the inertias change little along the exa
 paths); :func:`check_gains` logs one warning per limit crossed, naming the gain, its value,
 the limit and the fix. This module reads the plant's true inertias, as the verdicts do:
 it is an analysis of the simulated system, never an input of the controller.
+:func:`adaptation_growth` measures the adaptation loop's limit on a real run (docs/gains.md,
+tests/test_gain_limits.py).
 """
 
 from __future__ import annotations
@@ -53,11 +55,15 @@ __all__ = [
     "check_gains",
     "delay_bound",
     "velocity_loop_rate",
+    "adaptation_growth",
+    "ADAPTATION_KEY",
     "RATE_MARGIN",
 ]
 
 _log = logging.getLogger("coopadapt.analysis.gain_limits")
 
+#: the key of the adaptation loop's limit (both rates scaled together)
+ADAPTATION_KEY = "controller.adaptation_robot and adaptation_load (scaled together)"
 RATE_MARGIN = 1.2  # the control rate a message recommends: 1.2 times the predicted limit
 _UNSTABLE = 1.0 + 1e-9  # a spectral radius above this grows (1 exactly: a marginal mode)
 
@@ -257,7 +263,7 @@ def _adaptation(built, chain: _Chain, damping) -> list[GainLimit]:
     value = float(max(rate_r.max(), rate_o.max()))
     return [
         GainLimit(
-            "controller.adaptation_robot and adaptation_load (scaled together)", value,
+            ADAPTATION_KEY, value,
             value * kappa, needed, loop, kappa < 1.0,
         )
     ]  # fmt: skip
@@ -346,3 +352,31 @@ def check_gains(built) -> list[str]:
     for text in messages:
         _log.warning(text)
     return messages
+
+
+def adaptation_growth(scenario, factor: float) -> float:
+    """The adaptation loop's growth on a real run, its rates at ``factor`` of their limit.
+
+    ``scenario`` with constant weighting (w = 1), exact parameters and a held pose after a
+    1 mm step, for 0.3 s, both adaptation rates scaled together to ``factor`` times the
+    predicted limit of :func:`gain_limits`. Returns the peak ``|s_r|`` after the first 10 ms
+    over the peak before (the step's own): about 1 below the limit, growing past it (the
+    onset that docs/gains.md measures by bisection).
+    """
+    from coopadapt.scenario import build  # builds call check_gains: imported when run
+
+    held = scenario.with_updates({"controller.weighting": {"kind": "constant"}})
+    kappa = next(g for g in gain_limits(build(held)) if g.key == ADAPTATION_KEY)
+    scale = factor * kappa.limit / kappa.value
+    rates = held.controller
+    updates = {
+        "controller.adaptation_robot": rates.adaptation_robot * scale,
+        "controller.adaptation_load": rates.adaptation_load * scale,
+        "simulation.duration": 0.3,
+        "trajectory": {"kind": "hold", "offset": {"time": 0.0, "translation": [0.001, 0, 0]}},
+        "load.estimate": None,
+    } | {f"robots[{i}].parameter_error": 0.0 for i in range(len(held.robots))}
+    log = build(held.with_updates(updates)).run(record_lyapunov=False)
+    s = np.abs(log.array("s_r")).max(axis=1)
+    t = log.array("t")
+    return float(s[t >= 0.01].max() / s[t < 0.01].max())
