@@ -137,3 +137,50 @@ def run_loop(
         plant, controller, state, estimates, duration, period, record_lyapunov=record_lyapunov
     )
     return log, controller
+
+
+def squeeze_wrenches(system, newtons):
+    """Push each grasp towards the load frame origin (load-frame axes), (m k,)."""
+    m = system.task.dim
+    out = np.zeros(m * system.n_robots)
+    for i, g in enumerate(system.transform_grasp_to_load):
+        direction = -g.translation / np.linalg.norm(g.translation)
+        out[i * m : i * m + 2] = newtons * direction[:2]
+    return out
+
+
+def rich_weighting():
+    """The capped weighting of the rich-condition runs: lambda = 1.5/s until w = 2.5 (0.61 s)."""
+    return ca.control.Weighting("capped", 1.5, 2.5)
+
+
+def run_rich(system, q, pose, *, period, duration, gains, wrong=True, costs=True, composite=None):
+    """A run in rich conditions; returns (log, controller).
+
+    A moving target (4 to 5 cm and, in 6-D, 0.1 to 0.2 rad about every axis), the capped
+    weighting on both sides of its cap, a quadratic plus joint-limit cost (``costs``), a
+    10 N squeeze, wrong estimates (``wrong``); ``composite`` runs the composite law.
+    """
+    from coopadapt.control import CostSum, JointLimitCost, QuadraticCost
+    from coopadapt.trajectory import Waypoints
+
+    turn = (0.1, -0.1, 0.2) if system.task.is_full else (0.0, 0.0, 0.2)
+    target = pose * se3((0.04, -0.03, 0.03 if system.task.is_full else 0.0), rpy=turn)
+    terms = [
+        CostSum((QuadraticCost(q[s] + 0.2), JointLimitCost(q[s] - 2.5, q[s] + 2.5, 0.1)))
+        for s in system.slices
+    ]
+    return run_loop(
+        system,
+        q,
+        pose,
+        trajectory=Waypoints((0.0, duration), (pose, target)),
+        duration=duration,
+        period=period,
+        estimates=wrong_estimates(system) if wrong else None,
+        gains=gains,
+        weighting=rich_weighting(),
+        costs=terms if costs else None,
+        internal_force=squeeze_wrenches(system, 10.0),
+        composite=composite,
+    )

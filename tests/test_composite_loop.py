@@ -13,10 +13,18 @@ import numpy as np
 import pytest
 
 from coopadapt.analysis import independent
-from coopadapt.control import Composite, CostSum, Gains, JointLimitCost, QuadraticCost, Weighting
+from coopadapt.control import Composite, Gains, Weighting
 from coopadapt.spatial import se3
 from coopadapt.trajectory import Waypoints
-from systems import run_loop, two_pandas, two_planar_arms, wrong_estimates
+from systems import (
+    rich_weighting,
+    run_loop,
+    run_rich,
+    squeeze_wrenches,
+    two_pandas,
+    two_planar_arms,
+    wrong_estimates,
+)
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 RICH_GAINS = Gains(
@@ -29,19 +37,10 @@ RICH_GAINS = Gains(
     null_space_gain=2.0,
     k_i=40.0,
 )
-RICH_WEIGHTING = Weighting("capped", 1.5, 2.5)  # lambda = 1.5/s until the cap at t = 0.61 s
+RICH_WEIGHTING = rich_weighting()
 RICH_COMPOSITE = Composite(
     bandwidth=15.0, load_force_gain=0.3, load_moment_gain=30.0, robot_gain=3.0
 )
-
-
-def _squeeze(system, newtons):
-    m = system.task.dim
-    out = np.zeros(m * system.n_robots)
-    for i, g in enumerate(system.transform_grasp_to_load):
-        direction = -g.translation / np.linalg.norm(g.translation)
-        out[i * m : i * m + 2] = newtons * direction[:2]
-    return out
 
 
 def _rich_composite_balance(system, q, pose, period, duration):
@@ -51,26 +50,10 @@ def _rich_composite_balance(system, q, pose, period, duration):
     an internal-force integral: the dissipation is rebuilt from the recorded velocities,
     references and prediction errors with the weighting law, the gains and R.
     """
-    turn = (0.1, -0.1, 0.2) if system.task.is_full else (0.0, 0.0, 0.2)
-    target = pose * se3((0.04, -0.03, 0.03 if system.task.is_full else 0.0), rpy=turn)
-    costs = [
-        CostSum((QuadraticCost(q[s] + 0.2), JointLimitCost(q[s] - 2.5, q[s] + 2.5, 0.1)))
-        for s in system.slices
-    ]
-    log, controller = run_loop(
-        system,
-        q,
-        pose,
-        trajectory=Waypoints((0.0, duration), (pose, target)),
-        duration=duration,
-        period=period,
-        estimates=wrong_estimates(system),
-        gains=RICH_GAINS,
-        weighting=RICH_WEIGHTING,
-        costs=costs,
-        internal_force=_squeeze(system, 10.0),
+    log, controller = run_rich(
+        system, q, pose, period=period, duration=duration, gains=RICH_GAINS,
         composite=RICH_COMPOSITE,
-    )
+    )  # fmt: skip
     assert log.failure is None, log.failure
     t, rows = log.array("t"), list(system.task.rows)
     w, _ = independent.weighting_law(t, "capped", RICH_WEIGHTING.rate, RICH_WEIGHTING.w_max)
@@ -117,22 +100,10 @@ def test_extended_balance_is_first_order_in_the_period(name, duration, period, p
 
 def _prediction_error_with_true_parameters(system, q, pose, period, duration):
     """Largest |eps| per block (load rows, joints) of a run with the true parameters."""
-    target = pose * se3(
-        (0.04, -0.03, 0.03 if system.task.is_full else 0.0),
-        rpy=(0.1, -0.1, 0.2) if system.task.is_full else (0.0, 0.0, 0.2),
-    )
-    log, controller = run_loop(
-        system,
-        q,
-        pose,
-        trajectory=Waypoints((0.0, duration), (pose, target)),
-        duration=duration,
-        period=period,
-        gains=RICH_GAINS,
-        weighting=RICH_WEIGHTING,
-        internal_force=_squeeze(system, 10.0),
-        composite=RICH_COMPOSITE,
-    )
+    log, controller = run_rich(
+        system, q, pose, period=period, duration=duration, gains=RICH_GAINS, wrong=False,
+        costs=False, composite=RICH_COMPOSITE,
+    )  # fmt: skip
     assert log.failure is None, log.failure
     eps, m = log.array("eps"), system.task.dim
     return np.abs(eps[:, :m]).max(), np.abs(eps[:, m:]).max(), log
@@ -189,7 +160,7 @@ def _internal_force_errors(k_i, k_f, duration, period=2e-3):
         estimates=wrong_estimates(system),
         gains=gains,
         weighting=Weighting("capped", 0.5, 10.0),
-        internal_force=_squeeze(system, 10.0),
+        internal_force=squeeze_wrenches(system, 10.0),
     )
     squeeze = np.linalg.norm(log.array("F_I_des")[-1]) if log.rows else float("nan")
     errors = np.linalg.norm(log.array("F_I_des") - log.array("F_I"), axis=1)

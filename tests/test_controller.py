@@ -10,9 +10,7 @@ from coopadapt import analysis
 from coopadapt.analysis import independent
 from coopadapt.control import (
     AdaptiveController,
-    CostSum,
     Gains,
-    JointLimitCost,
     QuadraticCost,
     Weighting,
 )
@@ -22,7 +20,10 @@ from coopadapt.spatial import se3
 from coopadapt.trajectory import Circle, Hold, Waypoints
 from systems import (
     box_load,
+    rich_weighting,
     run_loop,
+    run_rich,
+    squeeze_wrenches,
     true_estimates,
     two_pandas,
     two_planar_arms,
@@ -39,21 +40,11 @@ def _step_target(pose):
     return pose * se3((0.05, 0.03, 0.0), rpy=(0.0, 0.0, 0.1))
 
 
-def _squeeze(system, newtons):
-    """Push each grasp towards the load frame origin (load-frame axes), (m k,)."""
-    m = system.task.dim
-    out = np.zeros(m * system.n_robots)
-    for i, g in enumerate(system.transform_grasp_to_load):
-        direction = -g.translation / np.linalg.norm(g.translation)
-        out[i * m : i * m + 2] = newtons * direction[:2]
-    return out
-
-
 RICH_GAINS = Gains(
     gamma=3.0, k_r=10.0, k_o=50.0, k_f=0.5, adaptation_robot=0.2, adaptation_load=2.0,
     null_space_gain=2.0,
 )  # fmt: skip
-RICH_WEIGHTING = Weighting("capped", 1.5, 2.5)  # lambda = 1.5/s until the cap at t = 0.61 s
+RICH_WEIGHTING = rich_weighting()
 
 
 def _rich_balance(system, q, pose, period, duration):
@@ -65,25 +56,7 @@ def _rich_balance(system, q, pose, period, duration):
     from the recorded velocities, references, the weighting law and the gains
     (:mod:`coopadapt.analysis.independent`), V from the plant's truth.
     """
-    turn = (0.1, -0.1, 0.2) if system.task.is_full else (0.0, 0.0, 0.2)
-    target = pose * se3((0.04, -0.03, 0.03 if system.task.is_full else 0.0), rpy=turn)
-    costs = [
-        CostSum((QuadraticCost(q[s] + 0.2), JointLimitCost(q[s] - 2.5, q[s] + 2.5, 0.1)))
-        for s in system.slices
-    ]
-    log, controller = run_loop(
-        system,
-        q,
-        pose,
-        trajectory=Waypoints((0.0, duration), (pose, target)),
-        duration=duration,
-        period=period,
-        estimates=wrong_estimates(system),
-        gains=RICH_GAINS,
-        weighting=RICH_WEIGHTING,
-        costs=costs,
-        internal_force=_squeeze(system, 10.0),
-    )
+    log, controller = run_rich(system, q, pose, period=period, duration=duration, gains=RICH_GAINS)
     assert log.failure is None, log.failure
     t, rows = log.array("t"), list(system.task.rows)
     w, _ = independent.weighting_law(t, "capped", RICH_WEIGHTING.rate, RICH_WEIGHTING.w_max)
@@ -304,7 +277,7 @@ def _final_internal_force_error(system, q, pose, k_f, estimates, variant="adapti
         estimates=estimates,
         gains=gains,
         weighting=Weighting("constant"),
-        internal_force=_squeeze(system, 10.0),
+        internal_force=squeeze_wrenches(system, 10.0),
         variant=variant,
         record_lyapunov=False,
     )
@@ -319,7 +292,7 @@ def _plant_internal_forces(system, log):
     points = system.grasp_points.T
     pose = log.array("x")
     f_i = independent.internal_wrenches(embedded.reshape(len(log), 6 * k), pose, points, rows)
-    f_id = independent.desired_internal_wrenches(_squeeze(system, 10.0), pose, points, rows)
+    f_id = independent.desired_internal_wrenches(squeeze_wrenches(system, 10.0), pose, points, rows)
     return f_i, f_id
 
 
