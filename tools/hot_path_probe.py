@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.kernels.closed_chain import closed_chain_accelerations
+from coopadapt.kernels.kkt_factors import chain_factor, chain_resolve
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import SINGULAR_BOUND
 from coopadapt.scenario import DEFAULT_SCENARIO, build, load_scenario
@@ -64,10 +64,22 @@ def main() -> None:
     floor_plant, floor_controller = _us(plant_pass), _us(controller_calls)
     print(f"Pinocchio floor: plant 4 x {floor_plant:.1f} us, controller {floor_controller:.1f} us")
     chain._terms(q, v)
-    args = (*chain._head, v, *chain._middle, tau, chain._no_wrench, SINGULAR_BOUND)
-    print(f"closed-chain solve, whole: {_us(lambda: closed_chain_accelerations(*args)):.1f} us")
-    shared = _us(lambda: chain.solve(q, v, tau, None, False, False))
-    print(f"closed-chain solve at a state whose Pinocchio pass is shared: {shared:.1f} us")
+    args = (*chain._head, v, *chain._middle, SINGULAR_BOUND, chain._work)
+    out = np.empty(chain.out_size)
+    factor = _us(lambda: chain_factor(*args))
+    resolve = _us(
+        lambda: chain_resolve(chain._rows, chain._starts, chain._work, tau, chain._no_wrench, out)
+    )
+    print(
+        f"closed-chain solve: the state's factors {factor:.1f} us, "
+        f"a torque's substitutions {resolve:.1f} us"
+    )
+
+    def unfactored():
+        chain._factored = False
+        chain.solve(q, v, tau, None, False, False)
+
+    print(f"closed-chain solve at a state whose Pinocchio pass is shared: {_us(unfactored):.1f} us")
     step = _us(lambda: plant.step(state, tau, 2e-3), 500)
     print(f"plant step (5 Pinocchio passes here, 4 in a run): {step:.1f} us")
     meas = built.sensors.measure(state, tau)

@@ -28,10 +28,7 @@ from numba import njit
 
 from coopadapt.kernels.geometry import (
     cross3,
-    frame_jacobian_rates,
     frame_jacobians,
-    grasp_matrix6,
-    load_regressor6,
     matvec3,
     restrict_rows,
 )
@@ -48,7 +45,6 @@ from coopadapt.kernels.so3 import log3
 
 __all__ = [
     "kkt_solve",
-    "closed_chain_accelerations",
     "grasp_errors",
     "position_steps",
     "velocity_mismatches",
@@ -153,110 +149,6 @@ def load_state(grasp0, load_to_grasp0, grasp_points, grasp_twist0):
     twist[:3] = grasp_twist0[:3] - cross3(w, offsets[0])
     twist[3:] = w
     return position, rotation, twist, offsets
-
-
-@njit(cache=True)
-def closed_chain_accelerations(
-    rows,
-    task_columns,
-    starts,
-    supports,
-    qdot,
-    mass_upper,
-    bias,
-    joint_jacobians,
-    joint_jacobian_rates,
-    grasps,
-    load_to_grasp0,
-    grasp_points,
-    load_mass_body,
-    load_parameters,
-    gravity,
-    tau,
-    load_wrench6,
-    singular_bound,
-):
-    """The closed chain's accelerations and wrenches from Pinocchio's per-robot terms.
-
-    ``mass_upper``: the block-diagonal D with each block's upper triangle filled (as
-    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``joint_jacobians`` and
-    ``joint_jacobian_rates``: Pinocchio's ``data.J`` and ``data.dJ``, ``supports`` and
-    ``grasps`` (k, 4, 4) the grasp placements, from which
-    :func:`~coopadapt.kernels.geometry.frame_jacobian_rates` gives the grasp Jacobians and
-    their rates, so each robot's drift is ``Jdot_e qdot``;
-    ``load_mass_body``: the load's spatial inertia about its frame origin in its own axes
-    (6, 6), so ``M = X M_body X^T`` with ``X = diag(R, R)``; the load's bias ``N xdot + G_l
-    = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18); ``load_wrench6``: an external wrench on the load
-    (world axes, about its origin).
-
-    Returns one flat array ``[qdd (n), xdd (m), F_e (m k), p (3), R (9, row-major),
-    xdot (m)]`` (the last three: the load's pose and twist) and False if the chain is
-    singular, a robot is (``singular_bound``: see :func:`kkt_solve`), or the accelerations
-    are not finite.
-    """
-    n = bias.size
-    m = rows.size
-    k = starts.size - 1
-    mk = m * k
-    mass = np.empty((n, n))
-    for i in range(n):
-        for j in range(i, n):
-            mass[i, j] = mass_upper[i, j]
-            mass[j, i] = mass_upper[i, j]
-    jac6 = np.empty((6, n))
-    jacdot6 = np.empty((6, n))
-    frame_jacobian_rates(
-        joint_jacobians, joint_jacobian_rates, supports, starts, grasps, qdot, jac6, jacdot6
-    )
-    a0, b0 = starts[0], starts[1]
-    grasp_twist0 = matvec(jac6[:, a0:b0], qdot[a0:b0])
-    position, rotation, twist6, offsets = load_state(
-        grasps[0], load_to_grasp0, grasp_points, grasp_twist0
-    )
-    jacobian = np.zeros((mk, n))  # block-diagonal J_e, task rows
-    drift = np.empty(mk)
-    rotation_drift = np.zeros(mk)
-    w = twist6[3:]
-    for i in range(k):
-        a, b = starts[i], starts[i + 1]
-        jacobian[i * m : (i + 1) * m, a:b] = restrict_rows(jac6[:, a:b], rows)
-        drift6 = matvec(jacdot6[:, a:b], qdot[a:b])  # Jdot_e qdot, (6,)
-        c6 = np.zeros(6)  # the grasp point's acceleration from the rotation of r_i
-        c6[:3] = cross3(w, cross3(w, offsets[i]))
-        for j in range(m):
-            drift[i * m + j] = drift6[rows[j]]
-            rotation_drift[i * m + j] = c6[rows[j]]
-    x = np.zeros((6, 6))  # diag(R, R)
-    x[:3, :3] = rotation
-    x[3:, 3:] = rotation
-    load_mass6 = matmul(matmul(x, load_mass_body), x.T)
-    load_bias6 = matvec(load_regressor6(rotation, twist6, twist6, np.zeros(6), gravity),
-                        load_parameters)  # fmt: skip
-    load_mass = np.empty((m, m))
-    load_bias = np.empty(m)
-    load_wrench = np.empty(m)
-    for i in range(m):
-        load_bias[i] = load_bias6[rows[i]]
-        load_wrench[i] = load_wrench6[rows[i]]
-        for j in range(m):
-            load_mass[i, j] = load_mass6[rows[i], rows[j]]
-    grasp = restrict_rows(grasp_matrix6(offsets), rows)[:, task_columns]  # G, (m, m k)
-    qdd, xdd, wrenches, ok = kkt_solve(
-        starts, mass, bias, jacobian, drift, load_mass, load_bias, grasp, rotation_drift, tau,
-        load_wrench, singular_bound,
-    )  # fmt: skip
-    if ok and not np.isfinite(qdd.sum()):
-        ok = False
-    out = np.empty(n + m + mk + 12 + m)
-    out[:n] = qdd
-    out[n : n + m] = xdd
-    out[n + m : n + m + mk] = wrenches
-    at = n + m + mk
-    out[at : at + 3] = position
-    out[at + 3 : at + 12] = rotation.ravel()
-    for j in range(m):
-        out[at + 12 + j] = twist6[rows[j]]
-    return out, ok
 
 
 @njit(cache=True)
@@ -390,7 +282,7 @@ def closure_check(
 
     The task-row errors that :func:`grasp_errors` and :func:`velocity_mismatches` give and
     :func:`position_steps` and :func:`velocity_steps` correct; the Jacobians come from
-    Pinocchio's ``data.J`` as in :func:`closed_chain_accelerations`.
+    Pinocchio's ``data.J`` as in :func:`coopadapt.kernels.kkt_factors.chain_factor`.
     """
     jac6 = np.empty((6, qdot.size))
     frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)

@@ -5,17 +5,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["rk4_stage", "rk4_combine"]
+__all__ = ["rk4_point", "rk4_combine"]
 
 
 @njit(cache=True)
-def rk4_stage(q, qdot, kq, kv, c):
-    """``[q + c kq, qdot + c kv]``, (2, n): the point where a stage is evaluated."""
-    out = np.empty((2, q.size))
+def rk4_point(q, qdot, kq, kv, c, q_out, qdot_out):
+    """Write ``[q + c kq, qdot + c kv]`` into ``(q_out, qdot_out)``: where a stage is evaluated."""
     for i in range(q.size):
-        out[0, i] = q[i] + c * kq[i]
-        out[1, i] = qdot[i] + c * kv[i]
-    return out
+        q_out[i] = q[i] + c * kq[i]
+        qdot_out[i] = qdot[i] + c * kv[i]
 
 
 @njit(cache=True)

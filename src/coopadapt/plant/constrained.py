@@ -73,6 +73,8 @@ class ConstrainedChain:
         self._v = np.zeros(model.nv)
         self._tau = np.zeros(model.nv)
         self._n = system.nv
+        #: the length of :meth:`solve_into`'s output (qdd only)
+        self.out_size = system.nv
         self._robot0 = system.robots[0]
         self._n0 = system.robots[0].nv
         self._load_to_grasp0 = system.transform_load_to_grasp0
@@ -86,6 +88,10 @@ class ConstrainedChain:
                 robot.model, data, q[s], robot.grasp_frame_id, _LWA
             )
         return jac6
+
+    def solve_into(self, q, qdot, tau, load_wrench, out, fresh: bool = False) -> None:
+        """Write qdd (n) at a state under ``tau`` into ``out[:n]`` (as :meth:`solve`)."""
+        out[: self._n] = self.solve(q, qdot, tau, load_wrench, False, fresh)[0]
 
     def solve(
         self,

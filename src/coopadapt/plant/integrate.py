@@ -16,34 +16,48 @@ import pinocchio as pin
 
 from coopadapt.kernels.closed_chain import grasp_errors, position_steps, velocity_steps
 from coopadapt.kernels.geometry import frame_jacobians
-from coopadapt.kernels.integrate import rk4_combine, rk4_stage
+from coopadapt.kernels.integrate import rk4_combine, rk4_point
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 
-__all__ = ["rk4_step", "GraspProjector"]
+__all__ = ["rk4_step", "Rk4Scratch", "GraspProjector"]
 
 
-Acceleration = Callable[[np.ndarray, np.ndarray], np.ndarray]
+#: ``accel_into(q, qdot, out, fresh)`` writes qdd (n,) into ``out[:n]``; ``fresh``: the state
+#: is new (not the step's start, whose Pinocchio pass and factors the caller may share)
+AccelerationInto = Callable[[np.ndarray, np.ndarray, np.ndarray, bool], None]
+
+
+class Rk4Scratch:
+    """The stage arrays of :func:`rk4_step` for n joints, reused from step to step.
+
+    ``width``: the length of the rows ``accel_into`` writes (at least n: a backend may write
+    more than qdd there, its wrenches after it).
+    """
+
+    def __init__(self, n: int, width: int):
+        self.points = np.empty((3, 2, n))  # (q, qdot) of stages 2-4
+        self.rates = np.empty((4, width))  # each stage's row; qdd first
+        self.qdd = tuple(row[:n] for row in self.rates)  # views, made once
 
 
 def rk4_step(
-    accel: Acceleration,
-    q: np.ndarray,
-    qdot: np.ndarray,
-    h: float,
-    first: np.ndarray | None = None,
-):
-    """One classical RK4 step of ``qdd = accel(q, qdot)`` over ``h`` seconds: ``[q; qdot]``.
+    accel_into: AccelerationInto, q: np.ndarray, qdot: np.ndarray, h: float, scratch: Rk4Scratch
+) -> np.ndarray:
+    """One classical RK4 step of ``qdd = accel(q, qdot)`` over ``h`` seconds: ``[q; qdot]``, (2, n).
 
-    ``first``: the acceleration at (q, qdot), when the caller has it already.
+    The stages' states and accelerations live in ``scratch``; the result is a new array.
     """
-    k1v = accel(q, qdot) if first is None else first
-    q2, k2q = rk4_stage(q, qdot, qdot, k1v, 0.5 * h)
-    k2v = accel(q2, k2q)
-    q3, k3q = rk4_stage(q, qdot, k2q, k2v, 0.5 * h)
-    k3v = accel(q3, k3q)
-    q4, k4q = rk4_stage(q, qdot, k3q, k3v, h)
-    k4v = accel(q4, k4q)
-    return rk4_combine(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h)  # (2, n): q, qdot
+    (q2, v2), (q3, v3), (q4, v4) = scratch.points
+    rows = scratch.rates
+    k1v, k2v, k3v, k4v = scratch.qdd
+    accel_into(q, qdot, rows[0], False)
+    rk4_point(q, qdot, qdot, k1v, 0.5 * h, q2, v2)
+    accel_into(q2, v2, rows[1], True)
+    rk4_point(q, qdot, v2, k2v, 0.5 * h, q3, v3)
+    accel_into(q3, v3, rows[2], True)
+    rk4_point(q, qdot, v3, k3v, h, q4, v4)
+    accel_into(q4, v4, rows[3], True)
+    return rk4_combine(q, qdot, v2, v3, v4, k1v, k2v, k3v, k4v, h)
 
 
 class GraspProjector:

@@ -2,14 +2,14 @@
 
 Each evaluation runs CRBA, the nonlinear effects and the joint Jacobians with their rates
 once on the robots' stacked model (block-diagonal D, C qdot + G), reads each grasp frame's
-placement, and hands them to
-:func:`coopadapt.kernels.closed_chain.closed_chain_accelerations`, which builds the grasp
-Jacobians, their drift ``Jdot_e qdot`` and the load's terms and solves the KKT system of
-:mod:`coopadapt.plant.dynamics` by its Schur complement. It works for every task space and
-gives what ``forward_dynamics`` gives (tested to round-off), as does the
-``constraintDynamics`` backend (:mod:`coopadapt.plant.constrained`) it is checked against.
-Consecutive calls at one state (the grasp check, the sensors, RK4's first stage) share one
-Pinocchio pass.
+placement, and hands them to :func:`coopadapt.kernels.kkt_factors.chain_factor`, which
+builds the grasp Jacobians, their drift ``Jdot_e qdot`` and the load's terms and factors
+the KKT system of :mod:`coopadapt.plant.dynamics` (its Schur complement); then
+:func:`~coopadapt.kernels.kkt_factors.chain_resolve` solves it for a torque. It works for
+every task space and gives what ``forward_dynamics`` gives (tested to round-off), as does
+the ``constraintDynamics`` backend (:mod:`coopadapt.plant.constrained`) it is checked
+against. Consecutive calls at one state (the grasp check, the sensors, RK4's first stage)
+share one Pinocchio pass, and the solves among them one factorisation.
 """
 
 from __future__ import annotations
@@ -18,8 +18,15 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError
-from coopadapt.kernels.closed_chain import closed_chain_accelerations, closure_check
+from coopadapt.kernels.closed_chain import closure_check
 from coopadapt.kernels.geometry import frame_jacobians
+from coopadapt.kernels.kkt_factors import (
+    WORK_FIELDS,
+    chain_factor,
+    chain_resolve,
+    work_layout,
+    work_size,
+)
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 
@@ -53,9 +60,17 @@ class KktChain:
         self._key = b""  # the (q, qdot) of the terms in data, as bytes
         self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
-        cuts = np.cumsum([0, n, m, m * k, 3, 9, m]).tolist()
-        # where qdd, xdd, F_e, p, R and xdot lie in the kernel's flat output
+        cuts = np.cumsum([0, n, m, m * k]).tolist()
+        # where qdd, xdd and F_e lie in the resolve's flat output
         self._cuts = tuple(slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True))
+        #: the length of :meth:`solve_into`'s output
+        self.out_size = cuts[-1]
+        # the factors of the state in data (kernels/kkt_factors.py's layout)
+        self._work = np.zeros(work_size(n, m, k))
+        self._factored = False
+        self._qdot = np.zeros(n)  # the qdot of the pass in data
+        layout = work_layout(n, m, k)
+        self._pose = self._work[layout[WORK_FIELDS.index("pose")] : layout[-1]]
         #: the load's position, rotation and twist (task rows) at the last full solve
         self.last_load_position: np.ndarray | None = None
         self.last_load_rotation: np.ndarray | None = None
@@ -81,6 +96,8 @@ class KktChain:
         pin.crba(model, data, q)  # D, upper triangle
         pin.nonLinearEffects(model, data, q, qdot)  # C qdot + G
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)  # J and its rate
+        self._factored = False
+        self._qdot[:] = qdot
         grasps = self._grasps
         for i, frame in enumerate(self._frames):
             grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
@@ -119,6 +136,36 @@ class KktChain:
             self.system.grasp_points,
         )
 
+    def _factor(self) -> None:
+        """The state's factors (:func:`chain_factor`) from the pass in data, into the work array."""
+        ok = chain_factor(*self._head, self._qdot, *self._middle, SINGULAR_BOUND, self._work)
+        if not ok:
+            jac6 = np.empty((6, self.system.nv))
+            frame_jacobians(self._joint_jacobians, self._supports, self._starts, self._grasps, jac6)
+            terms = (jac6, self._mass_upper, self._bias, self._joint_jacobian_rates, self._grasps)
+            if not all(np.isfinite(a).all() for a in terms):
+                raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
+            raise singular_jacobian_error(self.system, jac6)
+        self._factored = True
+
+    def solve_into(self, q, qdot, tau, load_wrench, out, fresh: bool = False) -> None:
+        """Write ``[qdd (n), xdd (m), F_e (m k)]`` at a state under ``tau`` into ``out``.
+
+        ``load_wrench``: an external wrench on the load (6,), world axes, about its origin,
+        or None. ``fresh``: the state is known to be new (RK4's inner stages), so the check
+        for a shared Pinocchio pass is skipped. Solves at one state share its factors.
+        """
+        if fresh:
+            self._key = b""
+            self._terms(q, qdot)
+        else:
+            self._ensure_terms(q, qdot)
+        if not self._factored:
+            self._factor()
+        wrench = self._no_wrench if load_wrench is None else load_wrench
+        if not chain_resolve(self._rows, self._starts, self._work, tau, wrench, out):
+            raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
+
     def solve(
         self,
         q: np.ndarray,
@@ -128,37 +175,19 @@ class KktChain:
         full: bool = True,
         fresh: bool = False,
     ):
-        """``(qdd, load_acceleration, wrenches)``; with ``full=False`` only qdd (the RK4 stages).
+        """``(qdd, load_acceleration, wrenches)``; with ``full=False`` only qdd.
 
-        ``load_wrench``: an external wrench on the load (6,), world axes, about its origin.
-        ``fresh``: the state is known to be new (RK4's inner stages), so the check for a
-        shared Pinocchio pass is skipped.
+        As :meth:`solve_into`, into new arrays; a full solve also keeps the load's pose and
+        twist (``last_load_position``, ``last_load_rotation``, ``last_load_twist``).
         """
-        system = self.system
-        if fresh:
-            self._key = b""
-            self._terms(q, qdot)
-        else:
-            self._ensure_terms(q, qdot)
-        out, ok = closed_chain_accelerations(
-            *self._head,
-            qdot,
-            *self._middle,
-            tau,
-            self._no_wrench if load_wrench is None else load_wrench,
-            SINGULAR_BOUND,
-        )
-        if not ok:
-            jac6 = np.empty((6, system.nv))
-            frame_jacobians(self._joint_jacobians, self._supports, self._starts, self._grasps, jac6)
-            if not (np.isfinite(out).all() and np.isfinite(jac6).all()):
-                raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
-            raise singular_jacobian_error(system, jac6)
-        cut_qdd, cut_xdd, cut_wrenches, cut_p, cut_r, cut_twist = self._cuts
+        out = np.empty(self.out_size)
+        self.solve_into(q, qdot, tau, load_wrench, out, fresh)
+        cut_qdd, cut_xdd, cut_wrenches = self._cuts
         qdd = out[cut_qdd]
         if not full:
             return qdd, None, None
-        self.last_load_position = out[cut_p]
-        self.last_load_rotation = out[cut_r].reshape(3, 3)
-        self.last_load_twist = out[cut_twist]
+        pose = self._pose.copy()
+        self.last_load_position = pose[:3]
+        self.last_load_rotation = pose[3:12].reshape(3, 3)
+        self.last_load_twist = pose[12:]
         return qdd, out[cut_xdd], out[cut_wrenches]

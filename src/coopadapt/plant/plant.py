@@ -26,7 +26,7 @@ from coopadapt.plant.dynamics import (
     inverse_dynamics,
 )
 from coopadapt.plant.faults import PlantFaults
-from coopadapt.plant.integrate import GraspProjector, rk4_step
+from coopadapt.plant.integrate import GraspProjector, Rk4Scratch, rk4_step
 from coopadapt.plant.kkt import KktChain
 
 __all__ = ["Plant", "PlantState", "BACKENDS"]
@@ -84,6 +84,7 @@ class Plant:
             backend = "kkt"
         self.backend = backend
         self._chain = self._make_chain(load)
+        self._rk4 = Rk4Scratch(system.nv, self._chain.out_size)
         self.faults = PlantFaults() if faults is None else faults
         self._projector = GraspProjector(system)
         self._stacked = system.stacked_model()
@@ -208,13 +209,15 @@ class Plant:
         """One RK4 step of ``h`` seconds with ``tau`` held, then the grasp projection."""
         tau = self._applied_torque(tau)
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
+        solve_into = self._chain.solve_into
+        friction = self.faults.friction_torque if self.faults.has_friction else None
 
-        def accel(q, qdot, fresh=True):  # the inner stages are at new states
-            return self._solve(q, qdot, tau, wrench, False, fresh)[0]
+        def accel_into(q, qdot, out, fresh):  # the first stage may share the check's pass
+            applied = tau if friction is None else tau + friction(qdot)
+            solve_into(q, qdot, applied, wrench, out, fresh)
 
         try:
-            first = accel(state.q, state.qdot, fresh=False)  # may share the check's pass
-            end = rk4_step(accel, state.q, state.qdot, h, first)  # (2, n)
+            end = rk4_step(accel_into, state.q, state.qdot, h, self._rk4)  # (2, n)
         except NonFiniteError as err:
             raise DivergenceError(state.t + h, "the joint state became non-finite") from err
         if not math.isfinite(max_abs(end)):

@@ -1,0 +1,81 @@
+"""The factored closed-chain solve (kernels/kkt_factors.py) against the KKT system it solves.
+
+The reference is the whole KKT matrix of :mod:`coopadapt.plant.dynamics`, assembled in NumPy
+from the terms that :func:`coopadapt.plant.dynamics.closed_chain_terms` builds on its own
+(Pinocchio's frame Jacobians and accelerations, the load's Newton-Euler terms) and solved by
+``numpy.linalg.solve``: neither the Schur complement nor the Cholesky factors of the kernel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coopadapt.plant.plant import Plant, PlantState
+from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
+
+SYSTEMS = {"two-pandas": two_pandas, "two-planar-3r": two_planar_arms, "two-ppp": two_ppp_robots}
+# measured: at most 1.4e-14 of the largest entry over 10 seeds per system (a dense LU
+# against the Schur complement with Cholesky factors); a wrong sign of any term moves it O(1)
+RTOL = 1e-12
+
+
+def _dense_kkt(terms, tau, load_wrench):
+    """``[qdd, xdd, F_e]`` from the whole KKT matrix, ``numpy.linalg.solve``."""
+    d, jac, m_load, g = (
+        terms.mass_matrix,
+        terms.jacobian,
+        terms.load_mass_matrix,
+        terms.grasp_matrix,
+    )
+    n, m, mk = d.shape[0], m_load.shape[0], jac.shape[0]
+    kkt = np.zeros((n + m + mk, n + m + mk))
+    kkt[:n, :n] = d  # D qdd + J^T F = tau - h
+    kkt[:n, n + m :] = jac.T
+    kkt[n : n + m, n : n + m] = m_load  # M xdd - G F = w - b_o
+    kkt[n : n + m, n + m :] = -g
+    kkt[n + m :, :n] = jac  # J qdd - G^T xdd = c - Jdot qdot
+    kkt[n + m :, n : n + m] = -g.T
+    rhs = np.concatenate(
+        [tau - terms.bias, load_wrench - terms.load_bias, terms.rotation_drift - terms.drift]
+    )
+    return np.linalg.solve(kkt, rhs)
+
+
+def _random_state(plant, q0, pose, rng):
+    state = plant.initial_state(pose, q0, 0.3 * rng.standard_normal(plant.system.task.dim))
+    tau = plant.holding_torques(state, np.zeros(plant.system.task.dim * 2))
+    return state, tau + rng.standard_normal(tau.size)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("name", list(SYSTEMS))
+def test_factored_solve_equals_the_dense_kkt_solve(name, seed):
+    system, q0, pose = SYSTEMS[name]()
+    plant = Plant(system, box_load())
+    rng = np.random.default_rng(seed)
+    state, tau = _random_state(plant, q0, pose, rng)
+    wrench6 = rng.standard_normal(6)
+    ours = plant._chain.solve(state.q, state.qdot, tau, wrench6)
+    expected = _dense_kkt(plant.terms(state), tau, system.task.select(wrench6))
+    got = np.concatenate(ours)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=RTOL * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("name", list(SYSTEMS))
+def test_a_second_torque_at_one_state_reuses_the_factors_bit_for_bit(name):
+    """The sensors' solve and RK4's first stage share a factorisation: same numbers as fresh."""
+    system, q0, pose = SYSTEMS[name]()
+    rng = np.random.default_rng(3)
+    shared, fresh = Plant(system, box_load()), Plant(system, box_load())
+    state, tau = _random_state(shared, q0, pose, rng)
+    other = tau + rng.standard_normal(tau.size)
+    shared._chain.solve(state.q, state.qdot, tau)  # factors the state
+    again = shared._chain.solve(state.q, state.qdot, other)
+    alone = fresh._chain.solve(state.q, state.qdot, other)
+    for a, b in zip(again, alone, strict=True):
+        assert np.array_equal(a, b)
+    moved = PlantState(state.t, state.q + 1e-3, state.qdot)  # a new state is factored anew
+    np.testing.assert_array_equal(
+        shared.accelerations(moved, other).qdd, fresh.accelerations(moved, other).qdd
+    )
