@@ -48,18 +48,24 @@ __all__ = ["work_layout", "work_size", "chain_factor", "chain_resolve"]
 WORK_FIELDS = ("low_d", "w", "low_m", "b", "low_s", "r_c", "bias", "load_bias", "pose")
 
 
-@njit(cache=True)
-def work_layout(n, m, k):
-    """Offsets (10,) of :data:`WORK_FIELDS` in the work array, and its size last."""
+@njit(cache=True, inline="always")
+def _offsets(n, m, k):
+    """The offsets of :data:`WORK_FIELDS` in the work array, and its size last (10 ints)."""
     mk = m * k
-    sizes = (n * n, n * m, m * m, m * mk, mk * mk, mk, n, m, 12 + m)
-    out = np.empty(len(sizes) + 1, dtype=np.int64)
-    at = 0
-    for i in range(len(sizes)):
-        out[i] = at
-        at += sizes[i]
-    out[len(sizes)] = at
-    return out
+    o1 = n * n  # low_d
+    o2 = o1 + n * m  # w
+    o3 = o2 + m * m  # low_m
+    o4 = o3 + m * mk  # b
+    o5 = o4 + mk * mk  # low_s
+    o6 = o5 + mk  # r_c
+    o7 = o6 + n  # bias
+    o8 = o7 + m  # load_bias
+    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o8 + 12 + m)  # pose last
+
+
+def work_layout(n: int, m: int, k: int) -> np.ndarray:
+    """Offsets (10,) of :data:`WORK_FIELDS` in the work array, and its size last."""
+    return np.array(_offsets(n, m, k), dtype=np.int64)
 
 
 def work_size(n: int, m: int, k: int) -> int:
@@ -67,7 +73,7 @@ def work_size(n: int, m: int, k: int) -> int:
     return int(work_layout(n, m, k)[-1])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cholesky_into(a, low, floor):
     """``L L^T = A`` into ``low``'s lower triangle, reading A's; False at a small pivot.
 
@@ -90,7 +96,7 @@ def _cholesky_into(a, low, floor):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _forward(low, x):
     """``x <- L^-1 x`` in place, x (m, c)."""
     m, c = x.shape
@@ -104,7 +110,7 @@ def _forward(low, x):
             x[i, col] *= inv
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _forward1(low, x):
     """``x <- L^-1 x`` in place, x (m,)."""
     for i in range(x.size):
@@ -114,7 +120,7 @@ def _forward1(low, x):
         x[i] = s / low[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _back1(low, x):
     """``x <- L^-T x`` in place, x (m,)."""
     for i in range(x.size - 1, -1, -1):
@@ -124,9 +130,10 @@ def _back1(low, x):
         x[i] = s / low[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _views(work, n, m, k):
-    at = work_layout(n, m, k)
+    """The fields of the work array as views, in :data:`WORK_FIELDS`' order."""
+    at = _offsets(n, m, k)
     mk = m * k
     return (
         work[at[0] : at[1]].reshape((n, n)),

@@ -93,6 +93,19 @@ class ConstrainedChain:
         """Write qdd (n) at a state under ``tau`` into ``out[:n]`` (as :meth:`solve`)."""
         out[: self._n] = self.solve(q, qdot, tau, load_wrench, False, fresh)[0]
 
+    def observe(self, q, qdot, tau, load_wrench=None):
+        """``(position (3,), rotation (3, 3), twist (6,), F_e (6 k,))`` of the load at a state.
+
+        As the KKT backend's ``observe``: the grasp wrenches under ``tau`` and the load's
+        pose and twist (world axes) of the same solve; new arrays.
+        """
+        wrenches = self.solve(q, qdot, tau, load_wrench)[2]
+        pose = self._last_load_pose
+        rotation = pose.rotation.copy()
+        body = self._v[self._n :]
+        twist = np.concatenate([rotation @ body[:3], rotation @ body[3:]])
+        return pose.translation.copy(), rotation, self.system.task.select(twist), wrenches
+
     def solve(
         self,
         q: np.ndarray,
@@ -145,8 +158,7 @@ class ConstrainedChain:
             raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
         if not full:
             return ddq[:n].copy(), None, None
-        self.last_load_pose = load_pose
-        self.last_body_twist = self._v[n:].copy()
+        self._last_load_pose = load_pose
         rotation = load_pose.rotation
         v_body = self._v[n : n + 3]
         w_body = self._v[n + 3 :]

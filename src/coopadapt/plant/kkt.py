@@ -71,10 +71,6 @@ class KktChain:
         self._qdot = np.zeros(n)  # the qdot of the pass in data
         layout = work_layout(n, m, k)
         self._pose = self._work[layout[WORK_FIELDS.index("pose")] : layout[-1]]
-        #: the load's position, rotation and twist (task rows) at the last full solve
-        self.last_load_position: np.ndarray | None = None
-        self.last_load_rotation: np.ndarray | None = None
-        self.last_load_twist: np.ndarray | None = None
         # the kernel's arguments around qdot and tau (arrays filled in place by each pass)
         self._head = (self._rows, self._columns, self._starts, self._supports)
         self._middle = (
@@ -177,17 +173,22 @@ class KktChain:
     ):
         """``(qdd, load_acceleration, wrenches)``; with ``full=False`` only qdd.
 
-        As :meth:`solve_into`, into new arrays; a full solve also keeps the load's pose and
-        twist (``last_load_position``, ``last_load_rotation``, ``last_load_twist``).
+        As :meth:`solve_into`, into new arrays.
         """
         out = np.empty(self.out_size)
         self.solve_into(q, qdot, tau, load_wrench, out, fresh)
         cut_qdd, cut_xdd, cut_wrenches = self._cuts
-        qdd = out[cut_qdd]
         if not full:
-            return qdd, None, None
+            return out[cut_qdd], None, None
+        return out[cut_qdd], out[cut_xdd], out[cut_wrenches]
+
+    def observe(self, q, qdot, tau, load_wrench=None):
+        """``(position (3,), rotation (3, 3), twist (m,), F_e (m k,))`` of the load at a state.
+
+        The grasp wrenches under ``tau``, and the load's pose and twist (task rows) that the
+        solve's factorisation computed; new arrays.
+        """
+        out = np.empty(self.out_size)
+        self.solve_into(q, qdot, tau, load_wrench, out)
         pose = self._pose.copy()
-        self.last_load_position = pose[:3]
-        self.last_load_rotation = pose[3:12].reshape(3, 3)
-        self.last_load_twist = pose[12:]
-        return qdd, out[cut_xdd], out[cut_wrenches]
+        return pose[:3], pose[3:12].reshape(3, 3), pose[12:], out[self._cuts[2]]

@@ -162,22 +162,14 @@ class Plant:
 
         Returns ``(position, rotation, twist, F_e)``, new arrays at each call, which the plant
         also keeps for :meth:`load_pose`, :meth:`load_rotation` and :meth:`load_twist` at
-        this state: treat them as read-only.
+        this state: treat them as read-only. The faults act as in :meth:`accelerations`.
         """
-        wrenches = self.accelerations(state, tau).wrenches
-        chain = self._chain  # the solve has just computed the load's pose and twist
-        if self.backend == "pinocchio":
-            pose = chain.last_load_pose
-            position, rotation = pose.translation.copy(), pose.rotation.copy()
-            body = chain.last_body_twist
-            twist = self.system.task.select(
-                np.concatenate([rotation @ body[:3], rotation @ body[3:]])
-            )
-        else:
-            position, rotation = chain.last_load_position, chain.last_load_rotation
-            twist = chain.last_load_twist
-        self._observed = (state, position, rotation, twist, wrenches)
-        return position, rotation, twist, wrenches
+        tau = self._applied_torque(tau)
+        if self.faults.has_friction:
+            tau = tau + self.faults.friction_torque(state.qdot)
+        observed = self._chain.observe(state.q, state.qdot, tau, self.faults.wrench(state.t))
+        self._observed = (state, *observed)
+        return observed
 
     def _applied_torque(self, tau: np.ndarray) -> np.ndarray:
         """The command checked (shape, finiteness) and clipped to the torque limits."""

@@ -74,6 +74,7 @@ class Sensors:
         self.delay = int(delay)
         self._rng = np.random.default_rng(self.noise.seed)
         self._queue: deque[Measurement] = deque()
+        self._exact = self.noise == NoiseModel(seed=self.noise.seed)  # no noise, no bias
 
     def _noisy(self, value: np.ndarray, std: float, bias: float = 0.0) -> np.ndarray:
         if std == 0.0 and bias == 0.0:
@@ -92,6 +93,8 @@ class Sensors:
 
     def _sample(self, state: PlantState, tau: np.ndarray) -> Measurement:
         position, rotation, twist, wrenches = self.plant.observe_arrays(state, tau)
+        if self._exact:  # what the noisy path gives with every deviation zero
+            return Measurement(state.t, state.q, state.qdot, position, rotation, twist, wrenches)
         n = self.noise
         if n.load_pose_std > 0.0:
             rotation = rotation @ pin.exp3(n.load_pose_std * self._rng.standard_normal(3))
