@@ -11,6 +11,7 @@ from coopadapt.errors import SingularJacobianError
 from coopadapt.kernels.geometry import frame_jacobian_rates, frame_jacobians
 from coopadapt.kernels.linalg import cholesky_solve, quadratic_form_upper
 from coopadapt.kernels.so3 import exp3, jlog3, log3, pose_xyzquat
+from coopadapt.model.placements import FramePlacements
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.plant import Plant, Sensors
 from coopadapt.trajectory import Hold
@@ -258,3 +259,25 @@ def test_wrongly_sized_inputs_are_refused_before_the_kernels_see_them():
     with pytest.raises(ShapeError, match="joint torques"):
         plant.step(state, np.zeros(system.nv - 1), 2e-3)
     assert Weighting("exponential", 1.0)(800.0)[0] == np.inf  # no OverflowError
+
+
+@pytest.mark.parametrize("make", [two_pandas, two_planar_arms], ids=["pandas", "planar"])
+def test_frame_placements_read_in_place_equal_pinocchios_own(make):
+    """Every frame's placement through the view of data.oMf equals ``homogeneous``, exactly.
+
+    The view is made once; two passes at different configurations check that it follows
+    Pinocchio's memory (a transposed rotation or a stale copy would differ).
+    """
+    system, q0, _ = make()
+    stacked = system.stacked_model()
+    model, data = stacked.model, stacked.model.createData()
+    frames = list(range(model.nframes))
+    placements = FramePlacements(model, data, frames)
+    assert placements.in_place  # the layout this Pinocchio build has
+    out = np.empty((len(frames), 4, 4))
+    rng = np.random.default_rng(0)
+    for q in (q0, q0 + 0.3 * rng.standard_normal(q0.size)):
+        pin.forwardKinematics(model, data, q)
+        placements.update(out)
+        for i, frame in enumerate(frames):
+            np.testing.assert_array_equal(out[i], data.oMf[frame].homogeneous)

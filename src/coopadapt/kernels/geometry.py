@@ -18,6 +18,7 @@ __all__ = [
     "restrict_rows",
     "frame_jacobians",
     "frame_jacobian_rates",
+    "gather_placements",
 ]
 
 
@@ -204,3 +205,20 @@ def frame_jacobian_rates(
             rate_out[1, c] = joint_jacobian_rates[1, c] + dwz * px - dwx * pz + wz * vx - wx * vz
             rate_out[2, c] = joint_jacobian_rates[2, c] + dwx * py - dwy * px + wx * vy - wy * vx
             rate_out[3, c], rate_out[4, c], rate_out[5, c] = dwx, dwy, dwz
+
+
+@njit(cache=True)
+def gather_placements(frames, ids, out):
+    """Write frame ``ids[i]``'s 4x4 world placement into ``out[i]`` (k, 4, 4).
+
+    ``frames`` (nframes, 12): each frame's rotation, column-major, then its translation, as
+    Pinocchio stores ``data.oMf`` (see :mod:`coopadapt.model.placements`).
+    """
+    for i in range(ids.size):
+        f = ids[i]
+        for r in range(3):
+            for c in range(3):
+                out[i, r, c] = frames[f, r + 3 * c]
+            out[i, r, 3] = frames[f, 9 + r]
+            out[i, 3, r] = 0.0
+        out[i, 3, 3] = 1.0

@@ -17,6 +17,7 @@ import pinocchio as pin
 from coopadapt.kernels.closed_chain import grasp_errors, position_steps, velocity_steps
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.integrate import rk4_combine, rk4_point
+from coopadapt.model.placements import FramePlacements
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 
 __all__ = ["rk4_step", "Rk4Scratch", "GraspProjector"]
@@ -83,6 +84,7 @@ class GraspProjector:
         self._starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
         self._jac6 = np.empty((6, system.nv))
         self._grasps = np.empty((system.n_robots, 4, 4))
+        self._placements = FramePlacements(self._model, self._data, self._frames)
         self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
         #: the residual at the configuration :meth:`project` returned last (None if it ran
@@ -93,8 +95,7 @@ class GraspProjector:
         """Grasp placements and world-aligned Jacobians of every robot at q."""
         model, data = self._model, self._data
         pin.computeJointJacobians(model, data, q)
-        for i, frame in enumerate(self._frames):
-            self._grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
+        self._placements.update(self._grasps)
         frame_jacobians(data.J, self._supports, self._starts, self._grasps, self._jac6)
 
     def errors(self, q: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ from coopadapt.kernels.kkt_factors import (
     work_size,
 )
 from coopadapt.model.load import RigidLoad
+from coopadapt.model.placements import FramePlacements
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 
 __all__ = ["KktChain"]
@@ -59,6 +60,7 @@ class KktChain:
         self._no_wrench = np.zeros(6)
         self._key = b""  # the (q, qdot) of the terms in data, as bytes
         self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
+        self._placements = FramePlacements(self._model, self._data, self._frames)
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
         cuts = np.cumsum([0, n, m, m * k]).tolist()
         # where qdd, xdd and F_e lie in the resolve's flat output
@@ -94,9 +96,7 @@ class KktChain:
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)  # J and its rate
         self._factored = False
         self._qdot[:] = qdot
-        grasps = self._grasps
-        for i, frame in enumerate(self._frames):
-            grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
+        self._placements.update(self._grasps)
 
     def _ensure_terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         key = q.tobytes() + qdot.tobytes()
