@@ -282,3 +282,55 @@ def test_the_reader_reads_format_1_and_tolerates_absent_datasets(tmp_path):
     status = trajectory_status(path)
     assert status.samples == 0 and status.state == "diverged"
     assert "no samples" in status.describe()
+
+
+@pytest.mark.parametrize("copy", ["copy_file_range", "read_and_write"])
+@pytest.mark.parametrize("rows", [0, 1, 613])
+def test_the_closed_file_holds_every_appended_row_as_it_was_given(
+    tmp_path, monkeypatch, copy, rows
+):
+    """Closing copies the rows as bytes: each dataset is the stack of the rows, exactly.
+
+    ``read_and_write``: the fallback where ``copy_file_range`` is missing (EXDEV, ENOSYS).
+    613 rows: two flushes of 250 and a partial third; the run stops before its 1001 samples.
+    """
+    import errno
+
+    from coopadapt.results import TrajectoryWriter, read_trajectory, trajectory_status
+    from coopadapt.results.trajectory_file import sample_shapes
+    from coopadapt.scenario import build
+
+    if copy == "read_and_write":
+
+        def missing(*args):
+            raise OSError(errno.EXDEV, "cross-device")
+
+        monkeypatch.setattr(os, "copy_file_range", missing)
+    built = build(load_scenario(_planar(2.0)))
+    shapes = sample_shapes(built.system, built.controller)
+    rng = np.random.default_rng(rows)
+    given = [
+        {name: rng.standard_normal(shape) for name, shape in shapes.items()} for _ in range(rows)
+    ]
+    path = tmp_path / "trajectory.h5"
+    writer = TrajectoryWriter(path, built)
+    for row in given:
+        writer.append(row)
+    writer.close(failure="stopped early")
+    with h5py.File(path) as f:
+        assert f["n_samples"][()] == rows and f.attrs["failure"] == "stopped early"
+        for name, shape in shapes.items():
+            expected = np.array([row[name] for row in given]).reshape(rows, *shape)
+            np.testing.assert_array_equal(f[name][()], expected, err_msg=name)
+        stored = {name: f[name][()] for name in f}
+        attrs = dict(f.attrs)
+    assert trajectory_status(path).samples == rows
+    old = tmp_path / "lzf.h5"  # as main closed files before: chunked, LZF-compressed
+    with h5py.File(old, "w") as f:
+        f.attrs.update(attrs)
+        for name, value in stored.items():
+            packed = {"chunks": (min(rows, 256), *value.shape[1:]), "compression": "lzf"}
+            f.create_dataset(name, data=value, **(packed if rows and name in shapes else {}))
+    with read_trajectory(old) as data, read_trajectory(path) as new:
+        for name in shapes:
+            np.testing.assert_array_equal(data[name], new[name], err_msg=name)

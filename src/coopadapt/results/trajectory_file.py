@@ -49,8 +49,11 @@ whole before the first sample: every per-sample dataset is allocated for the run
 place. HDF5 is then closed, and the samples go in as plain writes into the allocated rows,
 ``flush_every`` rows at a time, each block followed by the new ``n_samples``: nothing else
 in the file changes, so HDF5's own structures are never half-written. When the run ends
-(finished, diverged, interrupted) the rows are copied into a file of exact lengths with
-``complete`` and ``failure`` set, renamed over the first. A killed run thus leaves the
+(finished, diverged, interrupted) HDF5 builds a second file of the same layout with the
+exact lengths and ``complete`` and ``failure`` set, the rows are copied into it as bytes
+(``copy_file_range``: neither decoded nor compressed, about 0.02 s for a 10 s default run
+against 0.13 s for re-encoding them with LZF, for a file 17 % larger), and it is renamed
+over the first. A killed run thus leaves the
 first file: every dataset ``planned_samples`` long, the first ``n_samples`` rows hold every
 sample up to the last flush, the rest NaN; :func:`coopadapt.results.read_trajectory` and
 :func:`~coopadapt.results.trajectory_status` read it so. (HDF5's SWMR mode was measured
@@ -64,6 +67,7 @@ composite law's datasets (``eps``, ``V_parameters``) are written by its runs onl
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -128,7 +132,6 @@ DATASETS = (
 )
 COMPOSITE_DATASETS = ("eps", "V_parameters")  # written by the composite law's runs only
 _WRENCHES = ("F_e", "F_e_true", "F_I", "F_I_des")  # recorded in task rows, stored in 6 rows a grasp
-_COPY_ROWS = 8192  # rows copied at a time when the file is closed
 
 
 def sample_shapes(system, controller=None) -> dict[str, tuple[int, ...]]:
@@ -161,13 +164,21 @@ def _xyzquat(placement: pin.SE3) -> np.ndarray:
 
 
 def _allocated(f: h5py.File, name: str, shape: tuple[int, ...], fill) -> None:
-    """A contiguous dataset allocated and filled at creation (its later writes touch only data)."""
+    """A contiguous dataset allocated at creation (its later writes touch only data).
+
+    Filled with ``fill`` (an int or a float), or, with ``None``, left as it comes (float:
+    every byte is written afterwards).
+    """
     dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
     dcpl.set_layout(h5py.h5d.CONTIGUOUS)
     dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
-    dcpl.set_fill_time(h5py.h5d.FILL_TIME_ALLOC)
-    fill = np.asarray(fill, dtype="<i8" if isinstance(fill, int) else "<f8")
-    dcpl.set_fill_value(fill)
+    if fill is None:
+        dcpl.set_fill_time(h5py.h5d.FILL_TIME_NEVER)
+        fill = np.float64(np.nan)
+    else:
+        dcpl.set_fill_time(h5py.h5d.FILL_TIME_ALLOC)
+        fill = np.asarray(fill, dtype="<i8" if isinstance(fill, int) else "<f8")
+        dcpl.set_fill_value(fill)
     dcpl.set_obj_track_times(False)
     space = h5py.h5s.create_simple(shape) if shape else h5py.h5s.create(h5py.h5s.SCALAR)
     h5py.h5d.create(f.id, name.encode(), h5py.h5t.py_create(fill.dtype), space, dcpl=dcpl)
@@ -304,35 +315,43 @@ class TrajectoryWriter:
         with shielded():
             try:
                 self.flush()
+                tmp = self.path.with_name(f".{self.path.name}.closing")
+                with _write_errors(tmp):
+                    self._write_final(tmp, failure, complete)
             finally:
                 os.close(self._fd)
                 self._fd = None
-            tmp = self.path.with_name(f".{self.path.name}.closing")
-            with (
-                _write_errors(tmp),
-                h5py.File(self.path, "r") as src,
-                h5py.File(
-                    tmp,
-                    "w",
-                    rdcc_nbytes=0,  # no chunk cache: a failed write raises here, not later
-                ) as dst,
-            ):
-                for key, value in src.attrs.items():
-                    dst.attrs[key] = value
-                dst.attrs["complete"] = bool(complete)
-                dst.attrs["failure"] = failure or ""
-                dst.create_dataset("P_r_true", data=src["P_r_true"][()])
-                dst.create_dataset("n_samples", data=np.int64(self._rows))
-                rows = min(self._rows, 256)  # chunks of 256 samples, as format 1
-                for name, shape in self._shapes.items():
-                    packed = {"chunks": (rows, *shape), "compression": "lzf"} if rows else {}
-                    out = dst.create_dataset(  # LZF: fast, about 15 % smaller (default run)
-                        name, shape=(self._rows, *shape), dtype="<f8", **packed
-                    )
-                    for start in range(0, self._rows, _COPY_ROWS):
-                        stop = min(start + _COPY_ROWS, self._rows)
-                        out[start:stop] = src[name][start:stop]
             os.replace(tmp, self.path)
+
+    def _write_final(self, tmp: Path, failure: str | None, complete: bool) -> None:
+        """The file of exact lengths at ``tmp``: HDF5 builds it, the rows are copied as bytes.
+
+        Its datasets are contiguous and allocated at creation, like the first file's, so the
+        rows of each (``n_samples`` of them, contiguous at the start of its storage in the
+        first file) go over in one kernel-side copy, neither decoded nor re-encoded.
+        """
+        rows = self._rows
+        with (
+            h5py.File(self.path, "r") as src,
+            h5py.File(tmp, "w", rdcc_nbytes=0) as dst,  # no cache: a failed write raises here
+        ):
+            for key, value in src.attrs.items():
+                dst.attrs[key] = value
+            dst.attrs["complete"] = bool(complete)
+            dst.attrs["failure"] = failure or ""
+            dst.create_dataset("P_r_true", data=src["P_r_true"][()])
+            dst.create_dataset("n_samples", data=np.int64(rows))
+            for name, shape in self._shapes.items():
+                _allocated(dst, name, (rows, *shape), None)
+            offsets = {name: dst[name].id.get_offset() for name in self._shapes}
+        fd = os.open(tmp, os.O_WRONLY)
+        try:
+            for name, shape in self._shapes.items():
+                if offsets[name] is not None:  # None: no bytes (no rows)
+                    size = rows * 8 * int(np.prod(shape))
+                    _copy_bytes(self._fd, self._offsets[name], fd, offsets[name], size)
+        finally:
+            os.close(fd)
 
     def discard(self) -> None:
         """Close without finishing (the folder that holds the file is being removed)."""
@@ -365,3 +384,26 @@ def _write_all(fd: int, array: np.ndarray, offset: int) -> None:
     while view:
         written = os.pwrite(fd, view, offset)
         view, offset = view[written:], offset + written
+
+
+def _copy_bytes(src: int, src_offset: int, dst: int, dst_offset: int, size: int) -> None:
+    """Copy ``size`` bytes between two files (``copy_file_range``, else read and write)."""
+    try:
+        while size:
+            done = os.copy_file_range(src, dst, size, src_offset, dst_offset)
+            if not done:
+                raise OSError(errno.EIO, "short copy", "trajectory.h5")
+            size, src_offset, dst_offset = size - done, src_offset + done, dst_offset + done
+    except OSError as err:
+        if err.errno not in (errno.EXDEV, errno.ENOSYS, errno.EOPNOTSUPP, errno.EINVAL):
+            raise
+        while size:  # a file system or kernel without the system call
+            block = os.pread(src, min(size, 1 << 24), src_offset)
+            if not block:
+                raise OSError(errno.EIO, "short read", "trajectory.h5") from err
+            _write_all(dst, np.frombuffer(block, np.uint8), dst_offset)
+            size, src_offset, dst_offset = (
+                size - len(block),
+                src_offset + len(block),
+                dst_offset + len(block),
+            )
