@@ -23,7 +23,7 @@ from coopadapt.control.adaptive import AdaptiveController, ControllerState, Cont
 from coopadapt.control.base import Controller, check_controller
 from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
 from coopadapt.kernels.linalg import max_abs
-from coopadapt.kernels.lyapunov import lyapunov_value
+from coopadapt.kernels.lyapunov import lyapunov_of_sample
 from coopadapt.kernels.so3 import pose_xyzquat
 from coopadapt.model.load import RigidLoad
 from coopadapt.plant.plant import Plant, PlantState
@@ -95,6 +95,82 @@ class SimulationLog:
         return self.count
 
 
+class _TrueLoad:
+    """The plant's true load parameters P_o (10,) and M(I) (6, 6), read once per load.
+
+    The loop's rows share the array of P_o (read-only) while the plant holds the same load.
+    """
+
+    def __init__(self, plant: Plant):
+        self.plant = plant
+        self.load: RigidLoad | None = None
+        self.truth: tuple[np.ndarray, np.ndarray] | None = None
+
+    def __call__(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(P_o, M(I))`` of the plant's load now."""
+        load = self.plant.load
+        if load is not self.load:
+            parameters = load.parameters  # a copy of the load's own
+            parameters.flags.writeable = False
+            self.load, self.truth = load, (parameters, load.body_mass_matrix)
+        return self.truth
+
+
+class _Lyapunov:
+    """V of Eq. (53) and its dissipation rate for one run of ``controller`` on ``plant``.
+
+    What does not change during a run is looked up once: Gamma and K of the controller, the
+    robots' true parameters, and the load's true parameters and M(I) while the plant holds
+    the same load (``true_load``; a payload change swaps it).
+    """
+
+    def __init__(self, plant: Plant, controller: AdaptiveController, true_load=None):
+        gamma_r, gamma_o = controller.adaptation_weights  # Gamma, zero where nothing adapts
+        self.extension = getattr(controller, "lyapunov_extension", None)
+        if self.extension is not None:  # its own Gamma(t) replaces the constant one
+            gamma_r, gamma_o = np.zeros_like(gamma_r), np.zeros_like(gamma_o)
+        self.gammas = gamma_r, gamma_o
+        self.gains = controller.velocity_gains
+        self.rows = controller.task_rows
+        self.plant = plant
+        self.robot_truth = plant.robot_parameters
+        self.true_load = _TrueLoad(plant) if true_load is None else true_load
+
+    def __call__(
+        self, state: PlantState, out: ControlOutput, estimates: ControllerState, row=None
+    ) -> tuple[float, float]:
+        """``(V, rho^T K rho)`` at one sample (see :func:`lyapunov_terms`)."""
+        plant = self.plant
+        load_truth, load_body_mass = self.true_load()
+        gamma_r, gamma_o = self.gammas
+        k_r, k_o = self.gains
+        value, dissipation = lyapunov_of_sample(
+            out.weight,
+            state.qdot,
+            out.reference_velocity,
+            plant.load_twist(state),
+            out.load_reference_velocity,
+            plant.mass_matrix_upper(state),
+            plant.load_rotation(state),
+            load_body_mass,
+            self.rows,
+            estimates.robot_parameters,
+            self.robot_truth,
+            gamma_r,
+            estimates.load_parameters,
+            load_truth,
+            gamma_o,
+            k_r,
+            k_o,
+        )
+        if self.extension is not None:
+            energy, extra = self.extension(estimates, out, self.robot_truth, load_truth)
+            value, dissipation = value + energy, dissipation + extra
+            if row is not None:
+                row["V_parameters"] = energy
+        return float(value), float(dissipation)
+
+
 def lyapunov_terms(
     plant: Plant,
     controller: AdaptiveController,
@@ -112,34 +188,10 @@ def lyapunov_terms(
     ``s_o = xdot - v_o`` (not the controller's own s, which sees the sensors). A controller
     with a ``lyapunov_extension`` (the composite law) adds its own parameter term and
     dissipation (:meth:`coopadapt.control.composite.CompositeController.lyapunov_extension`);
-    ``row``, if given, then receives that parameter term as ``V_parameters``.
+    ``row``, if given, then receives that parameter term as ``V_parameters``. (The loop
+    keeps one :class:`_Lyapunov` for the run instead of calling this at each sample.)
     """
-    gamma_r, gamma_o = controller.adaptation_weights  # Gamma, zero where nothing adapts
-    extension = getattr(controller, "lyapunov_extension", None)
-    if extension is not None:  # its own Gamma(t) replaces the constant one
-        gamma_r, gamma_o = np.zeros_like(gamma_r), np.zeros_like(gamma_o)
-    k_r, k_o = controller.velocity_gains
-    value, dissipation = lyapunov_value(
-        out.weight,
-        state.qdot - out.reference_velocity,
-        plant.load_twist(state) - out.load_reference_velocity,
-        plant.mass_matrix_upper(state),
-        plant.load_rotation(state),
-        plant.load.body_mass_matrix,
-        controller.task_rows,
-        estimates.robot_parameters - plant.robot_parameters,
-        gamma_r,
-        estimates.load_parameters - plant.load.parameters,
-        gamma_o,
-        k_r,
-        k_o,
-    )
-    if extension is not None:
-        energy, extra = extension(estimates, out, plant.robot_parameters, plant.load.parameters)
-        value, dissipation = value + energy, dissipation + extra
-        if row is not None:
-            row["V_parameters"] = energy
-    return float(value), float(dissipation)
+    return _Lyapunov(plant, controller)(state, out, estimates, row)
 
 
 @np.errstate(over="ignore", invalid="ignore")  # a divergence is detected and reported
@@ -193,9 +245,10 @@ def run_closed_loop(
     lyapunov = check_controller(controller).has_lyapunov
     state = initial_state
     tau_prev = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
+    true_load = _TrueLoad(plant)
+    terms = _Lyapunov(plant, controller, true_load) if record_lyapunov and lyapunov else None
     dissipated = 0.0
     last_rate = None
-    v0 = None
     clock = time.perf_counter
     spent = [0.0, 0.0, 0.0, 0.0]  # sensors, controller, record, plant (s)
     try:
@@ -215,18 +268,17 @@ def run_closed_loop(
             err = max_abs(out.error)
             if err > DIVERGENCE_ERROR_LIMIT:
                 raise DivergenceError(state.t, f"the load error reached {err:.3g} m or rad")
-            row = _sample_row(plant, state, meas, out, estimates, tau_prev)
-            if record_lyapunov and not lyapunov:  # a baseline: no V to balance
-                row["V"] = row["dissipation"] = row["V_balance"] = math.nan
-            elif record_lyapunov:
-                v, rate = lyapunov_terms(plant, controller, state, out, estimates, row)
+            row = _sample_row(plant, state, meas, out, estimates, tau_prev, true_load()[0])
+            if terms is not None:
+                v, rate = terms(state, out, estimates, row)
                 if last_rate is not None:
                     dissipated += 0.5 * control_period * (rate + last_rate)
                 last_rate = rate
-                v0 = v if v0 is None else v0
                 row["V"] = v
                 row["dissipation"] = dissipated
                 row["V_balance"] = v + dissipated
+            elif record_lyapunov:  # a baseline: no V to balance
+                row["V"] = row["dissipation"] = row["V_balance"] = math.nan
             log.append(row)
             if on_sample is not None:
                 on_sample(row)
@@ -259,9 +311,9 @@ def run_closed_loop(
     return log
 
 
-def _sample_row(plant, state, meas, out, estimates, tau_prev) -> dict[str, object]:
-    system = plant.system
-    task = system.task
+def _sample_row(plant, state, meas, out, estimates, tau_prev, load_truth) -> dict[str, object]:
+    """One sample's signals by dataset name; ``load_truth``: the plant's true P_o (10,)."""
+    task = plant.system.task
     desired = out.desired
     return {
         "t": state.t,
@@ -291,6 +343,6 @@ def _sample_row(plant, state, meas, out, estimates, tau_prev) -> dict[str, objec
         "v_o": out.load_reference_velocity,
         "vdot_o": out.load_reference_velocity_rate,
         "grasp_residual": plant.grasp_residual(state),
-        "P_o_true": plant.load.parameters,
+        "P_o_true": load_truth,
         **({} if out.prediction_error is None else {"eps": out.prediction_error}),
     }

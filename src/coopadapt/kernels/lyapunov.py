@@ -7,7 +7,7 @@ from numba import njit
 
 from coopadapt.kernels.linalg import quadratic_form_upper
 
-__all__ = ["lyapunov_value"]
+__all__ = ["lyapunov_value", "lyapunov_of_sample"]
 
 
 @njit(cache=True)
@@ -51,3 +51,46 @@ def lyapunov_value(
     )
     dissipation = np.sum(rho_r * k_r * rho_r) + weight * weight * np.sum(s_o * k_o * s_o)
     return kinetic + potential, dissipation
+
+
+@njit(cache=True)
+def lyapunov_of_sample(
+    weight,
+    qdot,
+    reference_velocity,
+    load_twist,
+    load_reference_velocity,
+    mass_upper,
+    rotation,
+    load_body_mass,
+    rows,
+    robot_estimate,
+    robot_truth,
+    robot_weights,
+    load_estimate,
+    load_truth,
+    load_weights,
+    k_r,
+    k_o,
+):
+    """:func:`lyapunov_value` of one sample, its velocity and parameter errors formed here.
+
+    ``s_r = qdot - v_r`` (n,), ``s_o = xdot - v_o`` (m,, task rows), ``Pt_r = Phat_r - P_r``
+    and ``Pt_o = Phat_o - P_o``: one compiled call instead of four array subtractions and
+    the call (the same operations in the same order, so the same numbers).
+    """
+    return lyapunov_value(
+        weight,
+        qdot - reference_velocity,
+        load_twist - load_reference_velocity,
+        mass_upper,
+        rotation,
+        load_body_mass,
+        rows,
+        robot_estimate - robot_truth,
+        robot_weights,
+        load_estimate - load_truth,
+        load_weights,
+        k_r,
+        k_o,
+    )
