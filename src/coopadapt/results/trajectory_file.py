@@ -69,6 +69,7 @@ from __future__ import annotations
 
 import errno
 import json
+import operator
 import os
 import re
 from collections.abc import Iterator
@@ -207,7 +208,7 @@ class TrajectoryWriter:
         self._wrench_columns = np.array(
             [6 * i + r for i in range(system.n_robots) for r in task.rows], dtype=np.int64
         )
-        self._buffer: list[dict] = []  # rows not yet written (at most flush_every)
+        self._buffer: _Block | None = None  # rows not yet written (about flush_every)
         self._rows = 0  # rows in the file (its n_samples)
         self._fd: int | None = None
         self._offsets: dict[str, int] = {}
@@ -260,25 +261,29 @@ class TrajectoryWriter:
 
     # -- samples ----------------------------------------------------------------------------
     def append(self, row: dict) -> None:
-        """Buffer one row; write the buffer every ``flush_every`` rows."""
-        if self._rows + len(self._buffer) >= self.capacity:
+        """Buffer one row (copied at once); write the buffer every ``flush_every`` rows."""
+        if self.samples >= self.capacity:
             raise ValueError(f"{self.path} was planned for {self.capacity} samples, no more")
+        if self._buffer is None:
+            self._buffer = _Block(row, self._shapes, self.flush_every)
         self._buffer.append(row)
-        if len(self._buffer) >= self.flush_every:
+        if self._buffer.count >= self.flush_every:
             self.flush()
 
-    def _block(self, name: str) -> np.ndarray:
-        """One dataset's buffered rows (NaN where a row lacks it), wrenches in 6 rows a grasp."""
-        rows = self._buffer
-        shape = (len(rows), *self._shapes[name])
-        if name not in rows[0]:
-            return np.full(shape, np.nan)
-        block = np.asarray([row[name] for row in rows], dtype="<f8")
-        if name in _WRENCHES and block.shape != shape:
-            full = np.zeros(shape)
-            full[:, self._wrench_columns] = block
-            block = full
-        return block
+    def _blocks(self) -> Iterator[tuple[str, np.ndarray]]:
+        """Each dataset's buffered rows (NaN where the rows lack it), wrenches in 6 rows a grasp."""
+        block = self._buffer
+        count = block.count
+        for name, shape in self._shapes.items():
+            rows = block.rows(name)
+            if rows is None:
+                yield name, np.full((count, *shape), np.nan)
+            elif name in _WRENCHES and rows.shape[1] == self._wrench_columns.size != shape[0]:
+                full = np.zeros((count, *shape))
+                full[:, self._wrench_columns] = rows
+                yield name, full
+            else:
+                yield name, rows.reshape(count, *shape)
 
     def flush(self) -> None:
         """Write the buffered rows, then the new ``n_samples``.
@@ -287,20 +292,20 @@ class TrajectoryWriter:
         simply done again by the next one; until ``n_samples`` is written the rows do not
         count.
         """
-        count = len(self._buffer)
-        if not count or self._fd is None:
+        if self._buffer is None or not self._buffer.count or self._fd is None:
             return
-        for name, shape in self._shapes.items():
-            row_bytes = 8 * int(np.prod(shape))
-            _write_all(self._fd, self._block(name), self._offsets[name] + self._rows * row_bytes)
+        count = self._buffer.count
+        for name, block in self._blocks():
+            row_bytes = 8 * int(np.prod(self._shapes[name]))
+            _write_all(self._fd, block, self._offsets[name] + self._rows * row_bytes)
         _write_all(self._fd, np.array([self._rows + count], "<i8"), self._offsets["n_samples"])
         self._rows += count
-        self._buffer = []
+        self._buffer = None
 
     @property
     def samples(self) -> int:
         """Rows recorded so far (flushed or not)."""
-        return self._rows + len(self._buffer)
+        return self._rows + (0 if self._buffer is None else self._buffer.count)
 
     # -- the end ----------------------------------------------------------------------------
     def close(self, failure: str | None = None, complete: bool = False) -> None:
@@ -376,6 +381,52 @@ def _write_errors(path: Path) -> Iterator[None]:
             raise
         code = int(found.group(1))
         raise OSError(code, os.strerror(code), str(path)) from err
+
+
+class _Block:
+    """Rows not yet written, packed as they come: one row of numbers and one of arrays each.
+
+    The datasets the block holds are those of its first row. A row's arrays go into its
+    row of ``arrays`` in one ``concatenate``, while they are still in the cache (packing
+    them at the flush instead reads every row's arrays back from memory: about 7 us a row
+    against 2 for the default scenario).
+    """
+
+    def __init__(self, first: dict, shapes: dict[str, tuple[int, ...]], size: int):
+        self.names = [name for name, shape in shapes.items() if shape and name in first]
+        self.number_names = [name for name, shape in shapes.items() if not shape and name in first]
+        self.sizes = [int(np.size(first[name])) for name in self.names]
+        self.ends = np.cumsum(self.sizes, dtype=np.int64).tolist()
+        self.arrays = np.empty((size, self.ends[-1] if self.ends else 0))
+        self.numbers = np.empty((size, len(self.number_names)))
+        self._arrays_of, self._numbers_of = _picker(self.names), _picker(self.number_names)
+        self.count = 0
+
+    def append(self, row: dict) -> None:
+        """Copy one row in (the block grows if it is full: a flush failed)."""
+        i = self.count
+        if i == self.arrays.shape[0]:
+            self.arrays = np.concatenate([self.arrays, np.empty_like(self.arrays)])
+            self.numbers = np.concatenate([self.numbers, np.empty_like(self.numbers)])
+        np.concatenate(self._arrays_of(row), out=self.arrays[i])
+        self.numbers[i] = self._numbers_of(row)
+        self.count = i + 1
+
+    def rows(self, name: str) -> np.ndarray | None:
+        """The block's rows of one dataset, ``(count, size)``; None if it does not hold it."""
+        if name in self.number_names:
+            return self.numbers[: self.count, self.number_names.index(name), None]
+        if name not in self.names:
+            return None
+        j = self.names.index(name)
+        return self.arrays[: self.count, self.ends[j] - self.sizes[j] : self.ends[j]]
+
+
+def _picker(names: list[str]):
+    """``row -> tuple`` of the values of ``names`` (``operator.itemgetter``, always a tuple)."""
+    if len(names) > 1:
+        return operator.itemgetter(*names)
+    return lambda row: tuple(row[name] for name in names)
 
 
 def _write_all(fd: int, array: np.ndarray, offset: int) -> None:
