@@ -25,8 +25,9 @@ from coopadapt.kernels.lyapunov import lyapunov_value  # calls linalg.quadratic_
 import coopadapt.kernels
 assert coopadapt.kernels.__file__.startswith(sys.argv[1]), coopadapt.kernels.__file__
 value, _ = lyapunov_value(
-    1.0, np.ones(2), np.zeros(3), np.eye(2), np.eye(3), np.eye(6), np.array([0, 1, 5]),
-    np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.ones(2), np.ones(3),
+    1.0, np.ones(2), np.zeros(2), np.zeros(3), np.zeros(3), np.eye(2), np.eye(3), np.eye(6),
+    np.array([0, 1, 5]), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
+    np.zeros(1), np.ones(2), np.ones(3),
 )
 stats = lyapunov_value.stats
 print(json.dumps({"value": value, "hits": sum(stats.cache_hits.values()),

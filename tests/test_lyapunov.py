@@ -16,7 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from coopadapt.control import AdaptiveController, Gains, Weighting
-from coopadapt.kernels.lyapunov import lyapunov_of_sample, lyapunov_value
+from coopadapt.kernels.lyapunov import lyapunov_value
 from coopadapt.plant import Plant, Sensors
 from coopadapt.sim import lyapunov_terms
 from coopadapt.spatial import se3
@@ -100,19 +100,21 @@ def test_lyapunov_kernel_matches_the_plain_formula(name, seed):
     n, rows = system.nv, list(system.task.rows)
     m = len(rows)
     q = q0 + 0.2 * rng.standard_normal(n)
-    s_r, s_o = rng.standard_normal(n), rng.standard_normal(m)
+    qdot, v_r, twist, v_o = (rng.standard_normal(size) for size in (n, n, m, m))
+    s_r, s_o = qdot - v_r, twist - v_o
     rotation = pose.rotation @ se3(rpy=(0, 0, rng.normal())).rotation
     if system.task.is_full:
         rotation = se3(rpy=tuple(rng.normal(size=3))).rotation
     p = sum(r.n_parameters for r in system.robots)
-    p_err_r, p_err_o = rng.standard_normal(p), rng.standard_normal(10)
+    est_r, true_r, est_o, true_o = (rng.standard_normal(size) for size in (p, p, 10, 10))
+    p_err_r, p_err_o = est_r - true_r, est_o - true_o
     gam_r, gam_o = rng.uniform(0, 50, p), rng.uniform(0, 5, 10)
     k_r, k_o = rng.uniform(1, 20, n), rng.uniform(10, 60, m)
     w = float(rng.uniform(0.5, 3.0))
     mass_upper = np.triu(_robot_mass_matrix(system, q))  # only the upper triangle is read
     value, dissipation = lyapunov_value(
-        w, s_r, s_o, mass_upper, rotation, load.body_mass_matrix, np.array(rows), p_err_r,
-        gam_r, p_err_o, gam_o, k_r, k_o,
+        w, qdot, v_r, twist, v_o, mass_upper, rotation, load.body_mass_matrix, np.array(rows),
+        est_r, true_r, gam_r, est_o, true_o, gam_o, k_r, k_o,
     )  # fmt: skip
     s_o6 = np.zeros(6)
     s_o6[rows] = s_o
@@ -122,34 +124,6 @@ def test_lyapunov_kernel_matches_the_plain_formula(name, seed):
     assert dissipation == pytest.approx(
         w**2 * (np.sum(k_r * s_r**2) + np.sum(k_o * s_o**2)), rel=1e-12
     )
-
-
-@pytest.mark.parametrize("name", ["planar", "pandas"])
-@settings(max_examples=5, derandomize=True, deadline=None)
-@given(seed=st.integers(0, 2**16))
-def test_lyapunov_of_a_sample_is_the_value_of_its_errors_bit_for_bit(name, seed):
-    """The fused kernel forms s and Pt itself: the numbers of NumPy's subtractions, exactly."""
-    system = (two_planar_arms(4) if name == "planar" else two_pandas())[0]
-    rng = np.random.default_rng(seed)
-    n, rows = system.nv, np.array(system.task.rows)
-    m, p = rows.size, sum(r.n_parameters for r in system.robots)
-    qdot, v_r, twist, v_o = (rng.standard_normal(size) for size in (n, n, m, m))
-    mass_upper = np.triu(rng.standard_normal((n, n)))
-    rotation = se3(rpy=tuple(rng.normal(size=3))).rotation
-    load_mass = rng.standard_normal((6, 6))
-    est_r, true_r, est_o, true_o = (rng.standard_normal(size) for size in (p, p, 10, 10))
-    gam_r, gam_o = rng.uniform(0, 50, p), rng.uniform(0, 5, 10)
-    k_r, k_o = rng.uniform(1, 20, n), rng.uniform(10, 60, m)
-    w = float(rng.uniform(0.5, 3.0))
-    fused = lyapunov_of_sample(
-        w, qdot, v_r, twist, v_o, mass_upper, rotation, load_mass, rows, est_r, true_r,
-        gam_r, est_o, true_o, gam_o, k_r, k_o,
-    )  # fmt: skip
-    plain = lyapunov_value(
-        w, qdot - v_r, twist - v_o, mass_upper, rotation, load_mass, rows, est_r - true_r,
-        gam_r, est_o - true_o, gam_o, k_r, k_o,
-    )  # fmt: skip
-    assert fused == plain  # bit for bit: the loop's V must not move by a rounding
 
 
 @pytest.mark.parametrize("name", ["planar", "pandas"])

@@ -23,8 +23,8 @@ from coopadapt.control.adaptive import AdaptiveController, ControllerState, Cont
 from coopadapt.control.base import Controller, check_controller
 from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
 from coopadapt.kernels.linalg import max_abs
-from coopadapt.kernels.lyapunov import lyapunov_of_sample
-from coopadapt.kernels.so3 import pose_xyzquat
+from coopadapt.kernels.lyapunov import lyapunov_value
+from coopadapt.kernels.so3 import poses_xyzquat
 from coopadapt.model.load import RigidLoad
 from coopadapt.plant.plant import Plant, PlantState
 from coopadapt.plant.sensors import Sensors
@@ -144,7 +144,7 @@ class _Lyapunov:
         load_truth, load_body_mass = self.true_load()
         gamma_r, gamma_o = self.gammas
         k_r, k_o = self.gains
-        value, dissipation = lyapunov_of_sample(
+        value, dissipation = lyapunov_value(
             out.weight,
             state.qdot,
             out.reference_velocity,
@@ -315,14 +315,17 @@ def _sample_row(plant, state, meas, out, estimates, tau_prev, load_truth) -> dic
     """One sample's signals by dataset name; ``load_truth``: the plant's true P_o (10,)."""
     task = plant.system.task
     desired = out.desired
+    poses = poses_xyzquat(
+        meas.load_position, meas.load_rotation, desired.position, desired.rotation
+    )
     return {
         "t": state.t,
         "q": meas.q.copy(),
         "qd": meas.qdot.copy(),
         "tau": out.tau,
         "tau_applied": plant.faults.applied_torque(out.tau),
-        "x": pose_xyzquat(meas.load_position, meas.load_rotation),
-        "x_des": pose_xyzquat(desired.position, desired.rotation),
+        "x": poses[0],
+        "x_des": poses[1],
         "xd": task.embed(meas.load_twist),
         "xd_des": desired.twist.copy(),
         "e": out.error,
@@ -333,8 +336,8 @@ def _sample_row(plant, state, meas, out, estimates, tau_prev, load_truth) -> dic
         "F_e_true": plant.constraint_wrenches(state, tau_prev),  # the plant's, before sensors
         "F_I": out.internal_force,
         "F_I_des": out.internal_force_desired,
-        "P_r_hat": estimates.robot_parameters.copy(),
-        "P_o_hat": estimates.load_parameters.copy(),
+        "P_r_hat": estimates.robot_parameters,  # new arrays each period (advance_estimates)
+        "P_o_hat": estimates.load_parameters,
         "w": out.weight,
         "H": out.cost,
         "null_grad": out.null_gradient,

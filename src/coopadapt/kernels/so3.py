@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["exp3", "log3", "jlog3", "pose_xyzquat"]
+__all__ = ["exp3", "log3", "jlog3", "pose_xyzquat", "poses_xyzquat"]
 
 _EPS = np.finfo(np.float64).eps
 _PREC2 = _EPS ** (1.0 / 3.0)  # Pinocchio's TaylorSeriesExpansion precision<2>
@@ -169,4 +169,13 @@ def pose_xyzquat(position, rotation):
     out = np.empty(7)
     out[:3] = position
     out[3:] = quat
+    return out
+
+
+@njit(cache=True)
+def poses_xyzquat(position, rotation, other_position, other_rotation):
+    """Two poses as rows of :func:`pose_xyzquat`, (2, 7), in one compiled call."""
+    out = np.empty((2, 7))
+    out[0] = pose_xyzquat(position, rotation)
+    out[1] = pose_xyzquat(other_position, other_rotation)
     return out
