@@ -188,8 +188,9 @@ def _allocated(f: h5py.File, name: str, shape: tuple[int, ...], fill) -> None:
 class TrajectoryWriter:
     """Streams samples into ``trajectory.h5`` so that the file is readable at every moment.
 
-    The file is created (whole, with no samples) here; :meth:`append` buffers a row and
-    writes ``flush_every`` rows at a time; :meth:`close` gives the file its exact lengths
+    The file is created (whole, with no samples) here; :meth:`append` copies a row into
+    its buffer (so the row's arrays may change afterwards) and writes ``flush_every`` rows
+    at a time; :meth:`close` gives the file its exact lengths
     and final status. How a kill at any moment is survived: see the module docstring.
     Memory does not grow with the run: only the rows not yet flushed are held.
     """
