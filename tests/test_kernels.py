@@ -10,7 +10,7 @@ from coopadapt.control import AdaptiveController, ControllerState, QuadraticCost
 from coopadapt.errors import SingularJacobianError
 from coopadapt.kernels.geometry import frame_jacobian_rates, frame_jacobians
 from coopadapt.kernels.linalg import cholesky_solve, quadratic_form_upper
-from coopadapt.kernels.so3 import exp3, jlog3, log3, pose_xyzquat, poses_xyzquat
+from coopadapt.kernels.so3 import exp3, jlog3, log3, pose_xyzquat
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.plant import Plant, Sensors
 from coopadapt.trajectory import Hold
@@ -233,6 +233,8 @@ def test_pose_quaternion_matches_pinocchio_with_w_non_negative(vector):
 @pytest.mark.parametrize("vector", _rotation_vectors(), ids=lambda v: f"{np.linalg.norm(v):.3g}")
 def test_two_poses_in_one_call_are_the_two_poses_bit_for_bit(vector):
     """The loop converts the load's pose and the desired one in one call: the same numbers."""
+    from coopadapt.kernels.so3 import poses_xyzquat
+
     rotation, other = pin.exp3(vector), pin.exp3(np.array([0.3, -1.2, 0.7]))
     position, other_position = np.array([1.0, 2.0, 3.0]), np.array([-0.5, 0.25, 4.0])
     both = poses_xyzquat(position, rotation, other_position, other)
