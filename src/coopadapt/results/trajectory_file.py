@@ -51,9 +51,9 @@ place. HDF5 is then closed, and the samples go in as plain writes into the alloc
 in the file changes, so HDF5's own structures are never half-written. When the run ends
 (finished, diverged, interrupted) HDF5 builds a second file of the same layout with the
 exact lengths and ``complete`` and ``failure`` set, the rows are copied into it as bytes
-(``copy_file_range``: neither decoded nor compressed, about 0.02 s for a 10 s default run
-against 0.13 s for re-encoding them with LZF, for a file 17 % larger), and it is renamed
-over the first. A killed run thus leaves the
+(``copy_file_range``: neither decoded nor compressed; for a 10 s default run about 0.02 s
+against 0.15 s for re-encoding them with LZF, and a file of 13.8 MB against 11.8 MB), and
+it is renamed over the first. A killed run thus leaves the
 first file: every dataset ``planned_samples`` long, the first ``n_samples`` rows hold every
 sample up to the last flush, the rest NaN; :func:`coopadapt.results.read_trajectory` and
 :func:`~coopadapt.results.trajectory_status` read it so. (HDF5's SWMR mode was measured
