@@ -49,8 +49,11 @@ whole before the first sample: every per-sample dataset is allocated for the run
 place. HDF5 is then closed, and the samples go in as plain writes into the allocated rows,
 ``flush_every`` rows at a time, each block followed by the new ``n_samples``: nothing else
 in the file changes, so HDF5's own structures are never half-written. When the run ends
-(finished, diverged, interrupted) the rows are copied into a file of exact lengths with
-``complete`` and ``failure`` set, renamed over the first. A killed run thus leaves the
+(finished, diverged, interrupted) HDF5 builds a second file of the same layout with the
+exact lengths and ``complete`` and ``failure`` set, the rows are copied into it as bytes
+(``copy_file_range``: neither decoded nor compressed; for a 10 s default run about 0.02 s
+against 0.15 s for re-encoding them with LZF, and a file of 13.8 MB against 11.8 MB), and
+it is renamed over the first. A killed run thus leaves the
 first file: every dataset ``planned_samples`` long, the first ``n_samples`` rows hold every
 sample up to the last flush, the rest NaN; :func:`coopadapt.results.read_trajectory` and
 :func:`~coopadapt.results.trajectory_status` read it so. (HDF5's SWMR mode was measured
@@ -64,7 +67,9 @@ composite law's datasets (``eps``, ``V_parameters``) are written by its runs onl
 
 from __future__ import annotations
 
+import errno
 import json
+import operator
 import os
 import re
 from collections.abc import Iterator
@@ -128,7 +133,6 @@ DATASETS = (
 )
 COMPOSITE_DATASETS = ("eps", "V_parameters")  # written by the composite law's runs only
 _WRENCHES = ("F_e", "F_e_true", "F_I", "F_I_des")  # recorded in task rows, stored in 6 rows a grasp
-_COPY_ROWS = 8192  # rows copied at a time when the file is closed
 
 
 def sample_shapes(system, controller=None) -> dict[str, tuple[int, ...]]:
@@ -161,13 +165,21 @@ def _xyzquat(placement: pin.SE3) -> np.ndarray:
 
 
 def _allocated(f: h5py.File, name: str, shape: tuple[int, ...], fill) -> None:
-    """A contiguous dataset allocated and filled at creation (its later writes touch only data)."""
+    """A contiguous dataset allocated at creation (its later writes touch only data).
+
+    Filled with ``fill`` (an int or a float), or, with ``None``, left as it comes (float:
+    every byte is written afterwards).
+    """
     dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
     dcpl.set_layout(h5py.h5d.CONTIGUOUS)
     dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
-    dcpl.set_fill_time(h5py.h5d.FILL_TIME_ALLOC)
-    fill = np.asarray(fill, dtype="<i8" if isinstance(fill, int) else "<f8")
-    dcpl.set_fill_value(fill)
+    if fill is None:
+        dcpl.set_fill_time(h5py.h5d.FILL_TIME_NEVER)
+        fill = np.float64(np.nan)
+    else:
+        dcpl.set_fill_time(h5py.h5d.FILL_TIME_ALLOC)
+        fill = np.asarray(fill, dtype="<i8" if isinstance(fill, int) else "<f8")
+        dcpl.set_fill_value(fill)
     dcpl.set_obj_track_times(False)
     space = h5py.h5s.create_simple(shape) if shape else h5py.h5s.create(h5py.h5s.SCALAR)
     h5py.h5d.create(f.id, name.encode(), h5py.h5t.py_create(fill.dtype), space, dcpl=dcpl)
@@ -176,8 +188,9 @@ def _allocated(f: h5py.File, name: str, shape: tuple[int, ...], fill) -> None:
 class TrajectoryWriter:
     """Streams samples into ``trajectory.h5`` so that the file is readable at every moment.
 
-    The file is created (whole, with no samples) here; :meth:`append` buffers a row and
-    writes ``flush_every`` rows at a time; :meth:`close` gives the file its exact lengths
+    The file is created (whole, with no samples) here; :meth:`append` copies a row into
+    its buffer (so the row's arrays may change afterwards) and writes ``flush_every`` rows
+    at a time; :meth:`close` gives the file its exact lengths
     and final status. How a kill at any moment is survived: see the module docstring.
     Memory does not grow with the run: only the rows not yet flushed are held.
     """
@@ -196,7 +209,7 @@ class TrajectoryWriter:
         self._wrench_columns = np.array(
             [6 * i + r for i in range(system.n_robots) for r in task.rows], dtype=np.int64
         )
-        self._buffer: list[dict] = []  # rows not yet written (at most flush_every)
+        self._buffer: _Block | None = None  # rows not yet written (about flush_every)
         self._rows = 0  # rows in the file (its n_samples)
         self._fd: int | None = None
         self._offsets: dict[str, int] = {}
@@ -249,25 +262,29 @@ class TrajectoryWriter:
 
     # -- samples ----------------------------------------------------------------------------
     def append(self, row: dict) -> None:
-        """Buffer one row; write the buffer every ``flush_every`` rows."""
-        if self._rows + len(self._buffer) >= self.capacity:
+        """Buffer one row (copied at once); write the buffer every ``flush_every`` rows."""
+        if self.samples >= self.capacity:
             raise ValueError(f"{self.path} was planned for {self.capacity} samples, no more")
+        if self._buffer is None:
+            self._buffer = _Block(row, self._shapes, self.flush_every)
         self._buffer.append(row)
-        if len(self._buffer) >= self.flush_every:
+        if self._buffer.count >= self.flush_every:
             self.flush()
 
-    def _block(self, name: str) -> np.ndarray:
-        """One dataset's buffered rows (NaN where a row lacks it), wrenches in 6 rows a grasp."""
-        rows = self._buffer
-        shape = (len(rows), *self._shapes[name])
-        if name not in rows[0]:
-            return np.full(shape, np.nan)
-        block = np.asarray([row[name] for row in rows], dtype="<f8")
-        if name in _WRENCHES and block.shape != shape:
-            full = np.zeros(shape)
-            full[:, self._wrench_columns] = block
-            block = full
-        return block
+    def _blocks(self) -> Iterator[tuple[str, np.ndarray]]:
+        """Each dataset's buffered rows (NaN where the rows lack it), wrenches in 6 rows a grasp."""
+        block = self._buffer
+        count = block.count
+        for name, shape in self._shapes.items():
+            rows = block.rows(name)
+            if rows is None:
+                yield name, np.full((count, *shape), np.nan)
+            elif name in _WRENCHES and rows.shape[1] == self._wrench_columns.size != shape[0]:
+                full = np.zeros((count, *shape))
+                full[:, self._wrench_columns] = rows
+                yield name, full
+            else:
+                yield name, rows.reshape(count, *shape)
 
     def flush(self) -> None:
         """Write the buffered rows, then the new ``n_samples``.
@@ -276,20 +293,20 @@ class TrajectoryWriter:
         simply done again by the next one; until ``n_samples`` is written the rows do not
         count.
         """
-        count = len(self._buffer)
-        if not count or self._fd is None:
+        if self._buffer is None or not self._buffer.count or self._fd is None:
             return
-        for name, shape in self._shapes.items():
-            row_bytes = 8 * int(np.prod(shape))
-            _write_all(self._fd, self._block(name), self._offsets[name] + self._rows * row_bytes)
+        count = self._buffer.count
+        for name, block in self._blocks():
+            row_bytes = 8 * int(np.prod(self._shapes[name]))
+            _write_all(self._fd, block, self._offsets[name] + self._rows * row_bytes)
         _write_all(self._fd, np.array([self._rows + count], "<i8"), self._offsets["n_samples"])
         self._rows += count
-        self._buffer = []
+        self._buffer = None
 
     @property
     def samples(self) -> int:
         """Rows recorded so far (flushed or not)."""
-        return self._rows + len(self._buffer)
+        return self._rows + (0 if self._buffer is None else self._buffer.count)
 
     # -- the end ----------------------------------------------------------------------------
     def close(self, failure: str | None = None, complete: bool = False) -> None:
@@ -304,35 +321,43 @@ class TrajectoryWriter:
         with shielded():
             try:
                 self.flush()
+                tmp = self.path.with_name(f".{self.path.name}.closing")
+                with _write_errors(tmp):
+                    self._write_final(tmp, failure, complete)
             finally:
                 os.close(self._fd)
                 self._fd = None
-            tmp = self.path.with_name(f".{self.path.name}.closing")
-            with (
-                _write_errors(tmp),
-                h5py.File(self.path, "r") as src,
-                h5py.File(
-                    tmp,
-                    "w",
-                    rdcc_nbytes=0,  # no chunk cache: a failed write raises here, not later
-                ) as dst,
-            ):
-                for key, value in src.attrs.items():
-                    dst.attrs[key] = value
-                dst.attrs["complete"] = bool(complete)
-                dst.attrs["failure"] = failure or ""
-                dst.create_dataset("P_r_true", data=src["P_r_true"][()])
-                dst.create_dataset("n_samples", data=np.int64(self._rows))
-                rows = min(self._rows, 256)  # chunks of 256 samples, as format 1
-                for name, shape in self._shapes.items():
-                    packed = {"chunks": (rows, *shape), "compression": "lzf"} if rows else {}
-                    out = dst.create_dataset(  # LZF: fast, about 15 % smaller (default run)
-                        name, shape=(self._rows, *shape), dtype="<f8", **packed
-                    )
-                    for start in range(0, self._rows, _COPY_ROWS):
-                        stop = min(start + _COPY_ROWS, self._rows)
-                        out[start:stop] = src[name][start:stop]
             os.replace(tmp, self.path)
+
+    def _write_final(self, tmp: Path, failure: str | None, complete: bool) -> None:
+        """The file of exact lengths at ``tmp``: HDF5 builds it, the rows are copied as bytes.
+
+        Its datasets are contiguous and allocated at creation, like the first file's, so the
+        rows of each (``n_samples`` of them, contiguous at the start of its storage in the
+        first file) go over in one kernel-side copy, neither decoded nor re-encoded.
+        """
+        rows = self._rows
+        with (
+            h5py.File(self.path, "r") as src,
+            h5py.File(tmp, "w", rdcc_nbytes=0) as dst,  # no cache: a failed write raises here
+        ):
+            for key, value in src.attrs.items():
+                dst.attrs[key] = value
+            dst.attrs["complete"] = bool(complete)
+            dst.attrs["failure"] = failure or ""
+            dst.create_dataset("P_r_true", data=src["P_r_true"][()])
+            dst.create_dataset("n_samples", data=np.int64(rows))
+            for name, shape in self._shapes.items():
+                _allocated(dst, name, (rows, *shape), None)
+            offsets = {name: dst[name].id.get_offset() for name in self._shapes}
+        fd = os.open(tmp, os.O_WRONLY)
+        try:
+            for name, shape in self._shapes.items():
+                if offsets[name] is not None:  # None: no bytes (no rows)
+                    size = rows * 8 * int(np.prod(shape))
+                    _copy_bytes(self._fd, self._offsets[name], fd, offsets[name], size)
+        finally:
+            os.close(fd)
 
     def discard(self) -> None:
         """Close without finishing (the folder that holds the file is being removed)."""
@@ -359,9 +384,78 @@ def _write_errors(path: Path) -> Iterator[None]:
         raise OSError(code, os.strerror(code), str(path)) from err
 
 
+class _Block:
+    """Rows not yet written, packed as they come: one row of numbers and one of arrays each.
+
+    The datasets the block holds are those of its first row. A row's arrays go into its
+    row of ``arrays`` in one ``concatenate``, while they are still in the cache (packing
+    them at the flush instead reads every row's arrays back from memory: about 7 us a row
+    against 2 for the default scenario).
+    """
+
+    def __init__(self, first: dict, shapes: dict[str, tuple[int, ...]], size: int):
+        self.names = [name for name, shape in shapes.items() if shape and name in first]
+        self.number_names = [name for name, shape in shapes.items() if not shape and name in first]
+        self.sizes = [int(np.size(first[name])) for name in self.names]
+        self.ends = np.cumsum(self.sizes, dtype=np.int64).tolist()
+        self.arrays = np.empty((size, self.ends[-1] if self.ends else 0))
+        self.numbers = np.empty((size, len(self.number_names)))
+        self._arrays_of, self._numbers_of = _picker(self.names), _picker(self.number_names)
+        self.count = 0
+
+    def append(self, row: dict) -> None:
+        """Copy one row in (the block grows if it is full: a flush failed)."""
+        i = self.count
+        if i == self.arrays.shape[0]:
+            self.arrays = np.concatenate([self.arrays, np.empty_like(self.arrays)])
+            self.numbers = np.concatenate([self.numbers, np.empty_like(self.numbers)])
+        np.concatenate(self._arrays_of(row), out=self.arrays[i])
+        self.numbers[i] = self._numbers_of(row)
+        self.count = i + 1
+
+    def rows(self, name: str) -> np.ndarray | None:
+        """The block's rows of one dataset, ``(count, size)``; None if it does not hold it."""
+        if name in self.number_names:
+            return self.numbers[: self.count, self.number_names.index(name), None]
+        if name not in self.names:
+            return None
+        j = self.names.index(name)
+        return self.arrays[: self.count, self.ends[j] - self.sizes[j] : self.ends[j]]
+
+
+def _picker(names: list[str]):
+    """``row -> tuple`` of the values of ``names`` (``operator.itemgetter``, always a tuple)."""
+    if len(names) > 1:
+        return operator.itemgetter(*names)
+    return lambda row: tuple(row[name] for name in names)
+
+
 def _write_all(fd: int, array: np.ndarray, offset: int) -> None:
     """``pwrite`` every byte of a C-contiguous array at ``offset`` (retrying short writes)."""
     view = memoryview(np.ascontiguousarray(array)).cast("B")
     while view:
         written = os.pwrite(fd, view, offset)
         view, offset = view[written:], offset + written
+
+
+def _copy_bytes(src: int, src_offset: int, dst: int, dst_offset: int, size: int) -> None:
+    """Copy ``size`` bytes between two files (``copy_file_range``, else read and write)."""
+    try:
+        while size:
+            done = os.copy_file_range(src, dst, size, src_offset, dst_offset)
+            if not done:
+                raise OSError(errno.EIO, "short copy", "trajectory.h5")
+            size, src_offset, dst_offset = size - done, src_offset + done, dst_offset + done
+    except OSError as err:
+        if err.errno not in (errno.EXDEV, errno.ENOSYS, errno.EOPNOTSUPP, errno.EINVAL):
+            raise
+        while size:  # a file system or kernel without the system call
+            block = os.pread(src, min(size, 1 << 24), src_offset)
+            if not block:
+                raise OSError(errno.EIO, "short read", "trajectory.h5") from err
+            _write_all(dst, np.frombuffer(block, np.uint8), dst_offset)
+            size, src_offset, dst_offset = (
+                size - len(block),
+                src_offset + len(block),
+                dst_offset + len(block),
+            )
