@@ -61,8 +61,15 @@ def min_jerk(tau: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _leg_sample(t, t0, duration, p0, r0, dp, theta, axis_world):
-    """One minimum-jerk leg at t: ``[p (3), R (9, row-major), twist (6), acceleration (6)]``."""
+def _leg_sample(t, leg):
+    """One minimum-jerk leg at t: ``[p (3), R (9, row-major), twist (6), acceleration (6)]``.
+
+    ``leg`` is ``[t0, duration, p0 (3), R0 (9, row-major), dp (3), theta (3), axis_world
+    (3)]`` (one array: each argument costs Numba's dispatch).
+    """
+    t0, duration = leg[0], leg[1]
+    p0, r0, dp = leg[2:5], leg[5:14].reshape((3, 3)), leg[14:17]
+    theta, axis_world = leg[17:20], leg[20:23]
     s, ds, dds = min_jerk((t - t0) / duration)
     ds, dds = ds / duration, dds / duration**2
     out = np.empty(24)
@@ -110,8 +117,8 @@ class Waypoints:
             raise ParameterError("waypoint times", list(times), "strictly increasing")
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "poses", tuple(self.poses))
-        legs = []  # per leg: start, duration, start position and rotation, translation,
-        # body rotation vector, its world axis
+        legs = []  # per leg, in one array: start, duration, start position and rotation,
+        # translation, body rotation vector, its world axis
         for (t0, t1), (a, b) in zip(
             zip(times[:-1], times[1:], strict=True),
             zip(self.poses[:-1], self.poses[1:], strict=True),
@@ -119,14 +126,15 @@ class Waypoints:
         ):
             theta = pin.log3(a.rotation.T @ b.rotation)
             legs.append(
-                (
-                    t0,
-                    t1 - t0,
-                    a.translation.copy(),
-                    np.ascontiguousarray(a.rotation),
-                    b.translation - a.translation,
-                    theta,
-                    a.rotation @ theta,
+                np.concatenate(
+                    [
+                        [t0, t1 - t0],
+                        a.translation,
+                        np.ascontiguousarray(a.rotation).ravel(),
+                        b.translation - a.translation,
+                        theta,
+                        a.rotation @ theta,
+                    ]
                 )
             )
         object.__setattr__(self, "_legs", tuple(legs))
@@ -140,7 +148,7 @@ class Waypoints:
         if t >= times[-1]:
             return self._ends[1].sample(t)
         leg = bisect.bisect_right(times, t) - 1
-        out = _leg_sample(t, *self._legs[leg])
+        out = _leg_sample(t, self._legs[leg])
         return DesiredState(out[:3], out[3:12].reshape(3, 3), out[12:18], out[18:24])
 
 

@@ -31,12 +31,17 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.control.internal_force import check_integral_gain, integral_step
-from coopadapt.control.redundancy import Cost
+from coopadapt.control.redundancy import Cost, stacked_quadratic
 from coopadapt.control.robust import Robust, box_bounds, project_physical
 from coopadapt.control.state import ControllerState, ControlOutput, InternalState
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
-from coopadapt.kernels.control import reference_layout, reference_signals, torques_and_rates
+from coopadapt.kernels.control import (
+    control_constants,
+    control_layout,
+    control_signals,
+    torques_and_rates,
+)
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.linalg import max_abs
 from coopadapt.model.robot import polarised_regressor_terms
@@ -55,6 +60,12 @@ __all__ = [
 
 VARIANTS = ("adaptive", "no_adaptation", "no_null_space", "computed_torque")
 
+# the fields of the kernels' flat array that the controller reads, in compute's order
+_OUTPUT_FIELDS = (
+    "e", "e_rate", "v_o", "vdot_o", "s_r", "s_o", "a_r", "v_r", "vdot_r", "null_gradient",
+    "half_sum", "half_difference", "rate_o", "f_i", "f_id", "jt_wrench", "cost",
+)  # fmt: skip
+
 
 def _diag(name: str, value, size: int) -> np.ndarray:
     arr = (
@@ -67,6 +78,28 @@ def _diag(name: str, value, size: int) -> np.ndarray:
     if not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
         raise ParameterError(name, arr.tolist(), "non-negative")
     return arr
+
+
+def _regressor_blocks(model: pin.Model, starts: np.ndarray, n_params: int):
+    """``(row_starts, parameter_starts)`` of the stacked regressor's diagonal blocks, (k + 1,).
+
+    Joint j's ten parameters are the columns ``10 (j - 1):10 j`` of Pinocchio's regressor,
+    and its torque depends only on the bodies it supports: robot i's rows (its joints,
+    ``starts[i]:starts[i + 1]``) are zero outside its bodies' columns. Where the robots'
+    joints are not in order (each robot's bodies contiguous, in the robots' order), one
+    block covers the whole regressor (the plain products).
+    """
+    bounds = [0]
+    for a, b in zip(starts[:-1], starts[1:], strict=True):
+        joints = [j for j in range(1, model.njoints) if a <= model.idx_vs[j] < b]
+        if not joints or joints != list(range(joints[0], joints[-1] + 1)):
+            break
+        if 10 * (joints[0] - 1) != bounds[-1]:
+            break
+        bounds.append(10 * joints[-1])
+    if len(bounds) != starts.size or bounds[-1] != n_params:
+        return np.array([0, starts[-1]], dtype=np.int64), np.array([0, n_params], dtype=np.int64)
+    return starts.copy(), np.array(bounds, dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -223,8 +256,8 @@ class AdaptiveController:
         # desired internal wrenches in load axes, per grasp, embedded in 6-D: (k, 6)
         f6 = np.stack([system.task.embed(f_id[i * m : (i + 1) * m]) for i in range(k)])
         object.__setattr__(self, "_internal_force6", f6)
-        # the kernels' index arrays and scratch (the controller stays a pure function: every
-        # output is a fresh array)
+        # the kernels' index arrays, constants and scratch (the controller stays a pure
+        # function: every output is a fresh array)
         n = system.nv
         object.__setattr__(self, "_rows", np.array(system.task.rows, dtype=np.int64))
         object.__setattr__(self, "_columns", np.asarray(system.task_columns, dtype=np.int64))
@@ -232,14 +265,28 @@ class AdaptiveController:
         object.__setattr__(self, "_starts", starts)
         object.__setattr__(self, "_gradients", np.zeros(n))
         object.__setattr__(self, "_hessian_qdot", np.zeros(n))
-        object.__setattr__(self, "_layout", reference_layout(m, n, k))
-        mk = m * k
-        cuts = np.cumsum([0, n, n_params, 10, mk, mk])
-        object.__setattr__(
-            self,
-            "_torque_layout",
-            tuple(slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)),
-        )
+        object.__setattr__(self, "_no_acceleration", np.zeros(n))
+        flags = (system.task.has_rotation, self.variant == "computed_torque", self._integral)
+        quadratic = stacked_quadratic(costs, system.slices, n)  # all costs in the kernel
+        if quadratic is None:  # compute evaluates them
+            quadratic, modes = (np.zeros((n, n)), np.zeros(n)), np.zeros(k)
+        else:
+            modes = [
+                0 if c is None else 2 if h != 0.0 else 1 for c, h in zip(costs, kh, strict=True)
+            ]
+        object.__setattr__(self, "_costs_in_kernel", bool(np.any(modes)))
+        constants = control_constants(
+            self._rows, self._columns, starts, stacked.supports, flags, self._gamma,
+            SINGULAR_BOUND, system.grasp_points, kh, system.gravity, self._k_o,
+            self._rate_o, self._k_f, k_i, f6, modes, *quadratic,
+        )  # fmt: skip
+        object.__setattr__(self, "_constants", constants)
+        row_starts, parameter_starts = _regressor_blocks(stacked.model, starts, n_params)
+        object.__setattr__(self, "_regressor_blocks", (row_starts, parameter_starts))
+        layout = control_layout(m, n, k)
+        object.__setattr__(self, "_layout", layout)
+        object.__setattr__(self, "_fields", tuple(layout[name] for name in _OUTPUT_FIELDS))
+        object.__setattr__(self, "_torque_layout", (slice(0, n), slice(n, n + n_params)))
 
     @property
     def has_lyapunov(self) -> bool:
@@ -363,52 +410,48 @@ class AdaptiveController:
             If a measurement or an estimate holds NaN or inf (the torques would).
         """
         system = self.system
-        task = system.task
         self._check_sizes(meas, state)
         w, lam = self.weighting(meas.t)
         desired = self.trajectory.sample(meas.t)
         rotation = meas.load_rotation
-        twist6 = task.embed(meas.load_twist)
         q, qdot = meas.q, meas.qdot
         grads, hess_v = self._gradients, self._hessian_qdot
-        costs = np.zeros(len(system.robots))
         model, data = self._stacked.model, self._data
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
         grasps = self._grasps
         for i, frame in enumerate(self._stacked.grasp_frame_ids):
             grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
-        for i, (sl, cost) in enumerate(zip(system.slices, self.costs, strict=True)):
-            if cost is not None:
-                costs[i] = cost.evaluate_into(
-                    q[sl], qdot[sl] if self._k_h[i] != 0.0 else None, grads[sl], hess_v[sl]
-                )
-        signals, singular = reference_signals(
-            self._rows,
-            task.has_rotation,
-            self._gamma,
+        if not self._costs_in_kernel:  # costs other than quadratic ones (or none)
+            costs = np.zeros(len(system.robots))
+            for i, (sl, cost) in enumerate(zip(system.slices, self.costs, strict=True)):
+                if cost is not None:
+                    costs[i] = cost.evaluate_into(
+                        q[sl], qdot[sl] if self._k_h[i] != 0.0 else None, grads[sl], hess_v[sl]
+                    )
+        integral = self._force_integral(state)
+        signals, status = control_signals(
+            *self._constants,
+            w,
             lam,
             meas.load_position,
             rotation,
-            twist6,
+            meas.load_twist,
             desired.position,
             np.ascontiguousarray(desired.rotation, dtype=float),  # one compiled layout
             desired.twist,
             desired.acceleration,
             q,
             qdot,
-            self._starts,
-            system.grasp_points,
-            self._stacked.supports,
             self._joint_jacobians,
             self._joint_jacobian_rates,
             grasps,
             grads,
             hess_v,
-            self._k_h,
-            self.variant == "computed_torque",
-            SINGULAR_BOUND,
+            state.load_parameters,
+            meas.wrenches,
+            integral,
         )
-        if singular >= 0:
+        if status >= 0:
             if not (np.isfinite(q).all() and np.isfinite(qdot).all()):
                 raise self._non_finite(meas, state)
             jac6 = np.empty((6, system.nv))
@@ -416,52 +459,38 @@ class AdaptiveController:
                 self._joint_jacobians, self._stacked.supports, self._starts, grasps, jac6
             )
             raise singular_jacobian_error(system, jac6)
-        at = self._layout
-        s_r, s_o, half_sum, half_diff = (
-            signals[at["s_r"]], signals[at["s_o"]], signals[at["half_sum"]],
-            signals[at["half_difference"]],
-        )  # fmt: skip
-        a_r = signals[at["a_r"]]
+        c = self._fields
+        e, e_rate, v_o, vdot_o = signals[c[0]], signals[c[1]], signals[c[2]], signals[c[3]]
+        s_r, s_o, a_r, v_r = signals[c[4]], signals[c[5]], signals[c[6]], signals[c[7]]
+        vdot_r, null_gradient, half_sum = signals[c[8]], signals[c[9]], signals[c[10]]
+        half_diff, rate_o, f_i, f_id = (
+            signals[c[11]],
+            signals[c[12]],
+            signals[c[13]],
+            signals[c[14]],
+        )
+        jt_wrench = signals[c[15]]
+        if self._costs_in_kernel:
+            costs = signals[c[16]]
         y_plus, y_minus = polarised_regressor_terms(
-            model, self._stacked.weightless, data, q, half_sum, half_diff, a_r
-        )  # Y_r = y_plus - y_minus, block-diagonal (n, p)
-        integral = self._force_integral(state)
-        torques, grasp_ok = torques_and_rates(
-            self._rows,
-            self._columns,
+            model, self._stacked.weightless, data, q, half_sum, half_diff, a_r,
+            self._no_acceleration,
+        )  # fmt: skip  # Y_r = y_plus - y_minus, block-diagonal (n, p)
+        torques = torques_and_rates(
             y_plus,
             y_minus,
             state.robot_parameters,
             self._rate_r,
-            s_r,
             self._k_r,
             w,
-            rotation,
-            twist6,
-            signals[at["v_ff_o6"]],
-            signals[at["a_o6"]],
-            system.gravity,
-            state.load_parameters,
-            self._rate_o,
-            s_o,
-            self._k_o,
-            system.grasp_points,
-            self._internal_force6,
-            meas.wrenches,
-            self._k_f,
-            self._k_i,
-            integral,
-            self._integral,
-            self._starts,
-            self._stacked.supports,
-            self._joint_jacobians,
-            grasps,
+            s_r,
+            jt_wrench,
+            *self._regressor_blocks,
         )
-        if not (grasp_ok and math.isfinite(max_abs(torques))):  # G G^T is positive definite
-            raise self._non_finite(meas, state)  # for any finite grasp offsets
+        if status != -1 or not math.isfinite(max_abs(torques)):  # status -2: G G^T singular
+            raise self._non_finite(meas, state)  # or the load's terms non-finite
         cut = self._torque_layout
-        tau, rate_r, rate_o = torques[cut[0]], torques[cut[1]], torques[cut[2]]
-        f_i, f_id = torques[cut[3]], torques[cut[4]]
+        tau, rate_r = torques[cut[0]], torques[cut[1]]
         if self.robust.active:
             rate_r, rate_o = self._robust_rates(rate_r, rate_o, s_r, s_o, state)
         next_internal = None
@@ -469,28 +498,12 @@ class AdaptiveController:
             z = integral_step(self._columns, rotation, f_id, f_i, integral, self.control_period)
             next_internal = InternalState(z, None if state.internal is None else
                                           state.internal.prediction)  # fmt: skip
-        return ControlOutput(
-            tau,
-            rate_r,
-            rate_o,
-            signals[at["e"]],
-            signals[at["e_rate"]],
-            s_r,
-            s_o,
-            w,
-            lam,
-            costs,
-            signals[at["null_gradient"]],
-            f_i,
-            f_id,
-            signals[at["v_r"]],
-            a_r,
-            signals[at["vdot_r"]],
-            signals[at["v_o"]],
-            signals[at["vdot_o"]],
-            desired,
-            next_internal,
-        )
+        return ControlOutput._make(  # _make: tuple.__new__, without the keyword handling
+            (
+                tau, rate_r, rate_o, e, e_rate, s_r, s_o, w, lam, costs, null_gradient, f_i,
+                f_id, v_r, a_r, vdot_r, v_o, vdot_o, desired, next_internal, None,
+            )
+        )  # fmt: skip
 
     def _force_integral(self, state: ControllerState) -> np.ndarray:
         """The internal-force integrator z of ``state`` (zero at a fresh start), (m k,)."""

@@ -26,7 +26,14 @@ from coopadapt.kernels.control import quadratic_cost_into
 from coopadapt.kernels.manipulability import manipulability_into
 from coopadapt.model.robot import Robot, bounded_joints
 
-__all__ = ["Cost", "QuadraticCost", "JointLimitCost", "ManipulabilityCost", "CostSum"]
+__all__ = [
+    "Cost",
+    "QuadraticCost",
+    "JointLimitCost",
+    "ManipulabilityCost",
+    "CostSum",
+    "stacked_quadratic",
+]
 
 
 class Cost:
@@ -252,3 +259,22 @@ class CostSum(Cost):
     def hessian_times(self, q, v):
         """Sum of the Hessian-vector products."""
         return sum(c.hessian_times(q, v) for c in self.terms)
+
+
+def stacked_quadratic(
+    costs: tuple[Cost | None, ...], slices: tuple[slice, ...], nv: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(M_h, q_c)`` of all robots stacked, (n, n) block-diagonal and (n,), or None.
+
+    None unless every cost is a :class:`QuadraticCost` or None (no cost: zero blocks), so
+    that :func:`~coopadapt.kernels.control.quadratic_costs_into` evaluates them all in one
+    compiled call with the numbers of each cost's :meth:`QuadraticCost.evaluate_into`.
+    """
+    if not all(cost is None or type(cost) is QuadraticCost for cost in costs):
+        return None
+    m_h, q_c = np.zeros((nv, nv)), np.zeros(nv)
+    for cost, sl in zip(costs, slices, strict=True):
+        if cost is not None:
+            m_h[sl, sl] = cost.m_h
+            q_c[sl] = cost.q_c
+    return m_h, q_c

@@ -21,7 +21,7 @@ which equals ``J_i^+ v_o - k_H P_Ji grad H`` since ``J_i^+ = J_e^+ T_i^T``; its 
 ``d(J^+)/dt = -J^+ Jdot J^+ + P_J Jdot^T (J J^T)^-1``, ``Pdot = -(d(J^+)/dt J + J^+ Jdot)``,
 ``rdot_i = w x r_i`` and ``d/dt grad H = Hess H qdot``.
 
-The arithmetic runs compiled in :func:`coopadapt.kernels.control.reference_signals` (load and
+The arithmetic runs compiled in :func:`coopadapt.kernels.control.control_signals` (load and
 robots, one call per sample); :func:`load_reference` exposes the load part on its own.
 """
 

@@ -1,10 +1,13 @@
 """The controller's arithmetic, Eqs. (29)-(46), as two compiled kernels around the regressors.
 
-:func:`reference_signals` gives the load and robot reference signals (Eqs. 29, 33-34, 41-42)
-from the measured state and the grasp Jacobians; the caller then evaluates the robot
-regressors with Pinocchio at the velocities it returns; :func:`torques_and_rates` gives the
-torque (Eqs. 43-44) and the update laws (Eqs. 45-46). The formulas are derived in
-:mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`.
+:func:`control_signals` gives the load and robot reference signals (Eqs. 29, 33-34, 41-42)
+from the measured state and the grasp Jacobians, and the load's share of the torque and the
+load estimate rate (Eqs. 43-44, 46); the caller then evaluates the robot regressors with
+Pinocchio at the velocities it returns; :func:`torques_and_rates` gives the torque (Eq. 43)
+and the robot estimate rates (Eq. 45). The formulas are derived in
+:mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`. Two calls a
+sample, with the constants in two arrays (:func:`control_constants`), because Numba's
+dispatch costs about 60 ns an argument and each returned array about 0.35 us.
 
 Array conventions: robot i owns the joint columns ``starts[i]:starts[i + 1]`` of the stacked
 vectors and of the world-aligned grasp Jacobians ``jac6`` and their rates ``jacdot6`` (6, n,
@@ -20,7 +23,6 @@ from numba import njit
 from coopadapt.kernels.geometry import (
     cross3,
     frame_jacobian_rates,
-    frame_jacobians,
     grasp_matrix6,
     load_regressor6,
     matvec3,
@@ -34,15 +36,21 @@ from coopadapt.kernels.linalg import (
     matmul_tn,
     matvec,
     matvec_t,
+    max_abs,
 )
 from coopadapt.kernels.so3 import jlog3, log3
 
 __all__ = [
     "load_reference6",
-    "reference_signals",
-    "reference_layout",
+    "control_signals",
+    "control_constants",
+    "control_layout",
+    "control_offsets",
+    "CONTROL_FIELDS",
+    "FLAGS",
     "torques_and_rates",
     "quadratic_cost_into",
+    "quadratic_costs_into",
 ]
 
 
@@ -102,7 +110,8 @@ def load_reference6(
 
 
 @njit(cache=True)
-def reference_signals(
+def _reference_into(
+    out,
     rows,
     has_rotation,
     gamma,
@@ -118,17 +127,15 @@ def reference_signals(
     qdot,
     starts,
     grasp_points,
-    supports,
-    joint_jacobians,
-    joint_jacobian_rates,
-    grasps,
+    jac6,
+    jacdot6,
     gradients,
     hessian_qdot,
     null_space_gains,
     feedforward_measured,
     singular_bound,
 ):
-    """Load and robot reference signals of one control sample.
+    """Load and robot reference signals of one control sample, into ``out``'s first fields.
 
     Load (Eqs. 29, 34, 42): ``e``, ``edot``, ``v_o``, ``vdot_o`` (task rows), ``s_o = xdot -
     v_o``, and in 6-D the velocity ``v_ff`` and acceleration ``a_o = vdot_o - lambda s_o`` at
@@ -140,23 +147,17 @@ def reference_signals(
     difference ``(qdot +- v_ff) / 2`` at which the polarised regressor is evaluated.
 
     ``grasp_points`` are the grasp points in load axes, (3, k), so that ``r_i = R p_i``;
-    ``supports``, ``joint_jacobians``, ``joint_jacobian_rates`` and ``grasps`` give the grasp
-    Jacobians and their rates (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`);
+    ``jac6`` and ``jacdot6`` the world-aligned grasp Jacobians and their rates (6, n);
     ``gradients`` and ``hessian_qdot`` are grad H and Hess H qdot, stacked.
 
-    Returns one flat array (its layout: :func:`reference_layout`; one array because each
-    returned array costs about 1 us to hand back to Python) and the index of the first
-    robot whose ``J_e J_e^T`` has an eigenvalue at or below ``singular_bound`` (the
-    square of the threshold of assumption A4 on the smallest singular value), or -1.
+    Writes the fields ``e`` to ``null_gradient`` of :func:`control_layout` and returns the
+    index of the first robot whose ``J_e J_e^T`` has an eigenvalue at or below
+    ``singular_bound`` (the square of the threshold of assumption A4 on the smallest
+    singular value), or -1.
     """
     m = rows.size
     k = starts.size - 1
     n = q.size
-    jac6 = np.empty((6, n))
-    jacdot6 = np.empty((6, n))
-    frame_jacobian_rates(
-        joint_jacobians, joint_jacobian_rates, supports, starts, grasps, qdot, jac6, jacdot6
-    )
     e6, edot6, v_o6, vdot_o6 = load_reference6(
         position,
         rotation,
@@ -246,8 +247,6 @@ def reference_signals(
     s_r = qdot - v_r
     a_r = vdot_r - weight_rate * s_r  # Eq. (41)
     v_ff = qdot if feedforward_measured else v_r
-    out = np.empty(5 * m + 12 + 6 * n + k)  # the layout of reference_layout
-    at = 0
     for j in range(m):
         row = rows[j]
         out[j] = e6[row]
@@ -265,45 +264,22 @@ def reference_signals(
     out[at + 3 * n : at + 4 * n] = a_r
     out[at + 4 * n : at + 5 * n] = 0.5 * (qdot + v_ff)
     out[at + 5 * n : at + 6 * n] = 0.5 * (qdot - v_ff)
-    out[at + 6 * n :] = grad_norm
-    return out, singular
-
-
-REFERENCE_FIELDS = (
-    "e", "e_rate", "v_o", "vdot_o", "s_o", "a_o6", "v_ff_o6",
-    "v_r", "vdot_r", "s_r", "a_r", "half_sum", "half_difference", "null_gradient",
-)  # fmt: skip
-
-
-def reference_layout(m: int, n: int, k: int) -> dict[str, slice]:
-    """Where each signal lies in the flat array that :func:`reference_signals` returns."""
-    sizes = (m, m, m, m, m, 6, 6, n, n, n, n, n, n, k)
-    out, at = {}, 0
-    for name, size in zip(REFERENCE_FIELDS, sizes, strict=True):
-        out[name] = slice(at, at + size)
-        at += size
-    return out
+    out[at + 6 * n : at + 6 * n + k] = grad_norm
+    return singular
 
 
 @njit(cache=True)
-def torques_and_rates(
+def _grasp_wrenches_into(
+    out,
     rows,
     task_columns,
-    regressor_plus,
-    regressor_minus,
-    robot_parameters,
-    robot_rate_gains,
-    s_r,
-    k_r,
+    starts,
     weight,
     rotation,
     twist6,
-    load_velocity_ff6,
-    load_acceleration6,
     gravity,
     load_parameters,
     load_rate_gains,
-    s_o,
     k_o,
     grasp_points,
     internal_force_load,
@@ -312,40 +288,34 @@ def torques_and_rates(
     k_i,
     force_integral,
     use_integral,
-    starts,
-    supports,
-    joint_jacobians,
-    grasps,
+    jac6,
 ):
-    """Torques (Eqs. 43-44) and estimate rates (Eqs. 45-46) of one control sample.
+    """The load's share of Eqs. (43)-(46), into ``out``'s fields ``rate_o`` to ``jt_wrench``.
 
-    ``Y_r = regressor_plus - regressor_minus`` is the block-diagonal regressor (n, p) of all
-    robots (:func:`coopadapt.model.robot.polarised_regressor_terms`); ``grasp_points`` and
-    the grasp Jacobians' inputs as in :func:`reference_signals`; ``internal_force_load``
-    the desired internal wrenches per grasp in load axes, (k, 6); ``wrenches`` the measured
-    F_e (m k,). Returns one flat array ``[tau, rate_r, rate_o, F_I, F_Id]`` with
-    ``F_I = (I - G^+ G) F_e`` and ``F_Id`` the desired wrenches in world axes projected the
-    same way, and False when ``G G^T`` is singular.
+    Reads ``s_o``, ``a_o6`` and ``v_ff_o6`` from ``out`` (written by
+    :func:`_reference_into`); writes the load estimate rate (Eq. 46), ``F_I = (I - G^+ G)
+    F_e``, ``F_Id`` (the desired wrenches in world axes projected the same way) and
+    ``J_e^T G^+ [Y_o Phat_o - K_o s_o] + J_e^T tau_f`` per robot (Eqs. 43-44). Returns False
+    when ``G G^T`` is singular.
 
     With ``use_integral``, the internal-force integral ``K_i z`` (``k_i``, ``force_integral``:
     (m k,), task rows per grasp in load axes) is rotated to world axes, projected onto the
     null space of G and added to the commanded grasp wrenches
     (:mod:`coopadapt.control.internal_force`); without it nothing is added.
     """
-    jac6 = np.empty((6, joint_jacobians.shape[1]))
-    frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
     m = rows.size
     k = starts.size - 1
+    n = jac6.shape[1]
+    mk = m * k
+    at = control_offsets(m, n, k)
+    s_o = out[at[4] : at[4] + m]
+    load_acceleration6 = out[at[5] : at[5] + 6]
+    load_velocity_ff6 = out[at[6] : at[6] + 6]
     w2 = weight * weight
-    # Y_r = regressor_plus - regressor_minus (the polarised regressor, Eq. 17)
-    tau = matvec(regressor_plus, robot_parameters) - matvec(regressor_minus, robot_parameters)
-    tau -= k_r * s_r
-    y_s = matvec_t(regressor_plus, s_r) - matvec_t(regressor_minus, s_r)  # Y_r^T s_r
-    rate_r = -w2 * robot_rate_gains * y_s  # Eq. (45)
     y_o6 = load_regressor6(rotation, twist6, load_velocity_ff6, load_acceleration6, gravity)
     y_o = restrict_rows(y_o6, rows)  # (m, 10)
     load_wrench = matvec(y_o, load_parameters) - k_o * s_o
-    rate_o = -w2 * load_rate_gains * matvec_t(y_o, s_o)  # Eq. (46)
+    out[at[14] : at[14] + 10] = -w2 * load_rate_gains * matvec_t(y_o, s_o)  # Eq. (46)
     offsets = np.empty((k, 3))
     for i in range(k):
         offsets[i] = matvec3(rotation, grasp_points[:, i])  # r_i
@@ -360,6 +330,8 @@ def torques_and_rates(
     # (I - G^+ G) x = x - G^+ (G x)
     f_id = f_world - matvec(g_pinv, matvec(grasp, f_world))
     f_i = wrenches - matvec(g_pinv, matvec(grasp, wrenches))
+    out[at[15] : at[15] + mk] = f_i
+    out[at[16] : at[16] + mk] = f_id
     wrench_cmd = matvec(g_pinv, load_wrench) + f_id + k_f * (f_id - f_i)  # Eq. (44)
     if use_integral:  # K_i z in world axes, kept in the null space of G
         held6 = np.zeros(6 * k)
@@ -370,18 +342,282 @@ def torques_and_rates(
             held6[6 * i + 3 : 6 * i + 6] = matvec3(rotation, scaled[6 * i + 3 : 6 * i + 6])
         held = held6[task_columns]
         wrench_cmd += held - matvec(g_pinv, matvec(grasp, held))
+    jt_wrench = out[at[17] : at[17] + n]
     for i in range(k):
         a, b = starts[i], starts[i + 1]
         jac = restrict_rows(jac6[:, a:b], rows)
-        tau[a:b] += matvec_t(jac, wrench_cmd[i * m : (i + 1) * m])  # Eq. (43)
-    n, p, mk = tau.size, rate_r.size, f_i.size
-    out = np.empty(n + p + 10 + 2 * mk)  # [tau, rate_r, rate_o, F_I, F_Id]
-    out[:n] = tau
-    out[n : n + p] = rate_r
-    out[n + p : n + p + 10] = rate_o
-    out[n + p + 10 : n + p + 10 + mk] = f_i
-    out[n + p + 10 + mk :] = f_id
-    return out, ok
+        jt_wrench[a:b] = matvec_t(jac, wrench_cmd[i * m : (i + 1) * m])  # Eq. (43)
+    return ok
+
+
+CONTROL_FIELDS = (
+    "e", "e_rate", "v_o", "vdot_o", "s_o", "a_o6", "v_ff_o6",
+    "v_r", "vdot_r", "s_r", "a_r", "half_sum", "half_difference", "null_gradient",
+    "rate_o", "f_i", "f_id", "jt_wrench", "cost",
+)  # fmt: skip
+
+
+@njit(cache=True)
+def control_offsets(m, n, k):
+    """Where each field of :data:`CONTROL_FIELDS` starts in :func:`control_signals`' array.
+
+    One more entry than fields: the last is the array's size.
+    """
+    mk = m * k
+    sizes = (m, m, m, m, m, 6, 6, n, n, n, n, n, n, k, 10, mk, mk, n, k)
+    out = np.empty(len(sizes) + 1, dtype=np.int64)
+    out[0] = 0
+    for i in range(len(sizes)):
+        out[i + 1] = out[i] + sizes[i]
+    return out
+
+
+def control_layout(m: int, n: int, k: int) -> dict[str, slice]:
+    """Where each signal lies in the flat array that :func:`control_signals` returns."""
+    at = control_offsets(m, n, k)
+    return {name: slice(at[i], at[i + 1]) for i, name in enumerate(CONTROL_FIELDS)}
+
+
+FLAGS = ("has_rotation", "feedforward_measured", "use_integral")
+
+
+def control_constants(
+    rows, task_columns, starts, supports, flags, gamma, singular_bound, grasp_points,
+    null_space_gains, gravity, k_o, load_rate_gains, k_f, k_i, internal_force_load,
+    cost_modes, cost_weights, cost_centres,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The controller's constants for :func:`control_signals`: ``(index, values)``.
+
+    ``index`` (int64) is ``[m, k, n, flags (3, see FLAGS), rows (m), task_columns (m k),
+    starts (k + 1), supports (n, 0 or 1), cost_modes (k)]``, ``values`` (float) ``[gamma,
+    singular_bound, grasp_points (3 k, row-major of (3, k)), null_space_gains (k), gravity
+    (3), k_o (m), load_rate_gains (10), k_f (m k), k_i (m k), internal_force_load (6 k,
+    row-major of (k, 6)), cost_weights (n n, the stacked M_h), cost_centres (n, q_c)]``:
+    two arguments instead of eighteen, each of which costs Numba's dispatch. The cost
+    arrays are those of :func:`quadratic_costs_into` (``cost_modes`` all 0: the caller
+    evaluates the costs).
+    """
+    rows = np.asarray(rows, dtype=np.int64)
+    m, k, n = rows.size, len(starts) - 1, len(supports)
+    index = np.concatenate(
+        [
+            [m, k, n],
+            np.asarray(flags, dtype=np.int64),
+            rows,
+            np.asarray(task_columns, dtype=np.int64),
+            np.asarray(starts, dtype=np.int64),
+            np.asarray(supports, dtype=np.int64),
+            np.asarray(cost_modes, dtype=np.int64),
+        ]
+    ).astype(np.int64)
+    values = np.concatenate(
+        [
+            [gamma, singular_bound],
+            np.asarray(grasp_points, dtype=float).ravel(),
+            null_space_gains,
+            gravity,
+            k_o,
+            load_rate_gains,
+            k_f,
+            k_i,
+            np.asarray(internal_force_load, dtype=float).ravel(),
+            np.asarray(cost_weights, dtype=float).ravel(),
+            cost_centres,
+        ]
+    ).astype(float)
+    return index, values
+
+
+@njit(cache=True)
+def _unpack_constants(index, values):
+    """The views of :func:`control_constants`' two arrays, in its order."""
+    m, k, n = index[0], index[1], index[2]
+    mk = m * k
+    at = 6
+    rows = index[at : at + m]
+    at += m
+    task_columns = index[at : at + mk]
+    at += mk
+    starts = index[at : at + k + 1]
+    at += k + 1
+    supports = index[at : at + n]  # 0 or 1
+    cost_modes = index[at + n : at + n + k]
+    grasp_points = values[2 : 2 + 3 * k].reshape((3, k))
+    at = 2 + 3 * k
+    null_space_gains = values[at : at + k]
+    gravity = values[at + k : at + k + 3]
+    at += k + 3
+    k_o = values[at : at + m]
+    load_rate_gains = values[at + m : at + m + 10]
+    at += m + 10
+    k_f = values[at : at + mk]
+    k_i = values[at + mk : at + 2 * mk]
+    at += 2 * mk
+    internal_force_load = values[at : at + 6 * k].reshape((k, 6))
+    at += 6 * k
+    cost_weights = values[at : at + n * n].reshape((n, n))
+    cost_centres = values[at + n * n : at + n * n + n]
+    return (
+        rows, task_columns, starts, supports, index[3] != 0, index[4] != 0, index[5] != 0,
+        values[0], values[1], grasp_points, null_space_gains, gravity, k_o, load_rate_gains,
+        k_f, k_i, internal_force_load, cost_modes, cost_weights, cost_centres,
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def control_signals(
+    index,
+    values,
+    weight,
+    weight_rate,
+    position,
+    rotation,
+    load_twist,
+    desired_position,
+    desired_rotation,
+    desired_twist,
+    desired_acceleration,
+    q,
+    qdot,
+    joint_jacobians,
+    joint_jacobian_rates,
+    grasps,
+    gradients,
+    hessian_qdot,
+    load_parameters,
+    wrenches,
+    force_integral,
+):
+    """Everything of one control sample but the robot regressor's products, Eqs. (29)-(46).
+
+    ``index`` and ``values`` are the controller's constants (:func:`control_constants`);
+    ``load_twist`` the measured load twist on the task rows (m,); ``joint_jacobians``,
+    ``joint_jacobian_rates`` and ``grasps`` give the grasp Jacobians and their rates
+    (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`); ``gradients`` and
+    ``hessian_qdot`` are grad H and Hess H qdot, stacked (written here first when the
+    constants hold quadratic costs, :func:`quadratic_costs_into`, read as given otherwise);
+    ``wrenches`` the measured F_e (m k,); ``force_integral`` the internal-force integrator z
+    (m k,).
+
+    Returns one flat array (its layout: :func:`control_layout`; one array because each
+    returned array costs Numba's boxing) with the reference signals of
+    :func:`_reference_into` and the load's share of the torque and rates of
+    :func:`_grasp_wrenches_into`, and a status: the index of the first robot whose grasp
+    Jacobian is singular (assumption A4), else -2 when ``G G^T`` is singular or the load's
+    rate or the internal wrenches are not finite, else -1.
+    """
+    (
+        rows, task_columns, starts, supports, has_rotation, feedforward_measured,
+        use_integral, gamma, singular_bound, grasp_points, null_space_gains, gravity, k_o,
+        load_rate_gains, k_f, k_i, internal_force_load, cost_modes, cost_weights,
+        cost_centres,
+    ) = _unpack_constants(index, values)  # fmt: skip
+    m = rows.size
+    k = starts.size - 1
+    n = q.size
+    at = control_offsets(m, n, k)
+    out = np.empty(at[-1])
+    quadratic_costs_into(
+        cost_weights, cost_centres, starts, cost_modes, q, qdot, gradients, hessian_qdot,
+        out[at[18] : at[18] + k],
+    )  # fmt: skip
+    twist6 = np.zeros(6)  # the task rows in 6-D, zero elsewhere
+    for j in range(m):
+        twist6[rows[j]] = load_twist[j]
+    jac6 = np.empty((6, n))
+    jacdot6 = np.empty((6, n))
+    frame_jacobian_rates(
+        joint_jacobians, joint_jacobian_rates, supports, starts, grasps, qdot, jac6, jacdot6
+    )
+    singular = _reference_into(
+        out, rows, has_rotation, gamma, weight_rate, position, rotation, twist6,
+        desired_position, desired_rotation, desired_twist, desired_acceleration, q, qdot,
+        starts, grasp_points, jac6, jacdot6, gradients, hessian_qdot, null_space_gains,
+        feedforward_measured, singular_bound,
+    )  # fmt: skip
+    ok = _grasp_wrenches_into(
+        out, rows, task_columns, starts, weight, rotation, twist6, gravity, load_parameters,
+        load_rate_gains, k_o, grasp_points, internal_force_load, wrenches, k_f, k_i,
+        force_integral, use_integral, jac6,
+    )  # fmt: skip
+    if singular >= 0:
+        return out, singular
+    finite = max_abs(out[at[14] : at[17]]) < np.inf  # rate_o, F_I, F_Id
+    return out, -1 if ok and finite else -2
+
+
+@njit(cache=True)
+def _difference_times(plus, minus, x, r0, r1, c0, c1, out):
+    """``out[i] = plus[i, c0:c1] @ x[c0:c1] - minus[i, c0:c1] @ x[c0:c1]`` for rows r0 to r1.
+
+    Each sum adds its terms in column order, as a plain loop would (the same numbers bit for
+    bit); two rows at a time, so that four sums are in flight instead of one.
+    """
+    i = r0
+    while i + 1 < r1:
+        p0 = p1 = m0 = m1 = 0.0
+        for t in range(c0, c1):
+            xt = x[t]
+            p0 += plus[i, t] * xt
+            p1 += plus[i + 1, t] * xt
+            m0 += minus[i, t] * xt
+            m1 += minus[i + 1, t] * xt
+        out[i] = p0 - m0
+        out[i + 1] = p1 - m1
+        i += 2
+    if i < r1:
+        p0 = m0 = 0.0
+        for t in range(c0, c1):
+            xt = x[t]
+            p0 += plus[i, t] * xt
+            m0 += minus[i, t] * xt
+        out[i] = p0 - m0
+
+
+@njit(cache=True)
+def torques_and_rates(
+    regressor_plus,
+    regressor_minus,
+    robot_parameters,
+    robot_rate_gains,
+    k_r,
+    weight,
+    s_r,
+    jt_wrench,
+    row_starts,
+    parameter_starts,
+):
+    """Torques (Eq. 43) and robot estimate rates (Eq. 45): ``[tau, rate_r]``, one array.
+
+    ``Y_r = regressor_plus - regressor_minus`` (n, p) is block-diagonal: block i has the
+    rows ``row_starts[i]:row_starts[i + 1]`` and the columns ``parameter_starts[i]:
+    parameter_starts[i + 1]`` (:func:`coopadapt.model.robot.polarised_regressor_terms`),
+    and the products run over the blocks only (the entries elsewhere are zero, so the
+    full products give the same numbers bit for bit, for finite operands; one block
+    covering everything is the plain product). ``jt_wrench`` is the load's share of the
+    torque from :func:`control_signals`:
+
+        tau = Y_r Phat_r - K_r s_r + jt_wrench,   rate_r = -w^2 Gamma_r^-1 Y_r^T s_r
+
+    with ``Y_r x`` as ``(Y+ x) - (Y- x)`` and ``Y_r^T s_r`` as ``(Y+^T s_r) - (Y-^T s_r)``.
+    """
+    n = s_r.size
+    p = robot_parameters.size
+    w2 = weight * weight
+    y_p = np.zeros(n)  # Y_r Phat_r
+    y_s = np.zeros(p)  # Y_r^T s_r
+    plus_t, minus_t = regressor_plus.T, regressor_minus.T
+    for blk in range(row_starts.size - 1):
+        r0, r1 = row_starts[blk], row_starts[blk + 1]
+        c0, c1 = parameter_starts[blk], parameter_starts[blk + 1]
+        _difference_times(regressor_plus, regressor_minus, robot_parameters, r0, r1, c0, c1, y_p)
+        _difference_times(plus_t, minus_t, s_r, c0, c1, r0, r1, y_s)
+    out = np.empty(n + p)
+    for i in range(n):
+        out[i] = y_p[i] - k_r[i] * s_r[i] + jt_wrench[i]  # Eq. (43)
+    for i in range(p):
+        out[n + i] = -w2 * robot_rate_gains[i] * y_s[i]  # Eq. (45)
+    return out
 
 
 @njit(cache=True)
@@ -408,3 +644,25 @@ def quadratic_cost_into(m_h, q_c, q, v, gradient, hessian_v):
                 h += m_h[i, j] * v[j]
             hessian_v[i] = h
     return value
+
+
+@njit(cache=True)
+def quadratic_costs_into(m_h, q_c, starts, modes, q, v, gradient, hessian_v, costs):
+    """:func:`quadratic_cost_into` for every robot at once, H_i into ``costs`` (k,).
+
+    Robot i owns the block ``starts[i]:starts[i + 1]`` of the stacked ``m_h`` (n, n; only
+    the diagonal blocks are read), ``q_c``, ``q``, ``v`` and the outputs; ``modes[i]`` is
+    0 for no cost here (H_i = 0, its gradient outputs untouched), 1 for a cost without its
+    rate (``hessian_v`` zeroed), 2 for a cost with ``M_h v``.
+    """
+    for i in range(starts.size - 1):
+        a, b = starts[i], starts[i + 1]
+        costs[i] = 0.0
+        if modes[i] == 2:
+            costs[i] = quadratic_cost_into(
+                m_h[a:b, a:b], q_c[a:b], q[a:b], v[a:b], gradient[a:b], hessian_v[a:b]
+            )
+        elif modes[i] == 1:
+            costs[i] = quadratic_cost_into(
+                m_h[a:b, a:b], q_c[a:b], q[a:b], None, gradient[a:b], hessian_v[a:b]
+            )

@@ -461,6 +461,7 @@ def polarised_regressor_terms(
     half_sum: np.ndarray,
     half_difference: np.ndarray,
     acceleration_ref: np.ndarray,
+    zero: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The two Pinocchio regressors whose difference is Y_r (Eq. 17), as new arrays.
 
@@ -472,9 +473,10 @@ def polarised_regressor_terms(
         Y_r = Y(q, (v + v_ref) / 2, a) - Y_0(q, (v - v_ref) / 2, 0),
 
     two Pinocchio passes. For several robots stacked in one model (independent subtrees),
-    both are block-diagonal: one pass serves all robots.
+    both are block-diagonal: one pass serves all robots. ``zero`` is a zero vector (nv,) the
+    caller keeps (made here when None).
     """
     with_gravity = pin.computeJointTorqueRegressor(model, data, q, half_sum, acceleration_ref)
     # pin returns a copy, so the second pass may reuse data
-    zero = np.zeros(model.nv)
+    zero = np.zeros(model.nv) if zero is None else zero
     return with_gravity, pin.computeJointTorqueRegressor(weightless, data, q, half_difference, zero)
