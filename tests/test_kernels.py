@@ -294,3 +294,20 @@ def test_frame_placements_read_in_place_equal_pinocchios_own(make):
         placements.update(out)
         for i, frame in enumerate(frames):
             np.testing.assert_array_equal(out[i], data.oMf[frame].homogeneous)
+
+
+def test_a_copy_of_frame_placements_reads_the_copys_own_data():
+    """A deep copy (a pickle, a sweep's copy) rebuilds the view over the copied data."""
+    import copy
+
+    system, q0, _ = two_pandas()
+    stacked = system.stacked_model()
+    data = stacked.model.createData()
+    placements = FramePlacements(stacked.model, data, stacked.grasp_frame_ids)
+    data_copy, copied = copy.deepcopy((data, placements))
+    pin.forwardKinematics(stacked.model, data, q0)  # moves the original only
+    pin.forwardKinematics(stacked.model, data_copy, q0 + 0.2)
+    out = np.empty((2, 4, 4))
+    copied.update(out)
+    for i, frame in enumerate(stacked.grasp_frame_ids):
+        np.testing.assert_array_equal(out[i], data_copy.oMf[frame].homogeneous)

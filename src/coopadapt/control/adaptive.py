@@ -44,6 +44,7 @@ from coopadapt.kernels.control import (
 )
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.linalg import max_abs
+from coopadapt.model.placements import FramePlacements
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 from coopadapt.plant.sensors import Measurement
@@ -253,6 +254,8 @@ class AdaptiveController:
         object.__setattr__(self, "_joint_jacobians", data.J)
         object.__setattr__(self, "_joint_jacobian_rates", data.dJ)
         object.__setattr__(self, "_grasps", np.empty((k, 4, 4)))
+        placements = FramePlacements(stacked.model, data, stacked.grasp_frame_ids)
+        object.__setattr__(self, "_placements", placements)
         # desired internal wrenches in load axes, per grasp, embedded in 6-D: (k, 6)
         f6 = np.stack([system.task.embed(f_id[i * m : (i + 1) * m]) for i in range(k)])
         object.__setattr__(self, "_internal_force6", f6)
@@ -419,8 +422,7 @@ class AdaptiveController:
         model, data = self._stacked.model, self._data
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
         grasps = self._grasps
-        for i, frame in enumerate(self._stacked.grasp_frame_ids):
-            grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
+        self._placements.update(grasps)
         if not self._costs_in_kernel:  # costs other than quadratic ones (or none)
             costs = np.zeros(len(system.robots))
             for i, (sl, cost) in enumerate(zip(system.slices, self.costs, strict=True)):

@@ -65,6 +65,10 @@ class FramePlacements:
         self._ids = np.array(self._frames, dtype=np.int64)
         self._view = _placements_view(model, data)
 
+    def __reduce__(self):
+        """Copies and pickles rebuild the view over the copy's own ``data``."""
+        return (FramePlacements, (self._model, self._data, self._frames))
+
     @property
     def in_place(self) -> bool:
         """Whether the placements are read through the view (the fast path)."""
