@@ -40,7 +40,7 @@ from coopadapt.kernels.geometry import (
     grasp_matrix6,
     load_regressor6,
 )
-from coopadapt.kernels.linalg import matvec
+from coopadapt.kernels.linalg import cholesky_into, forward_substitute, matvec
 
 __all__ = ["work_layout", "work_size", "chain_factor", "chain_resolve"]
 
@@ -71,43 +71,6 @@ def work_layout(n: int, m: int, k: int) -> np.ndarray:
 def work_size(n: int, m: int, k: int) -> int:
     """Length of the work array for n joints, m task rows and k robots."""
     return int(work_layout(n, m, k)[-1])
-
-
-@njit(cache=True, inline="always")
-def _cholesky_into(a, low, floor):
-    """``L L^T = A`` into ``low``'s lower triangle, reading A's; False at a small pivot.
-
-    A pivot not above ``floor`` fails (NaN too); ``low`` may be A itself.
-    """
-    m = a.shape[0]
-    for j in range(m):
-        d = a[j, j]
-        for p in range(j):
-            d -= low[j, p] * low[j, p]
-        if not d > floor:
-            return False
-        d = np.sqrt(d)
-        low[j, j] = d
-        for i in range(j + 1, m):
-            s = a[i, j]
-            for p in range(j):
-                s -= low[i, p] * low[j, p]
-            low[i, j] = s / d
-    return True
-
-
-@njit(cache=True, inline="always")
-def _forward(low, x):
-    """``x <- L^-1 x`` in place, x (m, c)."""
-    m, c = x.shape
-    for i in range(m):
-        for p in range(i):
-            f = low[i, p]
-            for col in range(c):
-                x[i, col] -= f * x[p, col]
-        inv = 1.0 / low[i, i]
-        for col in range(c):
-            x[i, col] *= inv
 
 
 @njit(cache=True, inline="always")
@@ -210,22 +173,20 @@ def chain_factor(
                     s += jac6[rows[r], j] * jac6[rows[c], j]
                 gram_i[r, c] = s
                 gram_i[c, r] = s
-        for r in range(m):
-            gram_i[r, r] -= singular_bound
-        if not _cholesky_into(gram_i, gram_i, 0.0):
+        if not cholesky_into(gram_i, gram_i, singular_bound, 0.0):
             return False
         block = low_d[a:e, a:e]
         scale = 0.0
         for j in range(a, e):
             scale = max(scale, abs(mass_upper[j, j]))
         # D_i's lower triangle is the transpose of the upper one Pinocchio fills
-        if not _cholesky_into(mass_upper[a:e, a:e].T, block, 1e-13 * scale):
+        if not cholesky_into(mass_upper[a:e, a:e].T, block, 0.0, 1e-13 * scale):
             return False
         w_i = w_t[a:e]  # W_i = L_i^-1 J_i^T, (n_i, m)
         for j in range(e - a):
             for c in range(m):
                 w_i[j, c] = jac6[rows[c], a + j]
-        _forward(block, w_i)
+        forward_substitute(block, w_i)
         for r in range(m):  # S_ii = W_i^T W_i
             for c in range(r, m):
                 s = 0.0
@@ -266,13 +227,13 @@ def chain_factor(
         for c in range(m):
             load_mass[r, c] = load_mass6[rows[r], rows[c]]
         scale = max(scale, abs(load_mass[r, r]))
-    if not _cholesky_into(load_mass, low_m, 1e-13 * scale):
+    if not cholesky_into(load_mass, low_m, 0.0, 1e-13 * scale):
         return False
     full = grasp_matrix6(offsets)  # G, (6, 6k); B = L_M^-1 G on the task rows and columns
     for r in range(m):
         for c in range(m * k):
             b[r, c] = full[rows[r], task_columns[c]]
-    _forward(low_m, b)
+    forward_substitute(low_m, b)
     mk = m * k
     scale = 0.0
     for r in range(mk):  # S += B^T B
@@ -284,7 +245,7 @@ def chain_factor(
             if c != r:
                 low_s[c, r] = low_s[r, c]
         scale = max(scale, abs(low_s[r, r]))
-    if not _cholesky_into(low_s, low_s, 1e-13 * scale):
+    if not cholesky_into(low_s, low_s, 0.0, 1e-13 * scale):
         return False
     bias_out[:] = bias
     pose[:3] = position

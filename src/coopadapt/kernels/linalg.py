@@ -10,7 +10,10 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "cholesky_into",
     "cholesky_solve",
+    "forward_substitute",
+    "back_substitute",
     "eigenvalues_above",
     "matmul",
     "matmul_tn",
@@ -22,20 +25,20 @@ __all__ = [
 ]
 
 
-@njit(cache=True)
-def _cholesky_lower(a, shift, floor):
-    """``(L, ok)`` with ``L L^T = A - shift I``; ``ok`` False once a pivot is not above ``floor``.
+@njit(cache=True, inline="always")
+def cholesky_into(a, low, shift, floor):
+    """``L L^T = A - shift I`` into ``low``'s lower triangle; False at a pivot <= ``floor``.
 
-    Only the lower triangle of A is read; NaN fails the test too.
+    NaN fails the test too. Only the lower triangle of A is read; ``low`` may be A itself
+    (each entry of A is read before its place in L is written).
     """
     m = a.shape[0]
-    low = np.zeros((m, m))
     for j in range(m):
         d = a[j, j] - shift
         for p in range(j):
             d -= low[j, p] * low[j, p]
         if not d > floor:  # also catches NaN
-            return low, False
+            return False
         d = np.sqrt(d)
         low[j, j] = d
         for i in range(j + 1, m):
@@ -43,7 +46,14 @@ def _cholesky_lower(a, shift, floor):
             for p in range(j):
                 s -= low[i, p] * low[j, p]
             low[i, j] = s / d
-    return low, True
+    return True
+
+
+@njit(cache=True)
+def _cholesky_lower(a, shift, floor):
+    """``(L, ok)`` with ``L L^T = A - shift I`` (:func:`cholesky_into` into a new array)."""
+    low = np.zeros(a.shape)
+    return low, cholesky_into(a, low, shift, floor)
 
 
 @njit(cache=True)
@@ -63,9 +73,19 @@ def cholesky_solve(a, b):
     if not ok:
         return np.empty((m, c)), False
     x = np.empty((m, c))
-    for i in range(m):  # forward: L y = b, all columns at once
+    for i in range(m):
         for col in range(c):
             x[i, col] = b[i, col]
+    forward_substitute(low, x)  # L y = b, all columns at once
+    back_substitute(low, x)  # L^T x = y
+    return x, True
+
+
+@njit(cache=True, inline="always")
+def forward_substitute(low, x):
+    """``x <- L^-1 x`` in place for a lower-triangular L (m, m), x (m, c)."""
+    m, c = x.shape
+    for i in range(m):
         for p in range(i):
             f = low[i, p]
             for col in range(c):
@@ -73,7 +93,13 @@ def cholesky_solve(a, b):
         inv = 1.0 / low[i, i]
         for col in range(c):
             x[i, col] *= inv
-    for i in range(m - 1, -1, -1):  # back: L^T x = y
+
+
+@njit(cache=True, inline="always")
+def back_substitute(low, x):
+    """``x <- L^-T x`` in place for a lower-triangular L (m, m), x (m, c)."""
+    m, c = x.shape
+    for i in range(m - 1, -1, -1):
         for p in range(i + 1, m):
             f = low[p, i]
             for col in range(c):
@@ -81,7 +107,6 @@ def cholesky_solve(a, b):
         inv = 1.0 / low[i, i]
         for col in range(c):
             x[i, col] *= inv
-    return x, True
 
 
 @njit(cache=True)
