@@ -91,10 +91,10 @@ class KktChain:
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         """Pinocchio on the stacked model: D, C qdot + G, the grasp placements, J_e, Jdot_e."""
         model, data = self._model, self._data
+        self._factored = False  # until a factorisation of this pass
         pin.crba(model, data, q)  # D, upper triangle
         pin.nonLinearEffects(model, data, q, qdot)  # C qdot + G
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)  # J and its rate
-        self._factored = False
         self._qdot[:] = qdot
         self._placements.update(self._grasps)
 
