@@ -1,8 +1,8 @@
 """The controller's compiled kernels against the plain formulas they replace.
 
 :func:`~coopadapt.kernels.control.torques_and_rates` multiplies the polarised regressor by
-its diagonal blocks only, :func:`~coopadapt.kernels.control.quadratic_costs_into` evaluates
-every robot's quadratic cost in one call, and :func:`~coopadapt.kernels.control.
+its diagonal blocks only, :func:`~.quadratic_cost.quadratic_costs_into` evaluates
+every robot's quadratic cost in one call, and :func:`~coopadapt.kernels.control_layout.
 control_constants` packs the controller's constants into two arrays: each is checked here
 against NumPy's formula (tolerances from measured margins) and, where the claim is "the
 same numbers bit for bit", with ``np.array_equal``.
@@ -15,12 +15,9 @@ import pytest
 
 from coopadapt.control import AdaptiveController, ControllerState, QuadraticCost
 from coopadapt.control.adaptive import _regressor_blocks
-from coopadapt.kernels.control import (
-    _unpack_constants,
-    control_constants,
-    quadratic_costs_into,
-    torques_and_rates,
-)
+from coopadapt.kernels.control import torques_and_rates
+from coopadapt.kernels.control_layout import control_constants, unpack_constants
+from coopadapt.kernels.quadratic_cost import quadratic_costs_into
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.plant import Plant, Sensors
 from coopadapt.trajectory import Hold
@@ -151,7 +148,7 @@ def test_control_constants_unpack_to_their_inputs():
         rows, columns, starts, supports, flags, 2.5, 1e-6, grasp_points, kh, gravity, k_o,
         rate_o, k_f, k_i, force, modes, weights, centres,
     )  # fmt: skip
-    unpacked = _unpack_constants(*packed)
+    unpacked = unpack_constants(*packed)
     expected = (
         rows, columns, starts, supports, *flags, 2.5, 1e-6, grasp_points, kh, gravity, k_o,
         rate_o, k_f, k_i, force, modes, weights, centres,

@@ -36,12 +36,8 @@ from coopadapt.control.robust import Robust, box_bounds, project_physical
 from coopadapt.control.state import ControllerState, ControlOutput, InternalState
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
-from coopadapt.kernels.control import (
-    control_constants,
-    control_layout,
-    control_signals,
-    torques_and_rates,
-)
+from coopadapt.kernels.control import control_signals, torques_and_rates
+from coopadapt.kernels.control_layout import control_constants, control_layout
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.linalg import max_abs
 from coopadapt.model.placements import FramePlacements

@@ -22,8 +22,8 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import ParameterError, ShapeError
-from coopadapt.kernels.control import quadratic_cost_into
 from coopadapt.kernels.manipulability import manipulability_into
+from coopadapt.kernels.quadratic_cost import quadratic_cost_into
 from coopadapt.model.robot import Robot, bounded_joints
 
 __all__ = [
@@ -267,7 +267,7 @@ def stacked_quadratic(
     """``(M_h, q_c)`` of all robots stacked, (n, n) block-diagonal and (n,), or None.
 
     None unless every cost is a :class:`QuadraticCost` or None (no cost: zero blocks), so
-    that :func:`~coopadapt.kernels.control.quadratic_costs_into` evaluates them all in one
+    that :func:`~coopadapt.kernels.quadratic_cost.quadratic_costs_into` evaluates them all in one
     compiled call with the numbers of each cost's :meth:`QuadraticCost.evaluate_into`.
     """
     if not all(cost is None or type(cost) is QuadraticCost for cost in costs):

@@ -6,8 +6,9 @@ load estimate rate (Eqs. 43-44, 46); the caller then evaluates the robot regress
 Pinocchio at the velocities it returns; :func:`torques_and_rates` gives the torque (Eq. 43)
 and the robot estimate rates (Eq. 45). The formulas are derived in
 :mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`. Two calls a
-sample, with the constants in two arrays (:func:`control_constants`), because Numba's
-dispatch costs about 60 ns an argument and each returned array about 0.35 us.
+sample, with the constants in two arrays (:func:`~.control_layout.control_constants`),
+because Numba's dispatch costs about 60 ns an argument and each returned array about
+0.35 us.
 
 Array conventions: robot i owns the joint columns ``starts[i]:starts[i + 1]`` of the stacked
 vectors and of the world-aligned grasp Jacobians ``jac6`` and their rates ``jacdot6`` (6, n,
@@ -20,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from coopadapt.kernels.control_layout import control_offsets, unpack_constants
 from coopadapt.kernels.geometry import (
     cross3,
     frame_jacobian_rates,
@@ -38,19 +40,13 @@ from coopadapt.kernels.linalg import (
     matvec_t,
     max_abs,
 )
+from coopadapt.kernels.quadratic_cost import quadratic_costs_into
 from coopadapt.kernels.so3 import jlog3, log3
 
 __all__ = [
     "load_reference6",
     "control_signals",
-    "control_constants",
-    "control_layout",
-    "control_offsets",
-    "CONTROL_FIELDS",
-    "FLAGS",
     "torques_and_rates",
-    "quadratic_cost_into",
-    "quadratic_costs_into",
 ]
 
 
@@ -150,8 +146,8 @@ def _reference_into(
     ``jac6`` and ``jacdot6`` the world-aligned grasp Jacobians and their rates (6, n);
     ``gradients`` and ``hessian_qdot`` are grad H and Hess H qdot, stacked.
 
-    Writes the fields ``e`` to ``null_gradient`` of :func:`control_layout` and returns the
-    index of the first robot whose ``J_e J_e^T`` has an eigenvalue at or below
+    Writes the fields ``e`` to ``null_gradient`` of :func:`~.control_layout.control_layout`
+    and returns the index of the first robot whose ``J_e J_e^T`` has an eigenvalue at or below
     ``singular_bound`` (the square of the threshold of assumption A4 on the smallest
     singular value), or -1.
     """
@@ -350,120 +346,6 @@ def _grasp_wrenches_into(
     return ok
 
 
-CONTROL_FIELDS = (
-    "e", "e_rate", "v_o", "vdot_o", "s_o", "a_o6", "v_ff_o6",
-    "v_r", "vdot_r", "s_r", "a_r", "half_sum", "half_difference", "null_gradient",
-    "rate_o", "f_i", "f_id", "jt_wrench", "cost",
-)  # fmt: skip
-
-
-@njit(cache=True)
-def control_offsets(m, n, k):
-    """Where each field of :data:`CONTROL_FIELDS` starts in :func:`control_signals`' array.
-
-    One more entry than fields: the last is the array's size.
-    """
-    mk = m * k
-    sizes = (m, m, m, m, m, 6, 6, n, n, n, n, n, n, k, 10, mk, mk, n, k)
-    out = np.empty(len(sizes) + 1, dtype=np.int64)
-    out[0] = 0
-    for i in range(len(sizes)):
-        out[i + 1] = out[i] + sizes[i]
-    return out
-
-
-def control_layout(m: int, n: int, k: int) -> dict[str, slice]:
-    """Where each signal lies in the flat array that :func:`control_signals` returns."""
-    at = control_offsets(m, n, k)
-    return {name: slice(at[i], at[i + 1]) for i, name in enumerate(CONTROL_FIELDS)}
-
-
-FLAGS = ("has_rotation", "feedforward_measured", "use_integral")
-
-
-def control_constants(
-    rows, task_columns, starts, supports, flags, gamma, singular_bound, grasp_points,
-    null_space_gains, gravity, k_o, load_rate_gains, k_f, k_i, internal_force_load,
-    cost_modes, cost_weights, cost_centres,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """The controller's constants for :func:`control_signals`: ``(index, values)``.
-
-    ``index`` (int64) is ``[m, k, n, flags (3, see FLAGS), rows (m), task_columns (m k),
-    starts (k + 1), supports (n, 0 or 1), cost_modes (k)]``, ``values`` (float) ``[gamma,
-    singular_bound, grasp_points (3 k, row-major of (3, k)), null_space_gains (k), gravity
-    (3), k_o (m), load_rate_gains (10), k_f (m k), k_i (m k), internal_force_load (6 k,
-    row-major of (k, 6)), cost_weights (n n, the stacked M_h), cost_centres (n, q_c)]``:
-    two arguments instead of eighteen, each of which costs Numba's dispatch. The cost
-    arrays are those of :func:`quadratic_costs_into` (``cost_modes`` all 0: the caller
-    evaluates the costs).
-    """
-    rows = np.asarray(rows, dtype=np.int64)
-    m, k, n = rows.size, len(starts) - 1, len(supports)
-    index = np.concatenate(
-        [
-            [m, k, n],
-            np.asarray(flags, dtype=np.int64),
-            rows,
-            np.asarray(task_columns, dtype=np.int64),
-            np.asarray(starts, dtype=np.int64),
-            np.asarray(supports, dtype=np.int64),
-            np.asarray(cost_modes, dtype=np.int64),
-        ]
-    ).astype(np.int64)
-    values = np.concatenate(
-        [
-            [gamma, singular_bound],
-            np.asarray(grasp_points, dtype=float).ravel(),
-            null_space_gains,
-            gravity,
-            k_o,
-            load_rate_gains,
-            k_f,
-            k_i,
-            np.asarray(internal_force_load, dtype=float).ravel(),
-            np.asarray(cost_weights, dtype=float).ravel(),
-            cost_centres,
-        ]
-    ).astype(float)
-    return index, values
-
-
-@njit(cache=True)
-def _unpack_constants(index, values):
-    """The views of :func:`control_constants`' two arrays, in its order."""
-    m, k, n = index[0], index[1], index[2]
-    mk = m * k
-    at = 6
-    rows = index[at : at + m]
-    at += m
-    task_columns = index[at : at + mk]
-    at += mk
-    starts = index[at : at + k + 1]
-    at += k + 1
-    supports = index[at : at + n]  # 0 or 1
-    cost_modes = index[at + n : at + n + k]
-    grasp_points = values[2 : 2 + 3 * k].reshape((3, k))
-    at = 2 + 3 * k
-    null_space_gains = values[at : at + k]
-    gravity = values[at + k : at + k + 3]
-    at += k + 3
-    k_o = values[at : at + m]
-    load_rate_gains = values[at + m : at + m + 10]
-    at += m + 10
-    k_f = values[at : at + mk]
-    k_i = values[at + mk : at + 2 * mk]
-    at += 2 * mk
-    internal_force_load = values[at : at + 6 * k].reshape((k, 6))
-    at += 6 * k
-    cost_weights = values[at : at + n * n].reshape((n, n))
-    cost_centres = values[at + n * n : at + n * n + n]
-    return (
-        rows, task_columns, starts, supports, index[3] != 0, index[4] != 0, index[5] != 0,
-        values[0], values[1], grasp_points, null_space_gains, gravity, k_o, load_rate_gains,
-        k_f, k_i, internal_force_load, cost_modes, cost_weights, cost_centres,
-    )  # fmt: skip
-
-
 @njit(cache=True)
 def control_signals(
     index,
@@ -490,17 +372,17 @@ def control_signals(
 ):
     """Everything of one control sample but the robot regressor's products, Eqs. (29)-(46).
 
-    ``index`` and ``values`` are the controller's constants (:func:`control_constants`);
-    ``load_twist`` the measured load twist on the task rows (m,); ``joint_jacobians``,
-    ``joint_jacobian_rates`` and ``grasps`` give the grasp Jacobians and their rates
-    (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`); ``gradients`` and
-    ``hessian_qdot`` are grad H and Hess H qdot, stacked (written here first when the
-    constants hold quadratic costs, :func:`quadratic_costs_into`, read as given otherwise);
-    ``wrenches`` the measured F_e (m k,); ``force_integral`` the internal-force integrator z
-    (m k,).
+    ``index`` and ``values`` are the controller's constants
+    (:func:`~.control_layout.control_constants`); ``load_twist`` the measured load twist on
+    the task rows (m,); ``joint_jacobians``, ``joint_jacobian_rates`` and ``grasps`` give the
+    grasp Jacobians and their rates (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`);
+    ``gradients`` and ``hessian_qdot`` are grad H and Hess H qdot, stacked (written here
+    first when the constants hold quadratic costs,
+    :func:`~.quadratic_cost.quadratic_costs_into`, read as given otherwise); ``wrenches`` the
+    measured F_e (m k,); ``force_integral`` the internal-force integrator z (m k,).
 
-    Returns one flat array (its layout: :func:`control_layout`; one array because each
-    returned array costs Numba's boxing) with the reference signals of
+    Returns one flat array (its layout: :func:`~.control_layout.control_layout`; one array
+    because each returned array costs Numba's boxing) with the reference signals of
     :func:`_reference_into` and the load's share of the torque and rates of
     :func:`_grasp_wrenches_into`, and a status: the index of the first robot whose grasp
     Jacobian is singular (assumption A4), else -2 when ``G G^T`` is singular or the load's
@@ -511,7 +393,7 @@ def control_signals(
         use_integral, gamma, singular_bound, grasp_points, null_space_gains, gravity, k_o,
         load_rate_gains, k_f, k_i, internal_force_load, cost_modes, cost_weights,
         cost_centres,
-    ) = _unpack_constants(index, values)  # fmt: skip
+    ) = unpack_constants(index, values)  # fmt: skip
     m = rows.size
     k = starts.size - 1
     n = q.size
@@ -618,51 +500,3 @@ def torques_and_rates(
     for i in range(p):
         out[n + i] = -w2 * robot_rate_gains[i] * y_s[i]  # Eq. (45)
     return out
-
-
-@njit(cache=True)
-def quadratic_cost_into(m_h, q_c, q, v, gradient, hessian_v):
-    """Eq. (103), ``H = 1/2 (q - q_c)^T M_h (q - q_c)``, with its gradient and Hessian.
-
-    Returns H and writes ``M_h (q - q_c)`` into ``gradient`` and ``M_h v`` into
-    ``hessian_v`` (zero when v is None).
-    """
-    n = q.size
-    value = 0.0
-    for i in range(n):
-        g = 0.0
-        for j in range(n):
-            g += m_h[i, j] * (q[j] - q_c[j])
-        gradient[i] = g
-        value += 0.5 * (q[i] - q_c[i]) * g
-    if v is None:
-        hessian_v[:] = 0.0
-    else:
-        for i in range(n):
-            h = 0.0
-            for j in range(n):
-                h += m_h[i, j] * v[j]
-            hessian_v[i] = h
-    return value
-
-
-@njit(cache=True)
-def quadratic_costs_into(m_h, q_c, starts, modes, q, v, gradient, hessian_v, costs):
-    """:func:`quadratic_cost_into` for every robot at once, H_i into ``costs`` (k,).
-
-    Robot i owns the block ``starts[i]:starts[i + 1]`` of the stacked ``m_h`` (n, n; only
-    the diagonal blocks are read), ``q_c``, ``q``, ``v`` and the outputs; ``modes[i]`` is
-    0 for no cost here (H_i = 0, its gradient outputs untouched), 1 for a cost without its
-    rate (``hessian_v`` zeroed), 2 for a cost with ``M_h v``.
-    """
-    for i in range(starts.size - 1):
-        a, b = starts[i], starts[i + 1]
-        costs[i] = 0.0
-        if modes[i] == 2:
-            costs[i] = quadratic_cost_into(
-                m_h[a:b, a:b], q_c[a:b], q[a:b], v[a:b], gradient[a:b], hessian_v[a:b]
-            )
-        elif modes[i] == 1:
-            costs[i] = quadratic_cost_into(
-                m_h[a:b, a:b], q_c[a:b], q[a:b], None, gradient[a:b], hessian_v[a:b]
-            )

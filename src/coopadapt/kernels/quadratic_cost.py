@@ -1,0 +1,55 @@
+"""The quadratic posture cost of Eq. (103), compiled: one robot's, or every robot's at once."""
+
+from __future__ import annotations
+
+from numba import njit
+
+__all__ = ["quadratic_cost_into", "quadratic_costs_into"]
+
+
+@njit(cache=True)
+def quadratic_cost_into(m_h, q_c, q, v, gradient, hessian_v):
+    """Eq. (103), ``H = 1/2 (q - q_c)^T M_h (q - q_c)``, with its gradient and Hessian.
+
+    Returns H and writes ``M_h (q - q_c)`` into ``gradient`` and ``M_h v`` into
+    ``hessian_v`` (zero when v is None).
+    """
+    n = q.size
+    value = 0.0
+    for i in range(n):
+        g = 0.0
+        for j in range(n):
+            g += m_h[i, j] * (q[j] - q_c[j])
+        gradient[i] = g
+        value += 0.5 * (q[i] - q_c[i]) * g
+    if v is None:
+        hessian_v[:] = 0.0
+    else:
+        for i in range(n):
+            h = 0.0
+            for j in range(n):
+                h += m_h[i, j] * v[j]
+            hessian_v[i] = h
+    return value
+
+
+@njit(cache=True)
+def quadratic_costs_into(m_h, q_c, starts, modes, q, v, gradient, hessian_v, costs):
+    """:func:`quadratic_cost_into` for every robot at once, H_i into ``costs`` (k,).
+
+    Robot i owns the block ``starts[i]:starts[i + 1]`` of the stacked ``m_h`` (n, n; only
+    the diagonal blocks are read), ``q_c``, ``q``, ``v`` and the outputs; ``modes[i]`` is
+    0 for no cost here (H_i = 0, its gradient outputs untouched), 1 for a cost without its
+    rate (``hessian_v`` zeroed), 2 for a cost with ``M_h v``.
+    """
+    for i in range(starts.size - 1):
+        a, b = starts[i], starts[i + 1]
+        costs[i] = 0.0
+        if modes[i] == 2:
+            costs[i] = quadratic_cost_into(
+                m_h[a:b, a:b], q_c[a:b], q[a:b], v[a:b], gradient[a:b], hessian_v[a:b]
+            )
+        elif modes[i] == 1:
+            costs[i] = quadratic_cost_into(
+                m_h[a:b, a:b], q_c[a:b], q[a:b], None, gradient[a:b], hessian_v[a:b]
+            )
