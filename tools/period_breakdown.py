@@ -39,7 +39,7 @@ def main(duration: float) -> None:
         wall = time.perf_counter() - start
         runs.append((wall / periods * 1e6, {k: v / periods * 1e6 for k, v in timings.items()}))
     total, parts = min(runs, key=lambda run: run[0])
-    where = Path(coopadapt.__file__).resolve().parents[2]
+    where = Path(coopadapt.__file__).resolve().parent  # the package whose code ran
     print(
         f"{where}: period {total:.1f} us, real-time factor "
         f"{1e6 / scenario.simulation.control_rate / total:.2f}; "
