@@ -42,6 +42,7 @@ from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
 from coopadapt.kernels.control import load_reference6
 from coopadapt.kernels.geometry import frame_jacobian_rates
 from coopadapt.kernels.nominal import chain_blocks, grasp_terms, load_terms
+from coopadapt.model.placements import FramePlacements
 from coopadapt.model.system import (
     SINGULAR_BOUND,
     CooperativeSystem,
@@ -209,12 +210,14 @@ class NominalChain:
             for robot, (a, b) in zip(system.robots, self._parameter_slices, strict=True)
         ]
         stacked = StackedModel.of(robots)
+        data = stacked.model.createData()
         cached.clear()
         cached.update(
             robot_parameters=p_r.copy(),
             load_parameters=np.array(state.load_parameters, dtype=float),
             stacked=stacked,
-            data=stacked.model.createData(),
+            data=data,
+            placements=FramePlacements(stacked.model, data, stacked.grasp_frame_ids),
         )
         return cached
 
@@ -237,8 +240,7 @@ class NominalChain:
         bias = pin.nonLinearEffects(model, data, q, qdot).copy()
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
         grasps = self._grasps
-        for i, frame in enumerate(nominal["stacked"].grasp_frame_ids):
-            grasps[i] = pin.updateFramePlacement(model, data, frame).homogeneous
+        nominal["placements"].update(grasps)
         jac6, jacdot6 = self._jac6, self._jacdot6
         frame_jacobian_rates(
             data.J, data.dJ, nominal["stacked"].supports, self._starts, grasps, qdot, jac6, jacdot6

@@ -164,9 +164,7 @@ class Plant:
         also keeps for :meth:`load_pose`, :meth:`load_rotation` and :meth:`load_twist` at
         this state: treat them as read-only. The faults act as in :meth:`accelerations`.
         """
-        tau = self._applied_torque(tau)
-        if self.faults.has_friction:
-            tau = tau + self.faults.friction_torque(state.qdot)
+        tau = self._joint_torque(self._applied_torque(tau), state.qdot)
         observed = self._chain.observe(state.q, state.qdot, tau, self.faults.wrench(state.t))
         self._observed = (state, *observed)
         return observed
@@ -178,11 +176,15 @@ class Plant:
             raise ShapeError("joint torques", (self.system.nv,), tau.shape)
         return self.faults.applied_torque(tau)
 
-    def _solve(self, q, qdot, tau, wrench, full: bool = True, fresh: bool = False):
-        """The backend's ``(qdd, xdd, F_e)`` with friction added to the applied ``tau``."""
+    def _joint_torque(self, applied: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """The torque acting on the joints: the ``applied`` one plus friction, if any."""
         if self.faults.has_friction:
-            tau = tau + self.faults.friction_torque(qdot)
-        return self._chain.solve(q, qdot, tau, wrench, full, fresh)
+            return applied + self.faults.friction_torque(qdot)
+        return applied
+
+    def _solve(self, q, qdot, tau, wrench, full: bool = True, fresh: bool = False):
+        """The backend's ``(qdd, xdd, F_e)`` under the applied ``tau`` (friction added)."""
+        return self._chain.solve(q, qdot, self._joint_torque(tau, qdot), wrench, full, fresh)
 
     def holding_torques(
         self,
@@ -201,12 +203,10 @@ class Plant:
         """One RK4 step of ``h`` seconds with ``tau`` held, then the grasp projection."""
         tau = self._applied_torque(tau)
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
-        solve_into = self._chain.solve_into
-        friction = self.faults.friction_torque if self.faults.has_friction else None
+        solve_into, joint_torque = self._chain.solve_into, self._joint_torque
 
         def accel_into(q, qdot, out, fresh):  # the first stage may share the check's pass
-            applied = tau if friction is None else tau + friction(qdot)
-            solve_into(q, qdot, applied, wrench, out, fresh)
+            solve_into(q, qdot, joint_torque(tau, qdot), wrench, out, fresh)
 
         try:
             end = rk4_step(accel_into, state.q, state.qdot, h, self._rk4)  # (2, n)
