@@ -48,15 +48,17 @@ def _random_state(plant, q0, pose, rng):
     return state, tau + rng.standard_normal(tau.size)
 
 
+@pytest.mark.parametrize("fresh", [False, True], ids=["two-calls", "one-call"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("name", list(SYSTEMS))
-def test_factored_solve_equals_the_dense_kkt_solve(name, seed):
+def test_factored_solve_equals_the_dense_kkt_solve(name, seed, fresh):
+    """Both paths: the factors then the substitutions, and ``chain_solve`` (RK4's stages)."""
     system, q0, pose = SYSTEMS[name]()
     plant = Plant(system, box_load())
     rng = np.random.default_rng(seed)
     state, tau = _random_state(plant, q0, pose, rng)
     wrench6 = rng.standard_normal(6)
-    ours = plant._chain.solve(state.q, state.qdot, tau, wrench6)
+    ours = plant._chain.solve(state.q, state.qdot, tau, wrench6, fresh=fresh)
     expected = _dense_kkt(plant.terms(state), tau, system.task.select(wrench6))
     got = np.concatenate(ours)
     np.testing.assert_allclose(got, expected, rtol=0, atol=RTOL * np.abs(expected).max())
@@ -79,3 +81,17 @@ def test_a_second_torque_at_one_state_reuses_the_factors_bit_for_bit(name):
     np.testing.assert_array_equal(
         shared.accelerations(moved, other).qdd, fresh.accelerations(moved, other).qdd
     )
+
+
+@pytest.mark.parametrize("name", list(SYSTEMS))
+def test_the_one_call_solve_equals_the_two_calls_bit_for_bit(name):
+    """``chain_solve`` (a fresh state) is ``chain_factor`` then ``chain_resolve``: same bits."""
+    system, q0, pose = SYSTEMS[name]()
+    rng = np.random.default_rng(5)
+    one, two = Plant(system, box_load()), Plant(system, box_load())
+    state, tau = _random_state(one, q0, pose, rng)
+    wrench6 = rng.standard_normal(6)
+    fresh = one._chain.solve(state.q, state.qdot, tau, wrench6, fresh=True)
+    calls = two._chain.solve(state.q, state.qdot, tau, wrench6, fresh=False)
+    for a, b in zip(fresh, calls, strict=True):
+        assert np.array_equal(a, b)

@@ -18,7 +18,6 @@ import pinocchio as pin
 
 from coopadapt.kernels.kkt_factors import chain_factor, chain_resolve
 from coopadapt.model.robot import polarised_regressor_terms
-from coopadapt.model.system import SINGULAR_BOUND
 from coopadapt.scenario import DEFAULT_SCENARIO, build, load_scenario
 
 
@@ -43,14 +42,10 @@ def main() -> None:
     chain, q, v = plant._chain, state.q, state.qdot
     tau = plant.holding_torques(state, np.zeros(12))
     model, data = chain._model, chain._data
-    frames = chain._frames
 
     def plant_pass():  # what each RK4 stage asks of Pinocchio
-        pin.crba(model, data, q)
+        pin.crba(model, data, q, pin.Convention.WORLD)
         pin.nonLinearEffects(model, data, q, v)
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        for frame in frames:
-            pin.updateFramePlacement(model, data, frame)
 
     stacked, cdata = controller._stacked, controller._data
     half = np.full(q.size, 0.1)
@@ -64,12 +59,10 @@ def main() -> None:
     floor_plant, floor_controller = _us(plant_pass), _us(controller_calls)
     print(f"Pinocchio floor: plant 4 x {floor_plant:.1f} us, controller {floor_controller:.1f} us")
     chain._terms(q, v)
-    args = (*chain._head, v, *chain._middle, SINGULAR_BOUND, chain._work)
+    args = (chain._index, chain._constants, *chain._state_terms)
     out = np.empty(chain.out_size)
     factor = _us(lambda: chain_factor(*args))
-    resolve = _us(
-        lambda: chain_resolve(chain._rows, chain._starts, chain._work, tau, chain._no_wrench, out)
-    )
+    resolve = _us(lambda: chain_resolve(chain._index, chain._work, tau, chain._no_wrench, out))
     print(
         f"closed-chain solve: the state's factors {factor:.1f} us, "
         f"a torque's substitutions {resolve:.1f} us"

@@ -29,7 +29,6 @@ from numba import njit
 from coopadapt.kernels.geometry import (
     cross3,
     frame_jacobians,
-    matvec3,
     restrict_rows,
 )
 from coopadapt.kernels.linalg import (
@@ -44,6 +43,7 @@ from coopadapt.kernels.linalg import (
 from coopadapt.kernels.so3 import log3
 
 __all__ = [
+    "load_state_into",
     "kkt_solve",
     "grasp_errors",
     "position_steps",
@@ -125,12 +125,26 @@ def kkt_solve(starts, mass_matrix, bias, jacobian, drift, load_mass, load_bias, 
 def load_state(grasp0, load_to_grasp0, grasp_points, grasp_twist0):
     """Load pose and twist from robot 0's grasp: ``(p (3,), R (3, 3), twist (6,), r (k, 3))``.
 
+    As new arrays; :func:`load_state_into` has the formulas.
+    """
+    position, rotation = np.empty(3), np.empty((3, 3))
+    twist, offsets = np.empty(6), np.empty((grasp_points.shape[1], 3))
+    load_state_into(grasp0, load_to_grasp0, grasp_points, grasp_twist0, position, rotation,
+                    twist, offsets)  # fmt: skip
+    return position, rotation, twist, offsets
+
+
+@njit(cache=True)
+def load_state_into(
+    grasp0, load_to_grasp0, grasp_points, grasp_twist0, position, rotation, twist, offsets
+):
+    """Load pose and twist from robot 0's grasp, into the four arrays given.
+
+    ``position`` (3,), ``rotation`` (3, 3), ``twist`` (6,), ``offsets`` (k, 3).
     ``grasp0`` and ``load_to_grasp0`` are 4x4 homogeneous placements (``X_load = X_grasp0
     X_load_to_grasp0``); the load twist is ``T_0^-T`` of the grasp twist ``J_e0 qdot_0``;
-    ``r`` are the grasp offsets ``R p_i`` (world).
+    ``offsets`` are the grasp offsets ``r_i = R p_i`` (world).
     """
-    rotation = np.empty((3, 3))
-    position = np.empty(3)
     for i in range(3):
         position[i] = grasp0[i, 3]
         for j in range(3):
@@ -140,15 +154,19 @@ def load_state(grasp0, load_to_grasp0, grasp_points, grasp_twist0):
                 + grasp0[i, 2] * load_to_grasp0[2, j]
             )
             position[i] += grasp0[i, j] * load_to_grasp0[j, 3]
-    k = grasp_points.shape[1]
-    offsets = np.empty((k, 3))
-    for i in range(k):
-        offsets[i] = matvec3(rotation, grasp_points[:, i])
-    w = grasp_twist0[3:]
-    twist = np.empty(6)
-    twist[:3] = grasp_twist0[:3] - cross3(w, offsets[0])
-    twist[3:] = w
-    return position, rotation, twist, offsets
+    for i in range(grasp_points.shape[1]):
+        for r in range(3):  # matvec3(rotation, p_i)
+            offsets[i, r] = (
+                rotation[r, 0] * grasp_points[0, i]
+                + rotation[r, 1] * grasp_points[1, i]
+                + rotation[r, 2] * grasp_points[2, i]
+            )
+    wx, wy, wz = grasp_twist0[3], grasp_twist0[4], grasp_twist0[5]
+    ox, oy, oz = offsets[0, 0], offsets[0, 1], offsets[0, 2]
+    twist[0] = grasp_twist0[0] - (wy * oz - wz * oy)  # v_grasp0 - w x r_0
+    twist[1] = grasp_twist0[1] - (wz * ox - wx * oz)
+    twist[2] = grasp_twist0[2] - (wx * oy - wy * ox)
+    twist[3], twist[4], twist[5] = wx, wy, wz
 
 
 @njit(cache=True)

@@ -14,10 +14,14 @@ __all__ = [
     "matvec3",
     "inertia_action",
     "load_regressor6",
+    "load_regressor6_into",
     "grasp_matrix6",
+    "grasp_matrix6_into",
     "restrict_rows",
     "frame_jacobians",
     "frame_jacobian_rates",
+    "frame_bias_acceleration",
+    "frame_placement",
     "gather_placements",
 ]
 
@@ -43,7 +47,15 @@ def matvec3(a, x):
 
 @njit(cache=True)
 def load_regressor6(rotation, twist, velocity_ref, acceleration_ref, gravity):
-    """Y_o of Eq. (18), (6, 10): ``Y_o P_o = M a_o + N v_o + G_l`` (all 6-D, world axes).
+    """Y_o of Eq. (18), (6, 10), as a new array (:func:`load_regressor6_into`)."""
+    y = np.empty((6, 10))
+    load_regressor6_into(rotation, twist, velocity_ref, acceleration_ref, gravity, y)
+    return y
+
+
+@njit(cache=True)
+def load_regressor6_into(rotation, twist, velocity_ref, acceleration_ref, gravity, y):
+    """Y_o of Eq. (18) into ``y`` (6, 10): ``Y_o P_o = M a_o + N v_o + G_l`` (6-D, world axes).
 
     With h = R (m c) and I_p = R I_o R^T (``S(a) S(b) = b a^T - (a . b) I``):
 
@@ -74,7 +86,7 @@ def load_regressor6(rotation, twist, velocity_ref, acceleration_ref, gravity):
     h_rows[5, 0] = -py + vz * ux - rz * wx
     h_rows[5, 1] = px + vz * uy - rz * wy
     h_rows[5, 2] = vz * uz - rz * wz + dm
-    y = np.zeros((6, 10))
+    y[:] = 0.0
     y[0, 0], y[1, 0], y[2, 0] = -px, -py, -pz
     for i in range(6):
         for j in range(3):
@@ -104,7 +116,6 @@ def load_regressor6(rotation, twist, velocity_ref, acceleration_ref, gravity):
             for r in range(3):
                 acc += rotation[i, r] * lb[r, j] + sw_r[i, r] * lc[r, j]
             y[3 + i, 4 + j] = acc
-    return y
 
 
 @njit(cache=True)
@@ -119,12 +130,20 @@ def inertia_action(x):
 
 @njit(cache=True)
 def grasp_matrix6(offsets):
-    """G = [T_1 ... T_k] of Eq. (8) in 6-D, (6, 6k), from the (k, 3) offsets r_i (m, world).
+    """G of Eq. (8) in 6-D, (6, 6k), as a new array (:func:`grasp_matrix6_into`)."""
+    full = np.empty((6, 6 * offsets.shape[0]))
+    grasp_matrix6_into(offsets, full)
+    return full
 
-    ``T_i = [[I, 0], [S(r_i), I]]``.
+
+@njit(cache=True)
+def grasp_matrix6_into(offsets, full):
+    """G = [T_1 ... T_k] of Eq. (8) in 6-D into ``full`` (6, 6k), from the (k, 3) offsets r_i.
+
+    ``T_i = [[I, 0], [S(r_i), I]]``, r_i in m, world axes.
     """
     k = offsets.shape[0]
-    full = np.zeros((6, 6 * k))
+    full[:] = 0.0
     for i in range(k):
         c = 6 * i
         rx, ry, rz = offsets[i, 0], offsets[i, 1], offsets[i, 2]
@@ -133,7 +152,6 @@ def grasp_matrix6(offsets):
         full[3, c + 1], full[3, c + 2] = -rz, ry
         full[4, c + 0], full[4, c + 2] = rz, -rx
         full[5, c + 0], full[5, c + 1] = -ry, rx
-    return full
 
 
 @njit(cache=True)
@@ -205,6 +223,68 @@ def frame_jacobian_rates(
             rate_out[1, c] = joint_jacobian_rates[1, c] + dwz * px - dwx * pz + wz * vx - wx * vz
             rate_out[2, c] = joint_jacobian_rates[2, c] + dwx * py - dwy * px + wx * vy - wy * vx
             rate_out[3, c], rate_out[4, c], rate_out[5, c] = dwx, dwy, dwz
+
+
+@njit(cache=True, inline="always")
+def frame_bias_acceleration(velocity, bias, joint_placement, point, gravity, out):
+    """A frame's ``Jdot qdot`` in world axes at its origin (world-aligned), into ``out`` (6,).
+
+    From its parent joint's spatial velocity ``velocity`` and bias acceleration ``bias``
+    (6,: linear, angular; joint axes), as Pinocchio's nonlinear effects' pass leaves them
+    (``data.v``, ``data.a_gf``: the latter less gravity, so ``R^T g`` is added back);
+    ``joint_placement`` (12,): the joint's world placement as Pinocchio stores it (rotation
+    R, column-major, then translation); ``point`` (3,): the frame's origin p in the joint's
+    axes; ``gravity`` (3,), world. In the joint's axes the point moves at ``v + w x p`` and
+    its spatial acceleration is ``a + R^T g + alpha x p``, so ``out`` holds its classical
+    acceleration ``R (a + R^T g + alpha x p + w x (v + w x p))`` and the angular
+    acceleration ``R alpha`` at zero joint acceleration: what
+    ``getFrameJacobianTimeVariation(..., LOCAL_WORLD_ALIGNED) qdot`` gives.
+    """
+    rot = joint_placement  # R[r, c] = rot[r + 3 c]
+    px, py, pz = point[0], point[1], point[2]
+    # gravity in the joint's axes: R^T g
+    gx = rot[0] * gravity[0] + rot[1] * gravity[1] + rot[2] * gravity[2]
+    gy = rot[3] * gravity[0] + rot[4] * gravity[1] + rot[5] * gravity[2]
+    gz = rot[6] * gravity[0] + rot[7] * gravity[1] + rot[8] * gravity[2]
+    wx, wy, wz = velocity[3], velocity[4], velocity[5]
+    bx, by, bz = bias[3], bias[4], bias[5]  # the angular acceleration
+    vx = velocity[0] + wy * pz - wz * py
+    vy = velocity[1] + wz * px - wx * pz
+    vz = velocity[2] + wx * py - wy * px
+    ax = bias[0] + gx + by * pz - bz * py
+    ay = bias[1] + gy + bz * px - bx * pz
+    az = bias[2] + gz + bx * py - by * px
+    cx = ax + wy * vz - wz * vy  # the classical acceleration a + w x v
+    cy = ay + wz * vx - wx * vz
+    cz = az + wx * vy - wy * vx
+    for r in range(3):
+        out[r] = rot[r] * cx + rot[r + 3] * cy + rot[r + 6] * cz
+        out[3 + r] = rot[r] * bx + rot[r + 3] * by + rot[r + 6] * bz
+
+
+@njit(cache=True, inline="always")
+def frame_placement(joint_placement, frame_in_joint, out):
+    """A frame's 4x4 world placement ``X_joint X_frame_in_joint`` into ``out`` (4, 4).
+
+    ``joint_placement`` (12,): the joint's, as Pinocchio stores it (rotation, column-major,
+    then translation); ``frame_in_joint`` (12,): the frame's in the joint, rotation row-major
+    then translation.
+    """
+    for r in range(3):
+        for c in range(3):
+            out[r, c] = (
+                joint_placement[r] * frame_in_joint[c]
+                + joint_placement[r + 3] * frame_in_joint[3 + c]
+                + joint_placement[r + 6] * frame_in_joint[6 + c]
+            )
+        out[r, 3] = (
+            joint_placement[r] * frame_in_joint[9]
+            + joint_placement[r + 3] * frame_in_joint[10]
+            + joint_placement[r + 6] * frame_in_joint[11]
+            + joint_placement[9 + r]
+        )
+        out[3, r] = 0.0
+    out[3, 3] = 1.0
 
 
 @njit(cache=True)

@@ -25,7 +25,11 @@ The work array's layout (:func:`work_layout`, offsets into one float64 vector): 
 (n, n; robot i's factor in its diagonal block, lower triangle), ``w`` (n, m; robot i's
 rows hold W_i), ``low_m`` (m, m), ``b`` (m, m k), ``low_s`` (m k, m k), ``r_c`` (m k),
 ``bias`` h (n), ``load_bias`` b_o (m), ``pose`` (the load's position (3), rotation (9,
-row-major) and twist (m, task rows)).
+row-major) and twist (m, task rows)), then ``scratch``, the kernels' temporaries (no kernel
+allocates). What is fixed for a chain travels packed in two arrays made once
+(:func:`pack_index`, :func:`pack_constants`; :data:`INDEX_FIELDS`, :data:`CONSTANT_FIELDS`),
+so that a call passes few arguments (Numba's dispatch costs about 60 ns an argument).
+:func:`chain_solve` is the two kernels in one call, for a state solved once.
 """
 
 from __future__ import annotations
@@ -33,24 +37,111 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from coopadapt.kernels.closed_chain import load_state
+from coopadapt.kernels.closed_chain import closure_check, load_state_into
 from coopadapt.kernels.geometry import (
-    cross3,
-    frame_jacobian_rates,
-    grasp_matrix6,
-    load_regressor6,
+    frame_bias_acceleration,
+    frame_jacobians,
+    frame_placement,
+    grasp_matrix6_into,
+    load_regressor6_into,
 )
-from coopadapt.kernels.linalg import cholesky_into, forward_substitute, matvec
+from coopadapt.kernels.linalg import cholesky_into, forward_substitute
 
-__all__ = ["work_layout", "work_size", "chain_factor", "chain_resolve"]
+__all__ = [
+    "INDEX_FIELDS",
+    "CONSTANT_FIELDS",
+    "WORK_FIELDS",
+    "pack_index",
+    "pack_constants",
+    "work_layout",
+    "work_size",
+    "chain_grasps",
+    "chain_closure",
+    "chain_factor",
+    "chain_resolve",
+    "chain_solve",
+]
 
+#: the integer array's fields, after its three sizes ``[n, m, k]``: the task rows (m), the
+#: task rows of every grasp in a 6k-vector (m k), each robot's first joint and the end (k + 1),
+#: 1 where a joint supports its robot's grasp frame (n), each grasp frame's parent joint (k)
+INDEX_FIELDS = ("rows", "task_columns", "starts", "supports", "grasp_joints")
+#: the float array's fields: the A4 bound on lambda_min(J_i J_i^T) (1), gravity (3), the load
+#: frame in grasp 0's frame (4x4, 16), the grasp points in the load frame (3, k), the load's
+#: spatial inertia in its own axes (6x6, 36), its parameters P_o (10) and each grasp frame's
+#: placement in its parent joint (k, 12: rotation, translation); row-major
+CONSTANT_FIELDS = (
+    "singular_bound",
+    "gravity",
+    "load_to_grasp0",
+    "grasp_points",
+    "load_mass_body",
+    "load_parameters",
+    "grasp_in_joint",
+)
 # the work array's fields, in order; their sizes are in work_layout
-WORK_FIELDS = ("low_d", "w", "low_m", "b", "low_s", "r_c", "bias", "load_bias", "pose")
+WORK_FIELDS = ("low_d", "w", "low_m", "b", "low_s", "r_c", "bias", "load_bias", "pose", "scratch")
+
+
+def pack_index(rows, task_columns, starts, supports, grasp_joints) -> np.ndarray:
+    """The integer array of :data:`INDEX_FIELDS`, after the sizes ``[n, m, k]``."""
+    rows, task_columns = np.asarray(rows), np.asarray(task_columns)
+    starts, supports = np.asarray(starts), np.asarray(supports)
+    sizes = [supports.size, rows.size, starts.size - 1]
+    parts = [sizes, rows, task_columns, starts, supports.astype(np.int64), grasp_joints]
+    return np.concatenate([np.asarray(p, dtype=np.int64).ravel() for p in parts])
+
+
+def pack_constants(
+    singular_bound,
+    gravity,
+    load_to_grasp0,
+    grasp_points,
+    load_mass_body,
+    load_parameters,
+    grasp_in_joint,
+) -> np.ndarray:
+    """The float array of :data:`CONSTANT_FIELDS`, each field row-major."""
+    parts = [[singular_bound], gravity, load_to_grasp0, grasp_points, load_mass_body,
+             load_parameters, grasp_in_joint]  # fmt: skip
+    return np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parts])
+
+
+@njit(cache=True, inline="always")
+def _index(index):
+    """The fields of :func:`pack_index`'s array, as views in :data:`INDEX_FIELDS`' order."""
+    n, m, k = index[0], index[1], index[2]
+    o1 = 3 + m
+    o2 = o1 + m * k
+    o3 = o2 + k + 1
+    o4 = o3 + n
+    return index[3:o1], index[o1:o2], index[o2:o3], index[o3:o4], index[o4 : o4 + k]
+
+
+@njit(cache=True, inline="always")
+def _constants(constants, k):
+    """The fields of :func:`pack_constants`' array, as views in :data:`CONSTANT_FIELDS`' order."""
+    o = 4 + 16 + 3 * k
+    return (
+        constants[0],
+        constants[1:4],
+        constants[4:20].reshape((4, 4)),
+        constants[20:o].reshape((3, k)),
+        constants[o : o + 36].reshape((6, 6)),
+        constants[o + 36 : o + 46],
+        constants[o + 46 : o + 46 + 12 * k].reshape((k, 12)),
+    )
+
+
+@njit(cache=True, inline="always")
+def _scratch_size(n, m, k):
+    """The kernels' temporaries (:func:`_scratch`)."""
+    return 6 * n + 6 + 2 * m * m + 6 + 36 + 60 + 6 + 6 + 36 * k + 6 + 3 * k + n + m
 
 
 @njit(cache=True, inline="always")
 def _offsets(n, m, k):
-    """The offsets of :data:`WORK_FIELDS` in the work array, and its size last (10 ints)."""
+    """The offsets of :data:`WORK_FIELDS` in the work array, and its size last (11 ints)."""
     mk = m * k
     o1 = n * n  # low_d
     o2 = o1 + n * m  # w
@@ -60,11 +151,12 @@ def _offsets(n, m, k):
     o6 = o5 + mk  # r_c
     o7 = o6 + n  # bias
     o8 = o7 + m  # load_bias
-    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o8 + 12 + m)  # pose last
+    o9 = o8 + 12 + m  # pose
+    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o9, o9 + _scratch_size(n, m, k))
 
 
 def work_layout(n: int, m: int, k: int) -> np.ndarray:
-    """Offsets (10,) of :data:`WORK_FIELDS` in the work array, and its size last."""
+    """Offsets (11,) of :data:`WORK_FIELDS` in the work array, and its size last."""
     return np.array(_offsets(n, m, k), dtype=np.int64)
 
 
@@ -108,62 +200,142 @@ def _views(work, n, m, k):
         work[at[6] : at[7]],
         work[at[7] : at[8]],
         work[at[8] : at[9]],
+        work[at[9] : at[10]],
     )
+
+
+@njit(cache=True, inline="always")
+def _scratch(scratch, n, m, k):
+    """The kernels' temporaries, as views of the work array's ``scratch``.
+
+    ``jac6`` (6, n), ``drift6`` (6), ``gram`` (m, m), ``load_mass`` (m, m), ``grasp_twist0``
+    (6), ``load_mass6`` (6, 6), ``regressor`` (6, 10), ``load_bias6`` (6), ``zero6`` (6),
+    ``grasp6`` (6, 6k), ``twist6`` (6), ``offsets`` (k, 3), ``y`` (n), ``z`` (m).
+    """
+    o1 = 6 * n  # jac6
+    o2 = o1 + 6  # drift6
+    o3 = o2 + m * m  # gram
+    o4 = o3 + m * m  # load_mass
+    o5 = o4 + 6  # grasp_twist0
+    o6 = o5 + 36  # load_mass6
+    o7 = o6 + 60  # regressor
+    o8 = o7 + 6  # load_bias6
+    o9 = o8 + 6  # zero6
+    o10 = o9 + 36 * k  # grasp6
+    o11 = o10 + 6  # twist6
+    o12 = o11 + 3 * k  # offsets
+    o13 = o12 + n  # y
+    return (
+        scratch[:o1].reshape((6, n)),
+        scratch[o1:o2],
+        scratch[o2:o3].reshape((m, m)),
+        scratch[o3:o4].reshape((m, m)),
+        scratch[o4:o5],
+        scratch[o5:o6].reshape((6, 6)),
+        scratch[o6:o7].reshape((6, 10)),
+        scratch[o7:o8],
+        scratch[o8:o9],
+        scratch[o9:o10].reshape((6, 6 * k)),
+        scratch[o10:o11],
+        scratch[o11:o12].reshape((k, 3)),
+        scratch[o12:o13],
+        scratch[o13 : o13 + m],
+    )
+
+
+@njit(cache=True, inline="always")
+def _resolve_scratch(scratch, n, m, k):
+    """The resolve's temporaries ``y`` (n) and ``z`` (m), the last of :func:`_scratch`."""
+    end = _scratch_size(n, m, k)
+    return scratch[end - n - m : end - m], scratch[end - m : end]
+
+
+@njit(cache=True)
+def chain_grasps(index, constants, joint_placements, grasps):
+    """The grasp frames' world placements (k, 4, 4) into ``grasps``, from their joints'.
+
+    ``joint_placements`` (njoints, 12): Pinocchio's ``data.oMi`` (see
+    :class:`coopadapt.model.placements.JointKinematics`); each grasp frame's parent joint and
+    placement in it are in ``index`` and ``constants``.
+    """
+    rows, _, starts, _, grasp_joints = _index(index)
+    k = starts.size - 1
+    grasp_in_joint = _constants(constants, k)[6]
+    for i in range(k):
+        frame_placement(joint_placements[grasp_joints[i]], grasp_in_joint[i], grasps[i])
+
+
+@njit(cache=True)
+def chain_closure(index, constants, qdot, joint_jacobians, joint_placements, grasp_to_load, grasps):
+    """The grasps' largest pose error (m, rad) and velocity mismatch (m/s, rad/s) at a state.
+
+    :func:`chain_grasps` (into ``grasps``) then
+    :func:`~coopadapt.kernels.closed_chain.closure_check`; ``grasp_to_load`` (k, 4, 4): each
+    grasp frame's target in the load frame.
+    """
+    rows, _, starts, supports, _ = _index(index)
+    load_to_grasp0, grasp_points = _constants(constants, starts.size - 1)[2:4]
+    chain_grasps(index, constants, joint_placements, grasps)
+    return closure_check(rows, starts, supports, qdot, joint_jacobians, grasps, load_to_grasp0,
+                         grasp_to_load, grasp_points)  # fmt: skip
 
 
 @njit(cache=True)
 def chain_factor(
-    rows,
-    task_columns,
-    starts,
-    supports,
+    index,
+    constants,
     qdot,
     mass_upper,
     bias,
     joint_jacobians,
-    joint_jacobian_rates,
+    joint_placements,
+    joint_velocities,
+    joint_bias_accelerations,
     grasps,
-    load_to_grasp0,
-    grasp_points,
-    load_mass_body,
-    load_parameters,
-    gravity,
-    singular_bound,
     work,
 ):
     """The state's part of the KKT solve, from Pinocchio's per-robot terms, into ``work``.
 
-    ``mass_upper``: the block-diagonal D with each block's upper triangle filled (as
-    Pinocchio's CRBA leaves it); ``bias``: C qdot + G; ``joint_jacobians`` and
-    ``joint_jacobian_rates``: Pinocchio's ``data.J`` and ``data.dJ``; ``supports`` and
-    ``grasps`` (k, 4, 4) the grasp placements, from which
-    :func:`~coopadapt.kernels.geometry.frame_jacobian_rates` gives the grasp Jacobians and
-    their rates (each robot's drift is ``Jdot_e qdot``); ``load_mass_body``: the load's
-    spatial inertia about its frame origin in its own axes (6, 6), so ``M = X M_body X^T``
-    with ``X = diag(R, R)``; the load's bias ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o``
-    (Eq. 18).
+    ``index`` and ``constants``: the chain's packed fields (:func:`pack_index`,
+    :func:`pack_constants`); ``mass_upper``: the block-diagonal D with each block's upper
+    triangle filled (as Pinocchio's CRBA leaves it); ``bias``: C qdot + G;
+    ``joint_jacobians``: Pinocchio's ``data.J``; ``joint_placements`` (njoints, 12),
+    ``joint_velocities`` and ``joint_bias_accelerations`` (njoints, 6): ``data.oMi``,
+    ``data.v`` and ``data.a_gf`` (:class:`coopadapt.model.placements.JointKinematics`). The
+    grasp placements (:func:`chain_grasps`, written into ``grasps`` (k, 4, 4)) give the grasp
+    Jacobians (:func:`~coopadapt.kernels.geometry.frame_jacobians`), and the grasp joints'
+    motions each robot's drift ``Jdot_e qdot``
+    (:func:`~coopadapt.kernels.geometry.frame_bias_acceleration`); the load's spatial
+    inertia about
+    its frame origin in its own axes gives ``M = X M_body X^T`` with ``X = diag(R, R)``; the
+    load's bias ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18).
 
-    Returns False if a robot's ``J_i J_i^T`` has an eigenvalue at or below
-    ``singular_bound`` (assumption A4, the controller's test) or a factorisation fails (a
-    pivot below 1e-13 of its matrix's largest diagonal entry, as
-    :func:`~coopadapt.kernels.linalg.cholesky_solve` decides; NaN fails it too).
+    Returns False if a robot's ``J_i J_i^T`` has an eigenvalue at or below the A4 bound
+    (the controller's test) or a factorisation fails (a pivot below 1e-13 of its matrix's
+    largest diagonal entry, as :func:`~coopadapt.kernels.linalg.cholesky_solve` decides; NaN
+    fails it too).
     """
     n = bias.size
+    rows, task_columns, starts, supports, grasp_joints = _index(index)
     m = rows.size
     k = starts.size - 1
-    low_d, w_t, low_m, b, low_s, r_c, bias_out, load_bias, pose = _views(work, n, m, k)
-    jac6 = np.empty((6, n))
-    jacdot6 = np.empty((6, n))
-    frame_jacobian_rates(
-        joint_jacobians, joint_jacobian_rates, supports, starts, grasps, qdot, jac6, jacdot6
-    )
+    (singular_bound, gravity, load_to_grasp0, grasp_points, load_mass_body, load_parameters,
+     grasp_in_joint) = _constants(constants, k)  # fmt: skip
+    low_d, w_t, low_m, b, low_s, r_c, bias_out, load_bias, pose, scratch = _views(work, n, m, k)
+    (jac6, drift6, gram_i, load_mass, grasp_twist0, load_mass6, regressor, load_bias6, zero6,
+     full, twist6, offsets, _, _) = _scratch(scratch, n, m, k)  # fmt: skip
+    chain_grasps(index, constants, joint_placements, grasps)
+    frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
     a0, b0 = starts[0], starts[1]
-    position, rotation, twist6, offsets = load_state(
-        grasps[0], load_to_grasp0, grasp_points, matvec(jac6[:, a0:b0], qdot[a0:b0])
-    )
-    gram_i = np.empty((m, m))
-    drift6 = np.empty(6)
-    c6 = np.zeros(6)  # the grasp point's acceleration from the rotation of r_i
+    for r in range(6):  # J_e0 qdot_0
+        s = 0.0
+        for j in range(a0, b0):
+            s += jac6[r, j] * qdot[j]
+        grasp_twist0[r] = s
+    position, rotation = pose[:3], pose[3:12].reshape((3, 3))  # written in place
+    load_state_into(grasps[0], load_to_grasp0, grasp_points, grasp_twist0, position, rotation,
+                    twist6, offsets)  # fmt: skip
+    wx, wy, wz = twist6[3], twist6[4], twist6[5]
     for i in range(k):
         a, e = starts[i], starts[i + 1]
         for r in range(m):  # assumption A4 on J_i (m, n_i), task rows
@@ -194,21 +366,24 @@ def chain_factor(
                     s += w_i[j, r] * w_i[j, c]
                 low_s[i * m + r, i * m + c] = s
                 low_s[i * m + c, i * m + r] = s
-        for r in range(6):  # Jdot_e qdot
-            s = 0.0
-            for j in range(a, e):
-                s += jacdot6[r, j] * qdot[j]
-            drift6[r] = s
-        c6[:3] = cross3(twist6[3:], cross3(twist6[3:], offsets[i]))
-        for j in range(m):
-            r_c[i * m + j] = c6[rows[j]] - drift6[rows[j]]
+        # the grasp point's acceleration from the rotation of r_i: w x (w x r_i)
+        ox, oy, oz = offsets[i, 0], offsets[i, 1], offsets[i, 2]
+        ux, uy, uz = wy * oz - wz * oy, wz * ox - wx * oz, wx * oy - wy * ox
+        c6x, c6y, c6z = wy * uz - wz * uy, wz * ux - wx * uz, wx * uy - wy * ux
+        joint = grasp_joints[i]
+        frame_bias_acceleration(joint_velocities[joint], joint_bias_accelerations[joint],
+                                joint_placements[joint], grasp_in_joint[i, 9:], gravity,
+                                drift6)  # fmt: skip
+        for j in range(m):  # r_c = c - Jdot_e qdot
+            row = rows[j]
+            centripetal = c6x if row == 0 else c6y if row == 1 else c6z if row == 2 else 0.0
+            r_c[i * m + j] = centripetal - drift6[row]
         for j in range(k):  # the off-diagonal robot blocks start from zero
             if j != i:
                 for r in range(m):
                     for c in range(m):
                         low_s[i * m + r, j * m + c] = 0.0
     # the load: M = X M_body X^T and its bias, task rows
-    load_mass6 = np.empty((6, 6))
     for r in range(6):
         for c in range(6):
             s = 0.0
@@ -218,9 +393,13 @@ def chain_factor(
                 for t in range(3):
                     s += xp * load_mass_body[3 * rr + p, 3 * cc + t] * rotation[c - 3 * cc, t]
             load_mass6[r, c] = s
-    load_bias6 = matvec(load_regressor6(rotation, twist6, twist6, np.zeros(6), gravity),
-                        load_parameters)  # fmt: skip
-    load_mass = np.empty((m, m))
+    zero6[:] = 0.0
+    load_regressor6_into(rotation, twist6, twist6, zero6, gravity, regressor)
+    for r in range(6):
+        s = 0.0
+        for t in range(10):
+            s += regressor[r, t] * load_parameters[t]
+        load_bias6[r] = s
     scale = 0.0
     for r in range(m):
         load_bias[r] = load_bias6[rows[r]]
@@ -229,7 +408,7 @@ def chain_factor(
         scale = max(scale, abs(load_mass[r, r]))
     if not cholesky_into(load_mass, low_m, 0.0, 1e-13 * scale):
         return False
-    full = grasp_matrix6(offsets)  # G, (6, 6k); B = L_M^-1 G on the task rows and columns
+    grasp_matrix6_into(offsets, full)  # G, (6, 6k); B = L_M^-1 G on the task rows and columns
     for r in range(m):
         for c in range(m * k):
             b[r, c] = full[rows[r], task_columns[c]]
@@ -248,31 +427,27 @@ def chain_factor(
     if not cholesky_into(low_s, low_s, 0.0, 1e-13 * scale):
         return False
     bias_out[:] = bias
-    pose[:3] = position
-    for r in range(3):
-        for c in range(3):
-            pose[3 + 3 * r + c] = rotation[r, c]
     for j in range(m):
         pose[12 + j] = twist6[rows[j]]
     return True
 
 
 @njit(cache=True)
-def chain_resolve(rows, starts, work, tau, load_wrench6, out):
+def chain_resolve(index, work, tau, load_wrench6, out):
     """The solve under ``tau`` with the factors of :func:`chain_factor`, into ``out``.
 
     ``load_wrench6``: an external wrench on the load (6,), world axes, about its origin.
     ``out``: ``[qdd (n), xdd (m), F_e (m k)]``; returns False if qdd is not finite.
     """
+    rows, _, starts, _, _ = _index(index)
     m = rows.size
     k = starts.size - 1
     n = tau.size
     mk = m * k
-    low_d, w_t, low_m, b, low_s, r_c, bias, load_bias, _ = _views(work, n, m, k)
-    y = np.empty(n)  # L^-1 r_r
+    low_d, w_t, low_m, b, low_s, r_c, bias, load_bias, _, scratch = _views(work, n, m, k)
+    y, z = _resolve_scratch(scratch, n, m, k)  # L^-1 r_r (n), L_M^-1 r_o (m)
     for j in range(n):
         y[j] = tau[j] - bias[j]
-    z = np.empty(m)  # L_M^-1 r_o
     for r in range(m):
         z[r] = load_wrench6[rows[r]] - load_bias[r]
     _forward1(low_m, z)
@@ -309,3 +484,34 @@ def chain_resolve(rows, starts, work, tau, load_wrench6, out):
         xdd[r] = s
     _back1(low_m, xdd)
     return np.isfinite(qdd.sum())
+
+
+@njit(cache=True)
+def chain_solve(
+    index,
+    constants,
+    qdot,
+    mass_upper,
+    bias,
+    joint_jacobians,
+    joint_placements,
+    joint_velocities,
+    joint_bias_accelerations,
+    grasps,
+    work,
+    tau,
+    load_wrench6,
+    out,
+):
+    """:func:`chain_factor` then :func:`chain_resolve` in one call, the same numbers.
+
+    Returns 0 when solved, 1 when the factorisation failed (``work`` then holds no factors),
+    2 when qdd is not finite.
+    """
+    if not chain_factor(index, constants, qdot, mass_upper, bias, joint_jacobians,
+                        joint_placements, joint_velocities, joint_bias_accelerations, grasps,
+                        work):  # fmt: skip
+        return 1
+    if not chain_resolve(index, work, tau, load_wrench6, out):
+        return 2
+    return 0

@@ -1,9 +1,11 @@
 """The KKT backend: one Pinocchio pass for all robots, then one compiled closed-chain solve.
 
-Each evaluation runs CRBA, the nonlinear effects and the joint Jacobians with their rates
-once on the robots' stacked model (block-diagonal D, C qdot + G), reads each grasp frame's
-placement, and hands them to :func:`coopadapt.kernels.kkt_factors.chain_factor`, which
-builds the grasp Jacobians, their drift ``Jdot_e qdot`` and the load's terms and factors
+Each evaluation runs CRBA (in the WORLD convention, which fills the joint Jacobians as well)
+and the nonlinear effects once on the robots' stacked model (block-diagonal D, C qdot + G,
+and the joints' velocities and bias accelerations), reads each grasp frame's placement, and
+hands them to :func:`coopadapt.kernels.kkt_factors.chain_factor`, which builds the grasp
+Jacobians, their drift ``Jdot_e qdot`` (from the grasp joints' motions: no Jacobian rates
+pass) and the load's terms and factors
 the KKT system of :mod:`coopadapt.plant.dynamics` (its Schur complement); then
 :func:`~coopadapt.kernels.kkt_factors.chain_resolve` solves it for a torque. It works for
 every task space and gives what ``forward_dynamics`` gives (tested to round-off), as does
@@ -18,17 +20,20 @@ import numpy as np
 import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError
-from coopadapt.kernels.closed_chain import closure_check
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.kkt_factors import (
     WORK_FIELDS,
+    chain_closure,
     chain_factor,
     chain_resolve,
+    chain_solve,
+    pack_constants,
+    pack_index,
     work_layout,
     work_size,
 )
 from coopadapt.model.load import RigidLoad
-from coopadapt.model.placements import FramePlacements
+from coopadapt.model.placements import JointKinematics
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 
 __all__ = ["KktChain"]
@@ -48,19 +53,15 @@ class KktChain:
         self._supports = stacked.supports
         # views into data that every Pinocchio pass refreshes
         self._joint_jacobians = self._data.J
-        self._joint_jacobian_rates = self._data.dJ
         self._mass_upper = self._data.M
         self._bias = self._data.nle
         self._rows = np.array(system.task.rows, dtype=np.int64)
         self._columns = np.asarray(system.task_columns, dtype=np.int64)
         self._starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
         self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
-        self._load_mass_body = load.body_mass_matrix
-        self._load_parameters = load.parameters
         self._no_wrench = np.zeros(6)
         self._key = b""  # the (q, qdot) of the terms in data, as bytes
         self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
-        self._placements = FramePlacements(self._model, self._data, self._frames)
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
         cuts = np.cumsum([0, n, m, m * k]).tolist()
         # where qdd, xdd and F_e lie in the resolve's flat output
@@ -72,31 +73,48 @@ class KktChain:
         self._factored = False
         self._qdot = np.zeros(n)  # the qdot of the pass in data
         layout = work_layout(n, m, k)
-        self._pose = self._work[layout[WORK_FIELDS.index("pose")] : layout[-1]]
-        # the kernel's arguments around qdot and tau (arrays filled in place by each pass)
-        self._head = (self._rows, self._columns, self._starts, self._supports)
-        self._middle = (
+        at = WORK_FIELDS.index("pose")
+        self._pose = self._work[layout[at] : layout[at + 1]]
+        # what the kernels need of the chain, packed once (few arguments a call)
+        frames = [self._model.frames[f] for f in self._frames]
+        self._index = pack_index(
+            self._rows, self._columns, self._starts, self._supports,
+            [f.parentJoint for f in frames],
+        )  # fmt: skip
+        placements_in_joints = [
+            np.concatenate([f.placement.rotation.ravel(), f.placement.translation]) for f in frames
+        ]
+        self._constants = pack_constants(
+            SINGULAR_BOUND,
+            system.gravity,  # the stacked model's (robot 0's, which all robots share)
+            self._load_to_grasp0,
+            system.grasp_points,
+            load.body_mass_matrix,
+            load.parameters,
+            placements_in_joints,
+        )
+        self._joints = JointKinematics(self._model, self._data)
+        # the state's arguments, arrays that each Pinocchio pass fills in place
+        self._state_terms = (
+            self._qdot,
             self._mass_upper,
             self._bias,
             self._joint_jacobians,
-            self._joint_jacobian_rates,
+            self._joints.placements,
+            self._joints.velocities,
+            self._joints.bias_accelerations,
             self._grasps,
-            self._load_to_grasp0,
-            system.grasp_points,
-            self._load_mass_body,
-            self._load_parameters,
-            system.gravity,
+            self._work,
         )
 
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        """Pinocchio on the stacked model: D, C qdot + G, the grasp placements, J_e, Jdot_e."""
+        """Pinocchio on the stacked model: D, J, C qdot + G, the joints' motions, the grasps."""
         model, data = self._model, self._data
         self._factored = False  # until a factorisation of this pass
-        pin.crba(model, data, q)  # D, upper triangle
-        pin.nonLinearEffects(model, data, q, qdot)  # C qdot + G
-        pin.computeJointJacobiansTimeVariation(model, data, q, qdot)  # J and its rate
+        pin.crba(model, data, q, pin.Convention.WORLD)  # D (upper triangle), J, joint placements
+        pin.nonLinearEffects(model, data, q, qdot)  # C qdot + G, data.v, data.a_gf
+        self._joints.refresh()
         self._qdot[:] = qdot
-        self._placements.update(self._grasps)
 
     def _ensure_terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         key = q.tobytes() + qdot.tobytes()
@@ -120,46 +138,56 @@ class KktChain:
         Its Pinocchio pass is kept for the solves at the same state that follow.
         """
         self._ensure_terms(q, qdot)
-        return closure_check(
-            self._rows,
-            self._starts,
-            self._supports,
+        return chain_closure(
+            self._index,
+            self._constants,
             qdot,
             self._joint_jacobians,
-            self._grasps,
-            self._load_to_grasp0,
+            self._joints.placements,
             self._grasp_to_load,
-            self.system.grasp_points,
+            self._grasps,
         )
 
     def _factor(self) -> None:
         """The state's factors (:func:`chain_factor`) from the pass in data, into the work array."""
-        ok = chain_factor(*self._head, self._qdot, *self._middle, SINGULAR_BOUND, self._work)
-        if not ok:
-            jac6 = np.empty((6, self.system.nv))
-            frame_jacobians(self._joint_jacobians, self._supports, self._starts, self._grasps, jac6)
-            terms = (jac6, self._mass_upper, self._bias, self._joint_jacobian_rates, self._grasps)
-            if not all(np.isfinite(a).all() for a in terms):
-                raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
-            raise singular_jacobian_error(self.system, jac6)
+        if not chain_factor(self._index, self._constants, *self._state_terms):
+            self._factor_failed()
         self._factored = True
+
+    def _factor_failed(self):
+        """Raise what made the factorisation fail: non-finite terms or a singular robot."""
+        jac6 = np.empty((6, self.system.nv))
+        frame_jacobians(self._joint_jacobians, self._supports, self._starts, self._grasps, jac6)
+        joints = self._joints
+        terms = (jac6, self._mass_upper, self._bias, joints.velocities, joints.bias_accelerations,
+                 joints.placements)  # fmt: skip
+        if not all(np.isfinite(a).all() for a in terms):
+            raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
+        raise singular_jacobian_error(self.system, jac6)
 
     def solve_into(self, q, qdot, tau, load_wrench, out, fresh: bool = False) -> None:
         """Write ``[qdd (n), xdd (m), F_e (m k)]`` at a state under ``tau`` into ``out``.
 
         ``load_wrench``: an external wrench on the load (6,), world axes, about its origin,
         or None. ``fresh``: the state is known to be new (RK4's inner stages), so the check
-        for a shared Pinocchio pass is skipped. Solves at one state share its factors.
+        for a shared Pinocchio pass is skipped and one call factors and solves. Solves at one
+        state share its factors.
         """
+        wrench = self._no_wrench if load_wrench is None else load_wrench
         if fresh:
             self._key = b""
             self._terms(q, qdot)
-        else:
-            self._ensure_terms(q, qdot)
+            status = chain_solve(self._index, self._constants, *self._state_terms, tau, wrench, out)
+            if status == 1:
+                self._factor_failed()
+            self._factored = True
+            if status == 2:
+                raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
+            return
+        self._ensure_terms(q, qdot)
         if not self._factored:
             self._factor()
-        wrench = self._no_wrench if load_wrench is None else load_wrench
-        if not chain_resolve(self._rows, self._starts, self._work, tau, wrench, out):
+        if not chain_resolve(self._index, self._work, tau, wrench, out):
             raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
 
     def solve(
