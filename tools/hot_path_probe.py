@@ -59,7 +59,7 @@ def main() -> None:
     floor_plant, floor_controller = _us(plant_pass), _us(controller_calls)
     print(f"Pinocchio floor: plant 4 x {floor_plant:.1f} us, controller {floor_controller:.1f} us")
     chain._terms(q, v)
-    args = (chain._index, chain._constants, *chain._state_terms)
+    args = (chain._index, chain._constants, v, *chain._state_terms)
     out = np.empty(chain.out_size)
     factor = _us(lambda: chain_factor(*args))
     resolve = _us(lambda: chain_resolve(chain._index, chain._work, tau, chain._no_wrench, out))

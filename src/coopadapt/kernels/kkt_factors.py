@@ -21,14 +21,16 @@ torque and the external wrench is a function of the state (q, qdot), so
 factorisation. A whole solve is the two in turn, so a shared factorisation gives the same
 numbers bit for bit.
 
-The work array's layout (:func:`work_layout`, offsets into one float64 vector): ``low_d``
-(n, n; robot i's factor in its diagonal block, lower triangle), ``w`` (n, m; robot i's
-rows hold W_i), ``low_m`` (m, m), ``b`` (m, m k), ``low_s`` (m k, m k), ``r_c`` (m k),
-``bias`` h (n), ``load_bias`` b_o (m), ``pose`` (the load's position (3), rotation (9,
-row-major) and twist (m, task rows)), then ``scratch``, the kernels' temporaries (no kernel
-allocates). What is fixed for a chain travels packed in two arrays made once
-(:func:`pack_index`, :func:`pack_constants`; :data:`INDEX_FIELDS`, :data:`CONSTANT_FIELDS`),
-so that a call passes few arguments (Numba's dispatch costs about 60 ns an argument).
+The work array (:func:`work_shape`) is 2-D: each field is a block of rows, its columns
+from the first (a slice is free in a compiled kernel where a reshape is not), in
+:data:`WORK_FIELDS`' order: ``low_d`` (n, n; robot i's factor in its diagonal block, lower
+triangle), ``w`` (n, m; robot i's rows hold W_i), ``low_m`` (m, m), ``b`` (m, m k),
+``low_s`` (m k, m k), ``r_c`` (one row, m k), ``bias`` h (n), ``load_bias`` b_o (m),
+``pose`` (the load's position (3), rotation (9, row-major) and twist (m, task rows)), then
+the kernels' temporaries (:func:`_views`: no kernel allocates). What is fixed for a chain
+travels packed in two arrays made once (:func:`pack_index`, :func:`pack_constants`;
+:data:`INDEX_FIELDS`, :data:`CONSTANT_FIELDS`), so that a call passes few arguments (Numba's
+dispatch costs about 60 ns an argument).
 :func:`chain_solve` is the two kernels in one call, for a state solved once.
 """
 
@@ -53,8 +55,8 @@ __all__ = [
     "WORK_FIELDS",
     "pack_index",
     "pack_constants",
-    "work_layout",
-    "work_size",
+    "work_shape",
+    "pose_row",
     "chain_grasps",
     "chain_closure",
     "chain_factor",
@@ -66,10 +68,11 @@ __all__ = [
 #: task rows of every grasp in a 6k-vector (m k), each robot's first joint and the end (k + 1),
 #: 1 where a joint supports its robot's grasp frame (n), each grasp frame's parent joint (k)
 INDEX_FIELDS = ("rows", "task_columns", "starts", "supports", "grasp_joints")
-#: the float array's fields: the A4 bound on lambda_min(J_i J_i^T) (1), gravity (3), the load
-#: frame in grasp 0's frame (4x4, 16), the grasp points in the load frame (3, k), the load's
-#: spatial inertia in its own axes (6x6, 36), its parameters P_o (10) and each grasp frame's
-#: placement in its parent joint (k, 12: rotation, translation); row-major
+#: the float table's fields, each a block of rows from the first column: the A4 bound on
+#: lambda_min(J_i J_i^T) and gravity (one row: 1 + 3), the load frame in grasp 0's frame
+#: (4, 4), the grasp points in the load frame (3, k), the load's spatial inertia in its own
+#: axes (6, 6), its parameters P_o (one row: 10) and each grasp frame's placement in its
+#: parent joint (k, 12: rotation, row-major, then translation)
 CONSTANT_FIELDS = (
     "singular_bound",
     "gravity",
@@ -79,8 +82,8 @@ CONSTANT_FIELDS = (
     "load_parameters",
     "grasp_in_joint",
 )
-# the work array's fields, in order; their sizes are in work_layout
-WORK_FIELDS = ("low_d", "w", "low_m", "b", "low_s", "r_c", "bias", "load_bias", "pose", "scratch")
+# the work array's fields, in order (their shapes: _views), then the temporaries
+WORK_FIELDS = ("low_d", "w", "low_m", "b", "low_s", "r_c", "bias", "load_bias", "pose")
 
 
 def pack_index(rows, task_columns, starts, supports, grasp_joints) -> np.ndarray:
@@ -101,10 +104,17 @@ def pack_constants(
     load_parameters,
     grasp_in_joint,
 ) -> np.ndarray:
-    """The float array of :data:`CONSTANT_FIELDS`, each field row-major."""
-    parts = [[singular_bound], gravity, load_to_grasp0, grasp_points, load_mass_body,
-             load_parameters, grasp_in_joint]  # fmt: skip
-    return np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parts])
+    """The float table of :data:`CONSTANT_FIELDS` (15 + k, max(12, k))."""
+    grasp_points = np.asarray(grasp_points, dtype=np.float64)
+    k = grasp_points.shape[1]
+    table = np.zeros((15 + k, max(12, k)))
+    table[0, :4] = [singular_bound, *gravity]
+    table[1:5, :4] = load_to_grasp0
+    table[5:8, :k] = grasp_points
+    table[8:14, :6] = load_mass_body
+    table[14, :10] = load_parameters
+    table[15 : 15 + k, :12] = grasp_in_joint
+    return table
 
 
 @njit(cache=True, inline="always")
@@ -120,49 +130,47 @@ def _index(index):
 
 @njit(cache=True, inline="always")
 def _constants(constants, k):
-    """The fields of :func:`pack_constants`' array, as views in :data:`CONSTANT_FIELDS`' order."""
-    o = 4 + 16 + 3 * k
+    """The fields of :func:`pack_constants`' table, as views in :data:`CONSTANT_FIELDS`' order."""
     return (
-        constants[0],
-        constants[1:4],
-        constants[4:20].reshape((4, 4)),
-        constants[20:o].reshape((3, k)),
-        constants[o : o + 36].reshape((6, 6)),
-        constants[o + 36 : o + 46],
-        constants[o + 46 : o + 46 + 12 * k].reshape((k, 12)),
+        constants[0, 0],
+        constants[0, 1:4],
+        constants[1:5, :4],
+        constants[5:8, :k],
+        constants[8:14, :6],
+        constants[14, :10],
+        constants[15 : 15 + k, :12],
     )
 
 
 @njit(cache=True, inline="always")
-def _scratch_size(n, m, k):
-    """The kernels' temporaries (:func:`_scratch`)."""
-    return 6 * n + 6 + 2 * m * m + 6 + 36 + 60 + 6 + 6 + 36 * k + 6 + 3 * k + n + m
-
-
-@njit(cache=True, inline="always")
-def _offsets(n, m, k):
-    """The offsets of :data:`WORK_FIELDS` in the work array, and its size last (11 ints)."""
+def _row_starts(n, m, k):
+    """The first row of each block of the work array (:func:`_views`' order), and the rows."""
     mk = m * k
-    o1 = n * n  # low_d
-    o2 = o1 + n * m  # w
-    o3 = o2 + m * m  # low_m
-    o4 = o3 + m * mk  # b
-    o5 = o4 + mk * mk  # low_s
-    o6 = o5 + mk  # r_c
-    o7 = o6 + n  # bias
-    o8 = o7 + m  # load_bias
-    o9 = o8 + 12 + m  # pose
-    return (0, o1, o2, o3, o4, o5, o6, o7, o8, o9, o9 + _scratch_size(n, m, k))
+    r1 = n  # low_d
+    r2 = r1 + n  # w
+    r3 = r2 + m  # low_m
+    r4 = r3 + m  # b
+    r5 = r4 + mk  # low_s
+    # r_c, bias, load_bias, pose, drift6, grasp_twist0, load_bias6, zero6, twist6, y, z: a row
+    r6 = r5 + 11
+    r7 = r6 + 6  # jac6
+    r8 = r7 + m  # gram
+    r9 = r8 + m  # load_mass
+    r10 = r9 + 6  # load_mass6
+    r11 = r10 + 6  # regressor
+    r12 = r11 + 6  # grasp6
+    r13 = r12 + k  # offsets
+    return (0, r1, r2, r3, r4, r5, r6, r7, r8, r9, r10, r11, r12, r13, r13 + 3)  # rotation
 
 
-def work_layout(n: int, m: int, k: int) -> np.ndarray:
-    """Offsets (11,) of :data:`WORK_FIELDS` in the work array, and its size last."""
-    return np.array(_offsets(n, m, k), dtype=np.int64)
+def work_shape(n: int, m: int, k: int) -> tuple[int, int]:
+    """The work array's shape for n joints, m task rows and k robots."""
+    return _row_starts(n, m, k)[-1], max(n, m * k, 12 + m, 6 * k, 10)
 
 
-def work_size(n: int, m: int, k: int) -> int:
-    """Length of the work array for n joints, m task rows and k robots."""
-    return int(work_layout(n, m, k)[-1])
+def pose_row(n: int, m: int, k: int) -> int:
+    """The work array's row holding the pose (its first 12 + m columns)."""
+    return _row_starts(n, m, k)[5] + 3
 
 
 @njit(cache=True, inline="always")
@@ -187,67 +195,42 @@ def _back1(low, x):
 
 @njit(cache=True, inline="always")
 def _views(work, n, m, k):
-    """The fields of the work array as views, in :data:`WORK_FIELDS`' order."""
-    at = _offsets(n, m, k)
-    mk = m * k
-    return (
-        work[at[0] : at[1]].reshape((n, n)),
-        work[at[1] : at[2]].reshape((n, m)),
-        work[at[2] : at[3]].reshape((m, m)),
-        work[at[3] : at[4]].reshape((m, mk)),
-        work[at[4] : at[5]].reshape((mk, mk)),
-        work[at[5] : at[6]],
-        work[at[6] : at[7]],
-        work[at[7] : at[8]],
-        work[at[8] : at[9]],
-        work[at[9] : at[10]],
-    )
+    """The work array's blocks: :data:`WORK_FIELDS`, then the kernels' temporaries.
 
-
-@njit(cache=True, inline="always")
-def _scratch(scratch, n, m, k):
-    """The kernels' temporaries, as views of the work array's ``scratch``.
-
-    ``jac6`` (6, n), ``drift6`` (6), ``gram`` (m, m), ``load_mass`` (m, m), ``grasp_twist0``
-    (6), ``load_mass6`` (6, 6), ``regressor`` (6, 10), ``load_bias6`` (6), ``zero6`` (6),
-    ``grasp6`` (6, 6k), ``twist6`` (6), ``offsets`` (k, 3), ``y`` (n), ``z`` (m).
+    The temporaries: ``jac6`` (6, n), ``drift6`` (6), ``gram`` (m, m), ``load_mass`` (m, m),
+    ``grasp_twist0`` (6), ``load_mass6`` (6, 6), ``regressor`` (6, 10), ``load_bias6`` (6),
+    ``zero6`` (6), ``grasp6`` (6, 6k), ``twist6`` (6), ``offsets`` (k, 3), ``rotation``
+    (3, 3), ``y`` (n), ``z`` (m).
     """
-    o1 = 6 * n  # jac6
-    o2 = o1 + 6  # drift6
-    o3 = o2 + m * m  # gram
-    o4 = o3 + m * m  # load_mass
-    o5 = o4 + 6  # grasp_twist0
-    o6 = o5 + 36  # load_mass6
-    o7 = o6 + 60  # regressor
-    o8 = o7 + 6  # load_bias6
-    o9 = o8 + 6  # zero6
-    o10 = o9 + 36 * k  # grasp6
-    o11 = o10 + 6  # twist6
-    o12 = o11 + 3 * k  # offsets
-    o13 = o12 + n  # y
+    at = _row_starts(n, m, k)
+    mk = m * k
+    row = at[5]  # the one-row blocks
     return (
-        scratch[:o1].reshape((6, n)),
-        scratch[o1:o2],
-        scratch[o2:o3].reshape((m, m)),
-        scratch[o3:o4].reshape((m, m)),
-        scratch[o4:o5],
-        scratch[o5:o6].reshape((6, 6)),
-        scratch[o6:o7].reshape((6, 10)),
-        scratch[o7:o8],
-        scratch[o8:o9],
-        scratch[o9:o10].reshape((6, 6 * k)),
-        scratch[o10:o11],
-        scratch[o11:o12].reshape((k, 3)),
-        scratch[o12:o13],
-        scratch[o13 : o13 + m],
+        work[at[0] : at[1], :n],
+        work[at[1] : at[2], :m],
+        work[at[2] : at[3], :m],
+        work[at[3] : at[4], :mk],
+        work[at[4] : at[5], :mk],
+        work[row, :mk],
+        work[row + 1, :n],
+        work[row + 2, :m],
+        work[row + 3, : 12 + m],
+        work[at[6] : at[7], :n],
+        work[row + 4, :6],
+        work[at[7] : at[8], :m],
+        work[at[8] : at[9], :m],
+        work[row + 5, :6],
+        work[at[9] : at[10], :6],
+        work[at[10] : at[11], :10],
+        work[row + 6, :6],
+        work[row + 7, :6],
+        work[at[11] : at[12], : 6 * k],
+        work[row + 8, :6],
+        work[at[12] : at[13], :3],
+        work[at[13] : at[14], :3],
+        work[row + 9, :n],
+        work[row + 10, :m],
     )
-
-
-@njit(cache=True, inline="always")
-def _resolve_scratch(scratch, n, m, k):
-    """The resolve's temporaries ``y`` (n) and ``z`` (m), the last of :func:`_scratch`."""
-    end = _scratch_size(n, m, k)
-    return scratch[end - n - m : end - m], scratch[end - m : end]
 
 
 @njit(cache=True)
@@ -321,9 +304,9 @@ def chain_factor(
     k = starts.size - 1
     (singular_bound, gravity, load_to_grasp0, grasp_points, load_mass_body, load_parameters,
      grasp_in_joint) = _constants(constants, k)  # fmt: skip
-    low_d, w_t, low_m, b, low_s, r_c, bias_out, load_bias, pose, scratch = _views(work, n, m, k)
-    (jac6, drift6, gram_i, load_mass, grasp_twist0, load_mass6, regressor, load_bias6, zero6,
-     full, twist6, offsets, _, _) = _scratch(scratch, n, m, k)  # fmt: skip
+    (low_d, w_t, low_m, b, low_s, r_c, bias_out, load_bias, pose, jac6, drift6, gram_i,
+     load_mass, grasp_twist0, load_mass6, regressor, load_bias6, zero6, full, twist6, offsets,
+     rotation, _, _) = _views(work, n, m, k)  # fmt: skip
     chain_grasps(index, constants, joint_placements, grasps)
     frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
     a0, b0 = starts[0], starts[1]
@@ -332,7 +315,7 @@ def chain_factor(
         for j in range(a0, b0):
             s += jac6[r, j] * qdot[j]
         grasp_twist0[r] = s
-    position, rotation = pose[:3], pose[3:12].reshape((3, 3))  # written in place
+    position = pose[:3]  # written in place
     load_state_into(grasps[0], load_to_grasp0, grasp_points, grasp_twist0, position, rotation,
                     twist6, offsets)  # fmt: skip
     wx, wy, wz = twist6[3], twist6[4], twist6[5]
@@ -427,6 +410,9 @@ def chain_factor(
     if not cholesky_into(low_s, low_s, 0.0, 1e-13 * scale):
         return False
     bias_out[:] = bias
+    for r in range(3):
+        for c in range(3):
+            pose[3 + 3 * r + c] = rotation[r, c]
     for j in range(m):
         pose[12 + j] = twist6[rows[j]]
     return True
@@ -444,8 +430,9 @@ def chain_resolve(index, work, tau, load_wrench6, out):
     k = starts.size - 1
     n = tau.size
     mk = m * k
-    low_d, w_t, low_m, b, low_s, r_c, bias, load_bias, _, scratch = _views(work, n, m, k)
-    y, z = _resolve_scratch(scratch, n, m, k)  # L^-1 r_r (n), L_M^-1 r_o (m)
+    views = _views(work, n, m, k)
+    low_d, w_t, low_m, b, low_s, r_c, bias, load_bias = views[:8]
+    y, z = views[-2:]  # L^-1 r_r (n), L_M^-1 r_o (m)
     for j in range(n):
         y[j] = tau[j] - bias[j]
     for r in range(m):

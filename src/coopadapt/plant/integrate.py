@@ -38,7 +38,14 @@ class Rk4Scratch:
     def __init__(self, n: int, width: int):
         self.points = np.empty((3, 2, n))  # (q, qdot) of stages 2-4
         self.rates = np.empty((4, width))  # each stage's row; qdd first
-        self.qdd = tuple(row[:n] for row in self.rates)  # views, made once
+        # views, made once (a view costs about 0.2 us to make)
+        self.stage_points = tuple((q, qdot) for q, qdot in self.points)
+        self.rows = tuple(self.rates)
+        self.qdd = tuple(row[:n] for row in self.rates)
+
+    def __reduce__(self):
+        """Copies and pickles make their own arrays and views (a copied view aliases nothing)."""
+        return (Rk4Scratch, (self.points.shape[2], self.rates.shape[1]))
 
 
 def rk4_step(
@@ -48,8 +55,8 @@ def rk4_step(
 
     The stages' states and accelerations live in ``scratch``; the result is a new array.
     """
-    (q2, v2), (q3, v3), (q4, v4) = scratch.points
-    rows = scratch.rates
+    (q2, v2), (q3, v3), (q4, v4) = scratch.stage_points
+    rows = scratch.rows
     k1v, k2v, k3v, k4v = scratch.qdd
     accel_into(q, qdot, rows[0], False)
     rk4_point(q, qdot, qdot, k1v, 0.5 * h, q2, v2)

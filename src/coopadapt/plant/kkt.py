@@ -22,15 +22,14 @@ import pinocchio as pin
 from coopadapt.errors import NonFiniteError
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.kkt_factors import (
-    WORK_FIELDS,
     chain_closure,
     chain_factor,
     chain_resolve,
     chain_solve,
     pack_constants,
     pack_index,
-    work_layout,
-    work_size,
+    pose_row,
+    work_shape,
 )
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.placements import JointKinematics
@@ -69,12 +68,10 @@ class KktChain:
         #: the length of :meth:`solve_into`'s output
         self.out_size = cuts[-1]
         # the factors of the state in data (kernels/kkt_factors.py's layout)
-        self._work = np.zeros(work_size(n, m, k))
+        self._work = np.zeros(work_shape(n, m, k))
         self._factored = False
         self._qdot = np.zeros(n)  # the qdot of the pass in data
-        layout = work_layout(n, m, k)
-        at = WORK_FIELDS.index("pose")
-        self._pose = self._work[layout[at] : layout[at + 1]]
+        self._pose = self._work[pose_row(n, m, k), : 12 + m]
         # what the kernels need of the chain, packed once (few arguments a call)
         frames = [self._model.frames[f] for f in self._frames]
         self._index = pack_index(
@@ -94,9 +91,9 @@ class KktChain:
             placements_in_joints,
         )
         self._joints = JointKinematics(self._model, self._data)
-        # the state's arguments, arrays that each Pinocchio pass fills in place
+        self._refresh = None if self._joints.in_place else self._joints.refresh
+        # the state's arguments after qdot, arrays that each Pinocchio pass fills in place
         self._state_terms = (
-            self._qdot,
             self._mass_upper,
             self._bias,
             self._joint_jacobians,
@@ -113,14 +110,15 @@ class KktChain:
         self._factored = False  # until a factorisation of this pass
         pin.crba(model, data, q, pin.Convention.WORLD)  # D (upper triangle), J, joint placements
         pin.nonLinearEffects(model, data, q, qdot)  # C qdot + G, data.v, data.a_gf
-        self._joints.refresh()
-        self._qdot[:] = qdot
+        if self._refresh is not None:  # the joints' terms are copies, not views
+            self._refresh()
 
     def _ensure_terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         key = q.tobytes() + qdot.tobytes()
         if key != self._key:  # the grasp check, the sensors and RK4's first stage share a state
             self._key = b""  # until the pass has completed
             self._terms(q, qdot)
+            self._qdot[:] = qdot
             self._key = key
 
     def mass_matrix_upper(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
@@ -150,7 +148,7 @@ class KktChain:
 
     def _factor(self) -> None:
         """The state's factors (:func:`chain_factor`) from the pass in data, into the work array."""
-        if not chain_factor(self._index, self._constants, *self._state_terms):
+        if not chain_factor(self._index, self._constants, self._qdot, *self._state_terms):
             self._factor_failed()
         self._factored = True
 
@@ -177,7 +175,9 @@ class KktChain:
         if fresh:
             self._key = b""
             self._terms(q, qdot)
-            status = chain_solve(self._index, self._constants, *self._state_terms, tau, wrench, out)
+            status = chain_solve(
+                self._index, self._constants, qdot, *self._state_terms, tau, wrench, out
+            )
             if status == 1:
                 self._factor_failed()
             self._factored = True
