@@ -11,6 +11,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coopadapt.kernels.kkt_layout import (
+    WORK_FIELDS,
+    constant_views,
+    index_views,
+    pack_constants,
+    pack_index,
+    pose_row,
+    work_shape,
+    work_views,
+)
 from coopadapt.plant.plant import Plant, PlantState
 from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
 
@@ -95,3 +105,40 @@ def test_the_one_call_solve_equals_the_two_calls_bit_for_bit(name):
     calls = two._chain.solve(state.q, state.qdot, tau, wrench6, fresh=False)
     for a, b in zip(fresh, calls, strict=True):
         assert np.array_equal(a, b)
+
+
+# (n, m, k): the default's two Pandas, planar arms, three spatial robots, a wide task
+LAYOUTS = [(14, 6, 2), (6, 3, 2), (21, 6, 3), (4, 2, 2), (28, 6, 4)]
+
+
+@pytest.mark.parametrize("n, m, k", LAYOUTS, ids=[f"n{n}-m{m}-k{k}" for n, m, k in LAYOUTS])
+def test_the_work_arrays_blocks_have_their_shapes_fit_and_never_overlap(n, m, k):
+    """Each block of the work array written with its own number keeps it: no two overlap."""
+    mk = m * k
+    shapes = [(n, n), (n, m), (m, m), (m, mk), (mk, mk), (mk,), (n,), (m,), (12 + m,),
+              (6, n), (6,), (m, m), (m, m), (6,), (6, 6), (6, 10), (6,), (6,), (6, 6 * k),
+              (6,), (k, 3), (3, 3), (n,), (m,)]  # fmt: skip
+    work = np.full(work_shape(n, m, k), -1.0)
+    views = work_views(work, n, m, k)
+    assert [v.shape for v in views] == shapes
+    for i, view in enumerate(views):
+        view[...] = i
+    for i, view in enumerate(views):
+        assert (view == i).all()
+    assert (work >= 0).sum() == sum(v.size for v in views)  # all written, none twice
+    pose = work[pose_row(n, m, k), : 12 + m]
+    assert (pose == WORK_FIELDS.index("pose")).all()
+
+
+def test_the_packed_index_and_constants_read_back_as_given():
+    rng = np.random.default_rng(0)
+    n, m, k = 14, 6, 3
+    fields = (np.arange(m), np.arange(m * k) % 6, np.array([0, 5, 9, 14]),
+              rng.integers(0, 2, n), np.array([3, 7, 12]))  # fmt: skip
+    for got, given in zip(index_views(pack_index(*fields)), fields, strict=True):
+        np.testing.assert_array_equal(got, given)
+    constants = (0.25, rng.standard_normal(3), rng.standard_normal((4, 4)),
+                 rng.standard_normal((3, k)), rng.standard_normal((6, 6)),
+                 rng.standard_normal(10), rng.standard_normal((k, 12)))  # fmt: skip
+    for got, given in zip(constant_views(pack_constants(*constants), k), constants, strict=True):
+        np.testing.assert_array_equal(got, given)

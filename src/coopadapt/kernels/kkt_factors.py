@@ -21,17 +21,10 @@ torque and the external wrench is a function of the state (q, qdot), so
 factorisation. A whole solve is the two in turn, so a shared factorisation gives the same
 numbers bit for bit.
 
-The work array (:func:`work_shape`) is 2-D: each field is a block of rows, its columns
-from the first (a slice is free in a compiled kernel where a reshape is not), in
-:data:`WORK_FIELDS`' order: ``low_d`` (n, n; robot i's factor in its diagonal block, lower
-triangle), ``w`` (n, m; robot i's rows hold W_i), ``low_m`` (m, m), ``b`` (m, m k),
-``low_s`` (m k, m k), ``r_c`` (one row, m k), ``bias`` h (n), ``load_bias`` b_o (m),
-``pose`` (the load's position (3), rotation (9, row-major) and twist (m, task rows)), then
-the kernels' temporaries (:func:`_views`: no kernel allocates). What is fixed for a chain
-travels packed in two arrays made once (:func:`pack_index`, :func:`pack_constants`;
-:data:`INDEX_FIELDS`, :data:`CONSTANT_FIELDS`), so that a call passes few arguments (Numba's
-dispatch costs about 60 ns an argument).
-:func:`chain_solve` is the two kernels in one call, for a state solved once.
+The factors live in a 2-D work array, and what is fixed for a chain travels packed in two
+arrays made once, so that a call passes few arguments: their layouts are in
+:mod:`coopadapt.kernels.kkt_layout`. :func:`chain_solve` is the two kernels in one call,
+for a state solved once.
 """
 
 from __future__ import annotations
@@ -47,130 +40,16 @@ from coopadapt.kernels.geometry import (
     grasp_matrix6_into,
     load_regressor6_into,
 )
+from coopadapt.kernels.kkt_layout import constant_views, index_views, work_views
 from coopadapt.kernels.linalg import cholesky_into, forward_substitute
 
 __all__ = [
-    "INDEX_FIELDS",
-    "CONSTANT_FIELDS",
-    "WORK_FIELDS",
-    "pack_index",
-    "pack_constants",
-    "work_shape",
-    "pose_row",
     "chain_grasps",
     "chain_closure",
     "chain_factor",
     "chain_resolve",
     "chain_solve",
 ]
-
-#: the integer array's fields, after its three sizes ``[n, m, k]``: the task rows (m), the
-#: task rows of every grasp in a 6k-vector (m k), each robot's first joint and the end (k + 1),
-#: 1 where a joint supports its robot's grasp frame (n), each grasp frame's parent joint (k)
-INDEX_FIELDS = ("rows", "task_columns", "starts", "supports", "grasp_joints")
-#: the float table's fields, each a block of rows from the first column: the A4 bound on
-#: lambda_min(J_i J_i^T) and gravity (one row: 1 + 3), the load frame in grasp 0's frame
-#: (4, 4), the grasp points in the load frame (3, k), the load's spatial inertia in its own
-#: axes (6, 6), its parameters P_o (one row: 10) and each grasp frame's placement in its
-#: parent joint (k, 12: rotation, row-major, then translation)
-CONSTANT_FIELDS = (
-    "singular_bound",
-    "gravity",
-    "load_to_grasp0",
-    "grasp_points",
-    "load_mass_body",
-    "load_parameters",
-    "grasp_in_joint",
-)
-# the work array's fields, in order (their shapes: _views), then the temporaries
-WORK_FIELDS = ("low_d", "w", "low_m", "b", "low_s", "r_c", "bias", "load_bias", "pose")
-
-
-def pack_index(rows, task_columns, starts, supports, grasp_joints) -> np.ndarray:
-    """The integer array of :data:`INDEX_FIELDS`, after the sizes ``[n, m, k]``."""
-    rows, task_columns = np.asarray(rows), np.asarray(task_columns)
-    starts, supports = np.asarray(starts), np.asarray(supports)
-    sizes = [supports.size, rows.size, starts.size - 1]
-    parts = [sizes, rows, task_columns, starts, supports.astype(np.int64), grasp_joints]
-    return np.concatenate([np.asarray(p, dtype=np.int64).ravel() for p in parts])
-
-
-def pack_constants(
-    singular_bound,
-    gravity,
-    load_to_grasp0,
-    grasp_points,
-    load_mass_body,
-    load_parameters,
-    grasp_in_joint,
-) -> np.ndarray:
-    """The float table of :data:`CONSTANT_FIELDS` (15 + k, max(12, k))."""
-    grasp_points = np.asarray(grasp_points, dtype=np.float64)
-    k = grasp_points.shape[1]
-    table = np.zeros((15 + k, max(12, k)))
-    table[0, :4] = [singular_bound, *gravity]
-    table[1:5, :4] = load_to_grasp0
-    table[5:8, :k] = grasp_points
-    table[8:14, :6] = load_mass_body
-    table[14, :10] = load_parameters
-    table[15 : 15 + k, :12] = grasp_in_joint
-    return table
-
-
-@njit(cache=True, inline="always")
-def _index(index):
-    """The fields of :func:`pack_index`'s array, as views in :data:`INDEX_FIELDS`' order."""
-    n, m, k = index[0], index[1], index[2]
-    o1 = 3 + m
-    o2 = o1 + m * k
-    o3 = o2 + k + 1
-    o4 = o3 + n
-    return index[3:o1], index[o1:o2], index[o2:o3], index[o3:o4], index[o4 : o4 + k]
-
-
-@njit(cache=True, inline="always")
-def _constants(constants, k):
-    """The fields of :func:`pack_constants`' table, as views in :data:`CONSTANT_FIELDS`' order."""
-    return (
-        constants[0, 0],
-        constants[0, 1:4],
-        constants[1:5, :4],
-        constants[5:8, :k],
-        constants[8:14, :6],
-        constants[14, :10],
-        constants[15 : 15 + k, :12],
-    )
-
-
-@njit(cache=True, inline="always")
-def _row_starts(n, m, k):
-    """The first row of each block of the work array (:func:`_views`' order), and the rows."""
-    mk = m * k
-    r1 = n  # low_d
-    r2 = r1 + n  # w
-    r3 = r2 + m  # low_m
-    r4 = r3 + m  # b
-    r5 = r4 + mk  # low_s
-    # r_c, bias, load_bias, pose, drift6, grasp_twist0, load_bias6, zero6, twist6, y, z: a row
-    r6 = r5 + 11
-    r7 = r6 + 6  # jac6
-    r8 = r7 + m  # gram
-    r9 = r8 + m  # load_mass
-    r10 = r9 + 6  # load_mass6
-    r11 = r10 + 6  # regressor
-    r12 = r11 + 6  # grasp6
-    r13 = r12 + k  # offsets
-    return (0, r1, r2, r3, r4, r5, r6, r7, r8, r9, r10, r11, r12, r13, r13 + 3)  # rotation
-
-
-def work_shape(n: int, m: int, k: int) -> tuple[int, int]:
-    """The work array's shape for n joints, m task rows and k robots."""
-    return _row_starts(n, m, k)[-1], max(n, m * k, 12 + m, 6 * k, 10)
-
-
-def pose_row(n: int, m: int, k: int) -> int:
-    """The work array's row holding the pose (its first 12 + m columns)."""
-    return _row_starts(n, m, k)[5] + 3
 
 
 @njit(cache=True, inline="always")
@@ -193,46 +72,6 @@ def _back1(low, x):
         x[i] = s / low[i, i]
 
 
-@njit(cache=True, inline="always")
-def _views(work, n, m, k):
-    """The work array's blocks: :data:`WORK_FIELDS`, then the kernels' temporaries.
-
-    The temporaries: ``jac6`` (6, n), ``drift6`` (6), ``gram`` (m, m), ``load_mass`` (m, m),
-    ``grasp_twist0`` (6), ``load_mass6`` (6, 6), ``regressor`` (6, 10), ``load_bias6`` (6),
-    ``zero6`` (6), ``grasp6`` (6, 6k), ``twist6`` (6), ``offsets`` (k, 3), ``rotation``
-    (3, 3), ``y`` (n), ``z`` (m).
-    """
-    at = _row_starts(n, m, k)
-    mk = m * k
-    row = at[5]  # the one-row blocks
-    return (
-        work[at[0] : at[1], :n],
-        work[at[1] : at[2], :m],
-        work[at[2] : at[3], :m],
-        work[at[3] : at[4], :mk],
-        work[at[4] : at[5], :mk],
-        work[row, :mk],
-        work[row + 1, :n],
-        work[row + 2, :m],
-        work[row + 3, : 12 + m],
-        work[at[6] : at[7], :n],
-        work[row + 4, :6],
-        work[at[7] : at[8], :m],
-        work[at[8] : at[9], :m],
-        work[row + 5, :6],
-        work[at[9] : at[10], :6],
-        work[at[10] : at[11], :10],
-        work[row + 6, :6],
-        work[row + 7, :6],
-        work[at[11] : at[12], : 6 * k],
-        work[row + 8, :6],
-        work[at[12] : at[13], :3],
-        work[at[13] : at[14], :3],
-        work[row + 9, :n],
-        work[row + 10, :m],
-    )
-
-
 @njit(cache=True)
 def chain_grasps(index, constants, joint_placements, grasps):
     """The grasp frames' world placements (k, 4, 4) into ``grasps``, from their joints'.
@@ -241,9 +80,9 @@ def chain_grasps(index, constants, joint_placements, grasps):
     :class:`coopadapt.model.placements.JointKinematics`); each grasp frame's parent joint and
     placement in it are in ``index`` and ``constants``.
     """
-    rows, _, starts, _, grasp_joints = _index(index)
+    rows, _, starts, _, grasp_joints = index_views(index)
     k = starts.size - 1
-    grasp_in_joint = _constants(constants, k)[6]
+    grasp_in_joint = constant_views(constants, k)[6]
     for i in range(k):
         frame_placement(joint_placements[grasp_joints[i]], grasp_in_joint[i], grasps[i])
 
@@ -256,8 +95,8 @@ def chain_closure(index, constants, qdot, joint_jacobians, joint_placements, gra
     :func:`~coopadapt.kernels.closed_chain.closure_check`; ``grasp_to_load`` (k, 4, 4): each
     grasp frame's target in the load frame.
     """
-    rows, _, starts, supports, _ = _index(index)
-    load_to_grasp0, grasp_points = _constants(constants, starts.size - 1)[2:4]
+    rows, _, starts, supports, _ = index_views(index)
+    load_to_grasp0, grasp_points = constant_views(constants, starts.size - 1)[2:4]
     chain_grasps(index, constants, joint_placements, grasps)
     return closure_check(rows, starts, supports, qdot, joint_jacobians, grasps, load_to_grasp0,
                          grasp_to_load, grasp_points)  # fmt: skip
@@ -279,9 +118,9 @@ def chain_factor(
 ):
     """The state's part of the KKT solve, from Pinocchio's per-robot terms, into ``work``.
 
-    ``index`` and ``constants``: the chain's packed fields (:func:`pack_index`,
-    :func:`pack_constants`); ``mass_upper``: the block-diagonal D with each block's upper
-    triangle filled (as Pinocchio's CRBA leaves it); ``bias``: C qdot + G;
+    ``index`` and ``constants``: the chain's packed fields
+    (:mod:`coopadapt.kernels.kkt_layout`); ``mass_upper``: the block-diagonal D with each
+    block's upper triangle filled (as Pinocchio's CRBA leaves it); ``bias``: C qdot + G;
     ``joint_jacobians``: Pinocchio's ``data.J``; ``joint_placements`` (njoints, 12),
     ``joint_velocities`` and ``joint_bias_accelerations`` (njoints, 6): ``data.oMi``,
     ``data.v`` and ``data.a_gf`` (:class:`coopadapt.model.placements.JointKinematics`). The
@@ -299,14 +138,14 @@ def chain_factor(
     fails it too).
     """
     n = bias.size
-    rows, task_columns, starts, supports, grasp_joints = _index(index)
+    rows, task_columns, starts, supports, grasp_joints = index_views(index)
     m = rows.size
     k = starts.size - 1
     (singular_bound, gravity, load_to_grasp0, grasp_points, load_mass_body, load_parameters,
-     grasp_in_joint) = _constants(constants, k)  # fmt: skip
+     grasp_in_joint) = constant_views(constants, k)  # fmt: skip
     (low_d, w_t, low_m, b, low_s, r_c, bias_out, load_bias, pose, jac6, drift6, gram_i,
      load_mass, grasp_twist0, load_mass6, regressor, load_bias6, zero6, full, twist6, offsets,
-     rotation, _, _) = _views(work, n, m, k)  # fmt: skip
+     rotation, _, _) = work_views(work, n, m, k)  # fmt: skip
     chain_grasps(index, constants, joint_placements, grasps)
     frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
     a0, b0 = starts[0], starts[1]
@@ -425,12 +264,12 @@ def chain_resolve(index, work, tau, load_wrench6, out):
     ``load_wrench6``: an external wrench on the load (6,), world axes, about its origin.
     ``out``: ``[qdd (n), xdd (m), F_e (m k)]``; returns False if qdd is not finite.
     """
-    rows, _, starts, _, _ = _index(index)
+    rows, _, starts, _, _ = index_views(index)
     m = rows.size
     k = starts.size - 1
     n = tau.size
     mk = m * k
-    views = _views(work, n, m, k)
+    views = work_views(work, n, m, k)
     low_d, w_t, low_m, b, low_s, r_c, bias, load_bias = views[:8]
     y, z = views[-2:]  # L^-1 r_r (n), L_M^-1 r_o (m)
     for j in range(n):

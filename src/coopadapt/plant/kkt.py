@@ -21,16 +21,8 @@ import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError
 from coopadapt.kernels.geometry import frame_jacobians
-from coopadapt.kernels.kkt_factors import (
-    chain_closure,
-    chain_factor,
-    chain_resolve,
-    chain_solve,
-    pack_constants,
-    pack_index,
-    pose_row,
-    work_shape,
-)
+from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
+from coopadapt.kernels.kkt_layout import pack_constants, pack_index, pose_row, work_shape
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.placements import JointKinematics
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
