@@ -13,14 +13,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coopadapt.control import AdaptiveController, ControllerState, QuadraticCost
+from coopadapt.control import AdaptiveController, ControllerState, ControlOutput, QuadraticCost
 from coopadapt.control.adaptive import _regressor_blocks
 from coopadapt.kernels.control import torques_and_rates
-from coopadapt.kernels.control_layout import control_constants, unpack_constants
+from coopadapt.kernels.control_layout import (
+    control_constants,
+    control_offsets,
+    torque_constants,
+    unpack_constants,
+    unpack_torque_constants,
+)
 from coopadapt.kernels.quadratic_cost import quadratic_costs_into
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.plant import Plant, Sensors
-from coopadapt.trajectory import Hold
+from coopadapt.spatial import se3
+from coopadapt.trajectory import Hold, Waypoints
 from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
 
 SYSTEMS = [
@@ -51,23 +58,37 @@ def test_torques_and_rates_match_the_plain_products(rows):
     weight = 3.0
     row_starts = np.cumsum((0, *rows)).astype(np.int64)
     parameter_starts = np.cumsum((0, *params)).astype(np.int64)
-    out = torques_and_rates(
-        plus, minus, estimates, gains, k_r, weight, s_r, jt, row_starts, parameter_starts
-    )
+    m, k = 6, len(rows)
+    at = control_offsets(m, n, k, p)
+    signals = rng.normal(size=at[-1])  # the fields the kernel does not read hold anything
+    signals[at[9] : at[9] + n], signals[at[17] : at[17] + n] = s_r, jt
+    blocks = torque_constants(m, k, k_r, gains, row_starts, parameter_starts)
+    out = signals.copy()
+    largest = torques_and_rates(plus, minus, estimates, weight, out, *blocks)
     y = plus - minus
     tau = y @ estimates - k_r * s_r + jt  # Eq. (43)
     rate = -(weight**2) * gains * (y.T @ s_r)  # Eq. (45)
     # measured: at most 4e-17 of the scale (1e-18 for the rates); one dropped term of the
     # products moves them by 3e-5 or more: 1e-13 catches any wrong term
     scale = np.abs(plus).max() * np.abs(estimates).sum()
-    np.testing.assert_allclose(out[:n], tau, rtol=0, atol=1e-13 * scale)
-    np.testing.assert_allclose(out[n:], rate, rtol=0, atol=1e-13 * weight**2 * n * scale)
+    tau_at, rate_at = at[19], at[20]
+    np.testing.assert_allclose(out[tau_at : tau_at + n], tau, rtol=0, atol=1e-13 * scale)
+    np.testing.assert_allclose(
+        out[rate_at : rate_at + p], rate, rtol=0, atol=1e-13 * weight**2 * n * scale
+    )
+    assert largest == np.abs(out[tau_at : rate_at + p]).max()
+    # nothing but tau and rate_r is written
+    assert np.array_equal(out[:tau_at], signals[:tau_at])
+    assert np.array_equal(out[rate_at + p :], signals[rate_at + p :])
     # the blocks only give the full products' numbers bit for bit (zeros add nothing)
-    whole = torques_and_rates(
-        plus, minus, estimates, gains, k_r, weight, s_r, jt,
-        np.array([0, n], dtype=np.int64), np.array([0, p], dtype=np.int64),
-    )  # fmt: skip
+    whole = signals.copy()
+    one_block = np.array([0, n], dtype=np.int64), np.array([0, p], dtype=np.int64)
+    constants = torque_constants(m, k, k_r, gains, *one_block)
+    torques_and_rates(plus, minus, estimates, weight, whole, *constants)
     assert np.array_equal(out, whole)
+    # a NaN in the products is reported as an infinite largest entry
+    estimates[0] = np.nan
+    assert torques_and_rates(plus, minus, estimates, weight, whole, *blocks) == np.inf
 
 
 @pytest.mark.parametrize("make", SYSTEMS)
@@ -145,18 +166,31 @@ def test_control_constants_unpack_to_their_inputs():
     weights, centres = rng.normal(size=(n, n)), rng.normal(size=n)
     flags = (True, False, True)
     packed = control_constants(
-        rows, columns, starts, supports, flags, 2.5, 1e-6, grasp_points, kh, gravity, k_o,
-        rate_o, k_f, k_i, force, modes, weights, centres,
+        97, rows, columns, starts, supports, flags, 2.5, 1e-6, grasp_points, kh, gravity,
+        k_o, rate_o, k_f, k_i, force, modes, weights, centres,
     )  # fmt: skip
     unpacked = unpack_constants(*packed)
     expected = (
-        rows, columns, starts, supports, *flags, 2.5, 1e-6, grasp_points, kh, gravity, k_o,
-        rate_o, k_f, k_i, force, modes, weights, centres,
+        97, rows, columns, starts, supports, *flags, 2.5, 1e-6, grasp_points, kh, gravity,
+        k_o, rate_o, k_f, k_i, force, modes, weights, centres,
     )  # fmt: skip
     assert len(unpacked) == len(expected)
     for got, want in zip(unpacked, expected, strict=True):
         assert np.shape(got) == np.shape(want)
         assert np.array_equal(np.asarray(got).astype(float), np.asarray(want).astype(float))
+
+
+def test_torque_constants_unpack_to_their_inputs():
+    rng = np.random.default_rng(16)
+    k_r, gains = rng.normal(size=9), rng.normal(size=40)
+    row_starts, parameter_starts = np.array([0, 4, 9]), np.array([0, 30, 40])
+    unpacked = unpack_torque_constants(
+        *torque_constants(6, 2, k_r, gains, row_starts, parameter_starts)
+    )
+    expected = (6, 2, 9, 40, row_starts, parameter_starts, k_r, gains)
+    assert len(unpacked) == len(expected)
+    for got, want in zip(unpacked, expected, strict=True):
+        assert np.shape(got) == np.shape(want) and np.array_equal(got, want)
 
 
 class _PlainQuadratic(QuadraticCost):
@@ -184,3 +218,39 @@ def test_quadratic_costs_in_the_kernel_give_the_per_robot_calls_numbers():
     assert np.any(folded.cost > 0.0) and np.any(folded.null_gradient > 0.0)
     for name in ("tau", "cost", "null_gradient", "reference_velocity", "robot_parameter_rate"):
         assert np.array_equal(getattr(folded, name), getattr(separate, name)), name
+
+
+class _OwnPath:
+    """A path of the caller's: ``sample`` only, its rotation a Fortran-ordered array."""
+
+    def __init__(self, path):
+        self._path = path
+
+    def sample(self, t):
+        desired = self._path.sample(t)
+        return desired._replace(rotation=np.asfortranarray(desired.rotation))
+
+
+def test_a_path_without_packed_samples_gives_the_same_numbers():
+    # the controller packs a caller's sample itself (pack_desired); the built-in paths hand
+    # it packed: every output the same bit for bit, the desired state included
+    system, q, load_pose = two_pandas()
+    plant = Plant(system, box_load(), step=2e-3)
+    state = plant.initial_state(load_pose, q)
+    state = state._replace(qdot=0.1 * np.random.default_rng(17).normal(size=system.nv))
+    meas = Sensors(plant).measure(state, np.zeros(system.nv))._replace(t=0.7)
+    estimates = ControllerState(
+        np.concatenate([r.parameters for r in system.robots]), box_load().parameters
+    )
+    path = Waypoints((0.0, 2.0), (load_pose, load_pose * se3((0.1, 0.0, 0.05), rpy=(0, 0, 0.3))))
+    built_in = AdaptiveController(system, path).compute(meas, estimates)
+    own = AdaptiveController(system, _OwnPath(path)).compute(meas, estimates)
+    assert np.any(built_in.desired.twist != 0.0)  # mid-leg: a moving target
+    for name in ControlOutput._fields:
+        a, b = getattr(built_in, name), getattr(own, name)
+        if name == "desired":
+            assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+        elif a is None or np.isscalar(a):
+            assert a == b, name
+        else:
+            assert np.array_equal(a, b), name

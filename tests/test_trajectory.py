@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from coopadapt.spatial import se3
-from coopadapt.trajectory import Circle, FigureEight, Hold, Waypoints
+from coopadapt.trajectory import Circle, FigureEight, Hold, Waypoints, pack_desired, unpack_desired
 
 START = se3((0.1, 0.2, 0.3), rpy=(0.1, -0.2, 0.3))
 PATHS = [
@@ -44,3 +44,21 @@ def test_paths_start_at_the_start_pose_and_at_rest():
         s = path.sample(0.0)
         np.testing.assert_allclose(s.position, START.translation, atol=1e-15)
         np.testing.assert_allclose(s.twist, 0.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("path", PATHS)
+@pytest.mark.parametrize("t", [-0.1, 0.3, 1.0, 2.0, 3.0])
+def test_packed_samples_hold_the_samples_numbers_in_new_arrays(path, t):
+    packed = path.sample_packed(t)
+    sample = path.sample(t)
+    # the fields one by one, each from the plain sample (the controller's kernel reads these)
+    assert np.array_equal(packed[:3], sample.position)
+    assert np.array_equal(packed[3:12].reshape(3, 3), sample.rotation)
+    assert np.array_equal(packed[12:18], sample.twist)
+    assert np.array_equal(packed[18:24], sample.acceleration)
+    assert np.array_equal(pack_desired(sample), packed)
+    assert sample.rotation.shape == (3, 3) and sample.rotation.flags.c_contiguous
+    # each call a new array: a caller that keeps one is not overwritten by the next
+    again = path.sample_packed(t)
+    assert again is not packed and not np.shares_memory(again, packed)
+    assert np.array_equal(unpack_desired(packed).rotation, sample.rotation)

@@ -27,6 +27,8 @@ __all__ = [
     "Circle",
     "FigureEight",
     "min_jerk",
+    "pack_desired",
+    "unpack_desired",
 ]
 
 
@@ -40,11 +42,30 @@ class DesiredState(NamedTuple):
 
 
 class Trajectory(Protocol):
-    """Anything that gives a :class:`DesiredState` at a time."""
+    """Anything that gives a :class:`DesiredState` at a time.
+
+    The paths here also have ``sample_packed(t)``, the same numbers in one array
+    (:func:`pack_desired`), which the controller's kernel reads without packing them.
+    """
 
     def sample(self, t: float) -> DesiredState:
         """The desired state at time ``t`` (s)."""
         ...
+
+
+def pack_desired(desired: DesiredState) -> np.ndarray:
+    """``[position (3), rotation (9, row-major), twist (6), acceleration (6)]``, (24,)."""
+    out = np.empty(24)
+    out[:3] = desired.position
+    out[3:12] = np.reshape(desired.rotation, 9)
+    out[12:18] = desired.twist
+    out[18:24] = desired.acceleration
+    return out
+
+
+def unpack_desired(packed: np.ndarray) -> DesiredState:
+    """The :class:`DesiredState` whose fields are views of ``packed`` (:func:`pack_desired`)."""
+    return DesiredState(packed[:3], packed[3:12].reshape(3, 3), packed[12:18], packed[18:24])
 
 
 @njit(cache=True)
@@ -89,12 +110,18 @@ class Hold:
     pose: pin.SE3
 
     def __post_init__(self):
-        object.__setattr__(self, "_position", self.pose.translation.copy())
-        object.__setattr__(self, "_rotation", self.pose.rotation.copy())
+        packed = np.zeros(24)  # at rest: zero twist and acceleration
+        packed[:3] = self.pose.translation
+        packed[3:12] = np.reshape(self.pose.rotation, 9)
+        object.__setattr__(self, "_packed", packed)
 
     def sample(self, t: float) -> DesiredState:
         """The held pose, at rest."""
-        return DesiredState(self._position.copy(), self._rotation.copy(), np.zeros(6), np.zeros(6))
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        return self._packed.copy()
 
 
 @dataclass(frozen=True)
@@ -142,14 +169,16 @@ class Waypoints:
 
     def sample(self, t: float) -> DesiredState:
         """Position, rotation, twist and acceleration at ``t``."""
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
         times = self.times
         if t <= times[0] or len(times) == 1:
-            return self._ends[0].sample(t)
+            return self._ends[0].sample_packed(t)
         if t >= times[-1]:
-            return self._ends[1].sample(t)
-        leg = bisect.bisect_right(times, t) - 1
-        out = _leg_sample(t, self._legs[leg])
-        return DesiredState(out[:3], out[3:12].reshape(3, 3), out[12:18], out[18:24])
+            return self._ends[1].sample_packed(t)
+        return _leg_sample(t, self._legs[bisect.bisect_right(times, t) - 1])
 
 
 def _ramped_phase(t: float, omega: float, ramp: float) -> tuple[float, float, float]:
@@ -167,21 +196,20 @@ def _ramped_phase(t: float, omega: float, ramp: float) -> tuple[float, float, fl
 
 
 def _planar_curve(start: pin.SE3, axes, curve, t: float, period: float, ramp: float):
-    """A fixed-orientation path ``p0 + B f(phi(t))`` in the plane of two world axes.
+    """A fixed-orientation path ``p0 + B f(phi(t))`` in the plane of two world axes, packed.
 
-    ``curve(phi)`` gives f, df/dphi and d2f/dphi2 (2-vectors); phi(t) is ramped in.
+    ``curve(phi)`` gives f, df/dphi and d2f/dphi2 (2-vectors); phi(t) is ramped in. Returns
+    the desired state packed (:func:`pack_desired`).
     """
     phi, dphi, ddphi = _ramped_phase(t, 2.0 * np.pi / period, ramp)
     f, df, ddf = curve(phi)
     basis = np.eye(3)[:, list(axes)]  # (3, 2)
-    vel = basis @ (df * dphi)
-    acc = basis @ (ddf * dphi**2 + df * ddphi)
-    return DesiredState(
-        start.translation + basis @ f,
-        start.rotation.copy(),
-        np.r_[vel, 0.0, 0.0, 0.0],
-        np.r_[acc, 0.0, 0.0, 0.0],
-    )
+    out = np.zeros(24)  # packed (pack_desired): no angular velocity or acceleration
+    out[:3] = start.translation + basis @ f
+    out[3:12] = np.reshape(start.rotation, 9)
+    out[12:15] = basis @ (df * dphi)
+    out[18:21] = basis @ (ddf * dphi**2 + df * ddphi)
+    return out
 
 
 @dataclass(frozen=True)
@@ -200,6 +228,10 @@ class Circle:
 
     def sample(self, t: float) -> DesiredState:
         """Desired state at ``t``."""
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
         r = self.radius
 
         def curve(phi):
@@ -221,6 +253,10 @@ class FigureEight:
 
     def sample(self, t: float) -> DesiredState:
         """Desired state at ``t``."""
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
         a = self.size
 
         def curve(phi):

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from operator import itemgetter
 from typing import ClassVar
 
 import numpy as np
@@ -37,14 +38,13 @@ from coopadapt.control.state import ControllerState, ControlOutput, InternalStat
 from coopadapt.control.weighting import Weighting
 from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
 from coopadapt.kernels.control import control_signals, torques_and_rates
-from coopadapt.kernels.control_layout import control_constants, control_layout
+from coopadapt.kernels.control_layout import control_constants, control_layout, torque_constants
 from coopadapt.kernels.geometry import frame_jacobians
-from coopadapt.kernels.linalg import max_abs
 from coopadapt.model.placements import FramePlacements
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 from coopadapt.plant.sensors import Measurement
-from coopadapt.trajectory import Trajectory
+from coopadapt.trajectory import Trajectory, pack_desired, unpack_desired
 
 __all__ = [
     "Gains",
@@ -60,7 +60,7 @@ VARIANTS = ("adaptive", "no_adaptation", "no_null_space", "computed_torque")
 # the fields of the kernels' flat array that the controller reads, in compute's order
 _OUTPUT_FIELDS = (
     "e", "e_rate", "v_o", "vdot_o", "s_r", "s_o", "a_r", "v_r", "vdot_r", "null_gradient",
-    "half_sum", "half_difference", "rate_o", "f_i", "f_id", "jt_wrench", "cost",
+    "half_sum", "half_difference", "rate_o", "f_i", "f_id", "cost", "tau", "rate_r",
 )  # fmt: skip
 
 
@@ -249,7 +249,13 @@ class AdaptiveController:
         # views into data that every Pinocchio pass refreshes
         object.__setattr__(self, "_joint_jacobians", data.J)
         object.__setattr__(self, "_joint_jacobian_rates", data.dJ)
-        object.__setattr__(self, "_grasps", np.empty((k, 4, 4)))
+        n = system.nv
+        # the kernel's scratch in one argument: grad H, Hess H qdot, grasp placements
+        work = np.zeros(2 * n + 16 * k)
+        object.__setattr__(self, "_work", work)
+        object.__setattr__(self, "_gradients", work[:n])
+        object.__setattr__(self, "_hessian_qdot", work[n : 2 * n])
+        object.__setattr__(self, "_grasps", work[2 * n :].reshape(k, 4, 4))
         placements = FramePlacements(stacked.model, data, stacked.grasp_frame_ids)
         object.__setattr__(self, "_placements", placements)
         # desired internal wrenches in load axes, per grasp, embedded in 6-D: (k, 6)
@@ -257,13 +263,10 @@ class AdaptiveController:
         object.__setattr__(self, "_internal_force6", f6)
         # the kernels' index arrays, constants and scratch (the controller stays a pure
         # function: every output is a fresh array)
-        n = system.nv
         object.__setattr__(self, "_rows", np.array(system.task.rows, dtype=np.int64))
         object.__setattr__(self, "_columns", np.asarray(system.task_columns, dtype=np.int64))
         starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
         object.__setattr__(self, "_starts", starts)
-        object.__setattr__(self, "_gradients", np.zeros(n))
-        object.__setattr__(self, "_hessian_qdot", np.zeros(n))
         object.__setattr__(self, "_no_acceleration", np.zeros(n))
         flags = (system.task.has_rotation, self.variant == "computed_torque", self._integral)
         quadratic = stacked_quadratic(costs, system.slices, n)  # all costs in the kernel
@@ -275,17 +278,24 @@ class AdaptiveController:
             ]
         object.__setattr__(self, "_costs_in_kernel", bool(np.any(modes)))
         constants = control_constants(
-            self._rows, self._columns, starts, stacked.supports, flags, self._gamma,
-            SINGULAR_BOUND, system.grasp_points, kh, system.gravity, self._k_o,
+            n_params, self._rows, self._columns, starts, stacked.supports, flags,
+            self._gamma, SINGULAR_BOUND, system.grasp_points, kh, system.gravity, self._k_o,
             self._rate_o, self._k_f, k_i, f6, modes, *quadratic,
         )  # fmt: skip
         object.__setattr__(self, "_constants", constants)
         row_starts, parameter_starts = _regressor_blocks(stacked.model, starts, n_params)
         object.__setattr__(self, "_regressor_blocks", (row_starts, parameter_starts))
-        layout = control_layout(m, n, k)
+        object.__setattr__(
+            self,
+            "_torque_constants",
+            torque_constants(m, k, self._k_r, self._rate_r, row_starts, parameter_starts),
+        )
+        layout = control_layout(m, n, k, n_params)
         object.__setattr__(self, "_layout", layout)
-        object.__setattr__(self, "_fields", tuple(layout[name] for name in _OUTPUT_FIELDS))
-        object.__setattr__(self, "_torque_layout", (slice(0, n), slice(n, n + n_params)))
+        # the signals' views in compute's order, made in one call
+        object.__setattr__(self, "_views", itemgetter(*(layout[f] for f in _OUTPUT_FIELDS)))
+        object.__setattr__(self, "_status", layout["status"].start)
+        object.__setattr__(self, "_sample_packed", getattr(self.trajectory, "sample_packed", None))
 
     @property
     def has_lyapunov(self) -> bool:
@@ -408,87 +418,52 @@ class AdaptiveController:
         NonFiniteError
             If a measurement or an estimate holds NaN or inf (the torques would).
         """
-        system = self.system
         self._check_sizes(meas, state)
-        w, lam = self.weighting(meas.t)
-        desired = self.trajectory.sample(meas.t)
-        rotation = meas.load_rotation
+        t = meas.t
+        w, lam = self.weighting(t)
+        if self._sample_packed is None:  # a trajectory of the caller's: packed here
+            desired = self.trajectory.sample(t)
+            packed = pack_desired(desired)
+        else:
+            packed = self._sample_packed(t)
+            desired = unpack_desired(packed)
         q, qdot = meas.q, meas.qdot
-        grads, hess_v = self._gradients, self._hessian_qdot
         model, data = self._stacked.model, self._data
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
-        grasps = self._grasps
-        self._placements.update(grasps)
+        self._placements.update(self._grasps)
         if not self._costs_in_kernel:  # costs other than quadratic ones (or none)
-            costs = np.zeros(len(system.robots))
-            for i, (sl, cost) in enumerate(zip(system.slices, self.costs, strict=True)):
+            grads, hess_v = self._gradients, self._hessian_qdot
+            costs = np.zeros(len(self.system.robots))
+            for i, (sl, cost) in enumerate(zip(self.system.slices, self.costs, strict=True)):
                 if cost is not None:
                     costs[i] = cost.evaluate_into(
                         q[sl], qdot[sl] if self._k_h[i] != 0.0 else None, grads[sl], hess_v[sl]
                     )
         integral = self._force_integral(state)
-        signals, status = control_signals(
-            *self._constants,
-            w,
-            lam,
-            meas.load_position,
-            rotation,
-            meas.load_twist,
-            desired.position,
-            np.ascontiguousarray(desired.rotation, dtype=float),  # one compiled layout
-            desired.twist,
-            desired.acceleration,
-            q,
-            qdot,
-            self._joint_jacobians,
-            self._joint_jacobian_rates,
-            grasps,
-            grads,
-            hess_v,
-            state.load_parameters,
-            meas.wrenches,
-            integral,
-        )
+        rotation = meas.load_rotation
+        signals = control_signals(
+            *self._constants, w, lam, meas.load_position, rotation, meas.load_twist, packed,
+            q, qdot, self._joint_jacobians, self._joint_jacobian_rates, self._work,
+            state.load_parameters, meas.wrenches, integral,
+        )  # fmt: skip
+        status = signals[self._status]
         if status >= 0:
-            if not (np.isfinite(q).all() and np.isfinite(qdot).all()):
-                raise self._non_finite(meas, state)
-            jac6 = np.empty((6, system.nv))
-            frame_jacobians(
-                self._joint_jacobians, self._stacked.supports, self._starts, grasps, jac6
-            )
-            raise singular_jacobian_error(system, jac6)
-        c = self._fields
-        e, e_rate, v_o, vdot_o = signals[c[0]], signals[c[1]], signals[c[2]], signals[c[3]]
-        s_r, s_o, a_r, v_r = signals[c[4]], signals[c[5]], signals[c[6]], signals[c[7]]
-        vdot_r, null_gradient, half_sum = signals[c[8]], signals[c[9]], signals[c[10]]
-        half_diff, rate_o, f_i, f_id = (
-            signals[c[11]],
-            signals[c[12]],
-            signals[c[13]],
-            signals[c[14]],
-        )
-        jt_wrench = signals[c[15]]
+            self._raise_singular(meas, state)
+        (
+            e, e_rate, v_o, vdot_o, s_r, s_o, a_r, v_r, vdot_r, null_gradient, half_sum,
+            half_diff, rate_o, f_i, f_id, kernel_costs, tau, rate_r,
+        ) = self._views(signals)  # fmt: skip
         if self._costs_in_kernel:
-            costs = signals[c[16]]
+            costs = kernel_costs
         y_plus, y_minus = polarised_regressor_terms(
             model, self._stacked.weightless, data, q, half_sum, half_diff, a_r,
             self._no_acceleration,
         )  # fmt: skip  # Y_r = y_plus - y_minus, block-diagonal (n, p)
-        torques = torques_and_rates(
-            y_plus,
-            y_minus,
-            state.robot_parameters,
-            self._rate_r,
-            self._k_r,
-            w,
-            s_r,
-            jt_wrench,
-            *self._regressor_blocks,
-        )
-        if status != -1 or not math.isfinite(max_abs(torques)):  # status -2: G G^T singular
+        largest = torques_and_rates(
+            y_plus, y_minus, state.robot_parameters, w, signals, *self._torque_constants
+        )  # writes tau and rate_r into signals
+        if status != -1 or not math.isfinite(largest):  # status -2: G G^T singular
             raise self._non_finite(meas, state)  # or the load's terms non-finite
-        cut = self._torque_layout
-        tau, rate_r = torques[cut[0]], torques[cut[1]]
         if self.robust.active:
             rate_r, rate_o = self._robust_rates(rate_r, rate_o, s_r, s_o, state)
         next_internal = None
@@ -502,6 +477,16 @@ class AdaptiveController:
                 f_id, v_r, a_r, vdot_r, v_o, vdot_o, desired, next_internal, None,
             )
         )  # fmt: skip
+
+    def _raise_singular(self, meas: Measurement, state: ControllerState) -> None:
+        """Raise the error of a sample where a grasp Jacobian is singular (or q not finite)."""
+        if not (np.isfinite(meas.q).all() and np.isfinite(meas.qdot).all()):
+            raise self._non_finite(meas, state)
+        jac6 = np.empty((6, self.system.nv))
+        frame_jacobians(
+            self._joint_jacobians, self._stacked.supports, self._starts, self._grasps, jac6
+        )
+        raise singular_jacobian_error(self.system, jac6)
 
     def _force_integral(self, state: ControllerState) -> np.ndarray:
         """The internal-force integrator z of ``state`` (zero at a fresh start), (m k,)."""

@@ -21,7 +21,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from coopadapt.kernels.control_layout import control_offsets, unpack_constants
+from coopadapt.kernels.control_layout import (
+    control_offsets,
+    unpack_constants,
+    unpack_torque_constants,
+)
 from coopadapt.kernels.geometry import (
     cross3,
     frame_jacobian_rates,
@@ -285,6 +289,7 @@ def _grasp_wrenches_into(
     force_integral,
     use_integral,
     jac6,
+    at,
 ):
     """The load's share of Eqs. (43)-(46), into ``out``'s fields ``rate_o`` to ``jt_wrench``.
 
@@ -303,7 +308,6 @@ def _grasp_wrenches_into(
     k = starts.size - 1
     n = jac6.shape[1]
     mk = m * k
-    at = control_offsets(m, n, k)
     s_o = out[at[4] : at[4] + m]
     load_acceleration6 = out[at[5] : at[5] + 6]
     load_velocity_ff6 = out[at[6] : at[6] + 6]
@@ -355,17 +359,12 @@ def control_signals(
     position,
     rotation,
     load_twist,
-    desired_position,
-    desired_rotation,
-    desired_twist,
-    desired_acceleration,
+    desired,
     q,
     qdot,
     joint_jacobians,
     joint_jacobian_rates,
-    grasps,
-    gradients,
-    hessian_qdot,
+    work,
     load_parameters,
     wrenches,
     force_integral,
@@ -374,22 +373,27 @@ def control_signals(
 
     ``index`` and ``values`` are the controller's constants
     (:func:`~.control_layout.control_constants`); ``load_twist`` the measured load twist on
-    the task rows (m,); ``joint_jacobians``, ``joint_jacobian_rates`` and ``grasps`` give the
-    grasp Jacobians and their rates (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`);
-    ``gradients`` and ``hessian_qdot`` are grad H and Hess H qdot, stacked (written here
-    first when the constants hold quadratic costs,
-    :func:`~.quadratic_cost.quadratic_costs_into`, read as given otherwise); ``wrenches`` the
-    measured F_e (m k,); ``force_integral`` the internal-force integrator z (m k,).
+    the task rows (m,); ``desired`` the desired load state packed
+    (:func:`coopadapt.trajectory.pack_desired`: position, rotation row-major, twist,
+    acceleration; (24,)); ``joint_jacobians`` and ``joint_jacobian_rates`` with the grasp
+    placements give the grasp Jacobians and their rates
+    (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`). ``work`` (2 n + 16 k,) holds
+    the caller's ``[gradients (n), hessian_qdot (n), grasps (k, 4, 4) row-major]``: grad H
+    and Hess H qdot, stacked (written here first when the constants hold quadratic costs,
+    :func:`~.quadratic_cost.quadratic_costs_into`, read as given otherwise), and the grasp
+    frames' world placements; ``wrenches`` the measured F_e (m k,); ``force_integral`` the
+    internal-force integrator z (m k,).
 
     Returns one flat array (its layout: :func:`~.control_layout.control_layout`; one array
     because each returned array costs Numba's boxing) with the reference signals of
-    :func:`_reference_into` and the load's share of the torque and rates of
-    :func:`_grasp_wrenches_into`, and a status: the index of the first robot whose grasp
-    Jacobian is singular (assumption A4), else -2 when ``G G^T`` is singular or the load's
-    rate or the internal wrenches are not finite, else -1.
+    :func:`_reference_into`, the load's share of the torque and rates of
+    :func:`_grasp_wrenches_into`, room for the torque and the robot estimate rates
+    (written by :func:`torques_and_rates`) and, last, a status: the index of the first robot
+    whose grasp Jacobian is singular (assumption A4), else -2 when ``G G^T`` is singular or
+    the load's rate or the internal wrenches are not finite, else -1.
     """
     (
-        rows, task_columns, starts, supports, has_rotation, feedforward_measured,
+        p, rows, task_columns, starts, supports, has_rotation, feedforward_measured,
         use_integral, gamma, singular_bound, grasp_points, null_space_gains, gravity, k_o,
         load_rate_gains, k_f, k_i, internal_force_load, cost_modes, cost_weights,
         cost_centres,
@@ -397,7 +401,14 @@ def control_signals(
     m = rows.size
     k = starts.size - 1
     n = q.size
-    at = control_offsets(m, n, k)
+    gradients = work[:n]
+    hessian_qdot = work[n : 2 * n]
+    grasps = work[2 * n : 2 * n + 16 * k].reshape((k, 4, 4))
+    desired_position = desired[:3]
+    desired_rotation = desired[3:12].reshape((3, 3))
+    desired_twist = desired[12:18]
+    desired_acceleration = desired[18:24]
+    at = control_offsets(m, n, k, p)
     out = np.empty(at[-1])
     quadratic_costs_into(
         cost_weights, cost_centres, starts, cost_modes, q, qdot, gradients, hessian_qdot,
@@ -420,12 +431,14 @@ def control_signals(
     ok = _grasp_wrenches_into(
         out, rows, task_columns, starts, weight, rotation, twist6, gravity, load_parameters,
         load_rate_gains, k_o, grasp_points, internal_force_load, wrenches, k_f, k_i,
-        force_integral, use_integral, jac6,
+        force_integral, use_integral, jac6, at,
     )  # fmt: skip
     if singular >= 0:
-        return out, singular
-    finite = max_abs(out[at[14] : at[17]]) < np.inf  # rate_o, F_I, F_Id
-    return out, -1 if ok and finite else -2
+        out[at[-2]] = singular
+    else:
+        finite = max_abs(out[at[14] : at[17]]) < np.inf  # rate_o, F_I, F_Id
+        out[at[-2]] = -1 if ok and finite else -2
+    return out
 
 
 @njit(cache=True)
@@ -458,33 +471,32 @@ def _difference_times(plus, minus, x, r0, r1, c0, c1, out):
 
 @njit(cache=True)
 def torques_and_rates(
-    regressor_plus,
-    regressor_minus,
-    robot_parameters,
-    robot_rate_gains,
-    k_r,
-    weight,
-    s_r,
-    jt_wrench,
-    row_starts,
-    parameter_starts,
+    regressor_plus, regressor_minus, robot_parameters, weight, signals, index, values
 ):
-    """Torques (Eq. 43) and robot estimate rates (Eq. 45): ``[tau, rate_r]``, one array.
+    """Torques (Eq. 43) and robot estimate rates (Eq. 45), into ``signals``' last fields.
 
-    ``Y_r = regressor_plus - regressor_minus`` (n, p) is block-diagonal: block i has the
-    rows ``row_starts[i]:row_starts[i + 1]`` and the columns ``parameter_starts[i]:
-    parameter_starts[i + 1]`` (:func:`coopadapt.model.robot.polarised_regressor_terms`),
-    and the products run over the blocks only (the entries elsewhere are zero, so the
-    full products give the same numbers bit for bit, for finite operands; one block
-    covering everything is the plain product). ``jt_wrench`` is the load's share of the
-    torque from :func:`control_signals`:
+    ``signals`` is the array of :func:`control_signals` (its ``s_r`` and ``jt_wrench``, the
+    load's share of the torque, are read; ``tau`` and ``rate_r`` written), ``index`` and
+    ``values`` the constants of :func:`~.control_layout.torque_constants` (K_r, Gamma_r^-1
+    and the regressor's diagonal blocks). ``Y_r = regressor_plus - regressor_minus`` (n, p)
+    is block-diagonal: block i has the rows ``row_starts[i]:row_starts[i + 1]`` and the
+    columns ``parameter_starts[i]:parameter_starts[i + 1]``
+    (:func:`coopadapt.model.robot.polarised_regressor_terms`), and the products run over
+    the blocks only (the entries elsewhere are zero, so the full products give the same
+    numbers bit for bit, for finite operands; one block covering everything is the plain
+    product):
 
         tau = Y_r Phat_r - K_r s_r + jt_wrench,   rate_r = -w^2 Gamma_r^-1 Y_r^T s_r
 
     with ``Y_r x`` as ``(Y+ x) - (Y- x)`` and ``Y_r^T s_r`` as ``(Y+^T s_r) - (Y-^T s_r)``.
+    Returns ``max |[tau, rate_r]|`` (inf if any is not finite).
     """
-    n = s_r.size
-    p = robot_parameters.size
+    m, k, n, p, row_starts, parameter_starts, k_r, robot_rate_gains = unpack_torque_constants(
+        index, values
+    )
+    at = control_offsets(m, n, k, p)
+    s_r = signals[at[9] : at[9] + n]
+    jt_wrench = signals[at[17] : at[17] + n]
     w2 = weight * weight
     y_p = np.zeros(n)  # Y_r Phat_r
     y_s = np.zeros(p)  # Y_r^T s_r
@@ -494,9 +506,10 @@ def torques_and_rates(
         c0, c1 = parameter_starts[blk], parameter_starts[blk + 1]
         _difference_times(regressor_plus, regressor_minus, robot_parameters, r0, r1, c0, c1, y_p)
         _difference_times(plus_t, minus_t, s_r, c0, c1, r0, r1, y_s)
-    out = np.empty(n + p)
+    tau = at[19]
     for i in range(n):
-        out[i] = y_p[i] - k_r[i] * s_r[i] + jt_wrench[i]  # Eq. (43)
+        signals[tau + i] = y_p[i] - k_r[i] * s_r[i] + jt_wrench[i]  # Eq. (43)
+    rate = at[20]
     for i in range(p):
-        out[n + i] = -w2 * robot_rate_gains[i] * y_s[i]  # Eq. (45)
-    return out
+        signals[rate + i] = -w2 * robot_rate_gains[i] * y_s[i]  # Eq. (45)
+    return max_abs(signals[tau : rate + p])
