@@ -6,6 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from coopadapt.kernels.paths import path_sample_into
 from coopadapt.spatial import se3
 from coopadapt.trajectory import Circle, FigureEight, Hold, Waypoints, pack_desired, unpack_desired
 
@@ -62,3 +63,9 @@ def test_packed_samples_hold_the_samples_numbers_in_new_arrays(path, t):
     again = path.sample_packed(t)
     assert again is not packed and not np.shares_memory(again, packed)
     assert np.array_equal(unpack_desired(packed).rotation, sample.rotation)
+    # what the controller's kernel samples itself from the path's input: the same numbers
+    path_input = path.path_input(t)
+    out = np.full(24, np.nan)
+    path_sample_into(t, path_input, out)
+    assert np.array_equal(out, packed)
+    assert path_input[0] in (0.0, 1.0)  # packed, or a leg sampled in the kernel

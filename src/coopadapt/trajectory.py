@@ -13,11 +13,9 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
 from coopadapt.errors import ParameterError
-from coopadapt.kernels.linalg import matmul
-from coopadapt.kernels.so3 import exp3
+from coopadapt.kernels.paths import LEG, PACKED, leg_sample, min_jerk
 
 __all__ = [
     "DesiredState",
@@ -44,8 +42,11 @@ class DesiredState(NamedTuple):
 class Trajectory(Protocol):
     """Anything that gives a :class:`DesiredState` at a time.
 
-    The paths here also have ``sample_packed(t)``, the same numbers in one array
-    (:func:`pack_desired`), which the controller's kernel reads without packing them.
+    The paths here also have ``sample_packed(t)``, the same numbers in one new array
+    (:func:`pack_desired`), and ``path_input(t)``, what the controller's kernel samples
+    itself (:func:`coopadapt.kernels.paths.path_sample_into`): ``[0, packed state (24)]``
+    or ``[1, minimum-jerk leg (23)]``, an array the path may keep (the caller must not
+    write it).
     """
 
     def sample(self, t: float) -> DesiredState:
@@ -68,41 +69,6 @@ def unpack_desired(packed: np.ndarray) -> DesiredState:
     return DesiredState(packed[:3], packed[3:12].reshape(3, 3), packed[12:18], packed[18:24])
 
 
-@njit(cache=True)
-def min_jerk(tau: float) -> tuple[float, float, float]:
-    """The quintic 10 s^3 - 15 s^4 + 6 s^5 and its first two derivatives, clamped to [0, 1]."""
-    if tau <= 0.0:
-        return 0.0, 0.0, 0.0
-    if tau >= 1.0:
-        return 1.0, 0.0, 0.0
-    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-    ds = 30.0 * tau**2 * (1.0 - tau) ** 2
-    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
-    return s, ds, dds
-
-
-@njit(cache=True)
-def _leg_sample(t, leg):
-    """One minimum-jerk leg at t: ``[p (3), R (9, row-major), twist (6), acceleration (6)]``.
-
-    ``leg`` is ``[t0, duration, p0 (3), R0 (9, row-major), dp (3), theta (3), axis_world
-    (3)]`` (one array: each argument costs Numba's dispatch).
-    """
-    t0, duration = leg[0], leg[1]
-    p0, r0, dp = leg[2:5], leg[5:14].reshape((3, 3)), leg[14:17]
-    theta, axis_world = leg[17:20], leg[20:23]
-    s, ds, dds = min_jerk((t - t0) / duration)
-    ds, dds = ds / duration, dds / duration**2
-    out = np.empty(24)
-    out[:3] = p0 + s * dp
-    out[3:12] = matmul(r0, exp3(s * theta)).ravel()  # theta: the leg's body rotation vector
-    out[12:15] = ds * dp
-    out[15:18] = ds * axis_world
-    out[18:21] = dds * dp
-    out[21:24] = dds * axis_world
-    return out
-
-
 @dataclass(frozen=True)
 class Hold:
     """Stay at one pose."""
@@ -110,10 +76,11 @@ class Hold:
     pose: pin.SE3
 
     def __post_init__(self):
-        packed = np.zeros(24)  # at rest: zero twist and acceleration
-        packed[:3] = self.pose.translation
-        packed[3:12] = np.reshape(self.pose.rotation, 9)
-        object.__setattr__(self, "_packed", packed)
+        path = np.zeros(25)  # at rest: zero twist and acceleration
+        path[0] = PACKED
+        path[1:4] = self.pose.translation
+        path[4:13] = np.reshape(self.pose.rotation, 9)
+        object.__setattr__(self, "_path", path)
 
     def sample(self, t: float) -> DesiredState:
         """The held pose, at rest."""
@@ -121,7 +88,11 @@ class Hold:
 
     def sample_packed(self, t: float) -> np.ndarray:
         """:meth:`sample` packed (:func:`pack_desired`), a new array."""
-        return self._packed.copy()
+        return self._path[1:].copy()
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`): the held state."""
+        return self._path
 
 
 @dataclass(frozen=True)
@@ -144,8 +115,8 @@ class Waypoints:
             raise ParameterError("waypoint times", list(times), "strictly increasing")
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "poses", tuple(self.poses))
-        legs = []  # per leg, in one array: start, duration, start position and rotation,
-        # translation, body rotation vector, its world axis
+        legs = []  # per leg, as path_input hands it: the kind, then start, duration,
+        # start position and rotation, translation, body rotation vector, its world axis
         for (t0, t1), (a, b) in zip(
             zip(times[:-1], times[1:], strict=True),
             zip(self.poses[:-1], self.poses[1:], strict=True),
@@ -155,7 +126,7 @@ class Waypoints:
             legs.append(
                 np.concatenate(
                     [
-                        [t0, t1 - t0],
+                        [LEG, t0, t1 - t0],
                         a.translation,
                         np.ascontiguousarray(a.rotation).ravel(),
                         b.translation - a.translation,
@@ -173,12 +144,17 @@ class Waypoints:
 
     def sample_packed(self, t: float) -> np.ndarray:
         """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        path = self.path_input(t)
+        return leg_sample(t, path[1:24]) if path[0] == LEG else path[1:].copy()
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`): the leg at t."""
         times = self.times
         if t <= times[0] or len(times) == 1:
-            return self._ends[0].sample_packed(t)
+            return self._ends[0].path_input(t)
         if t >= times[-1]:
-            return self._ends[1].sample_packed(t)
-        return _leg_sample(t, self._legs[bisect.bisect_right(times, t) - 1])
+            return self._ends[1].path_input(t)
+        return self._legs[bisect.bisect_right(times, t) - 1]
 
 
 def _ramped_phase(t: float, omega: float, ramp: float) -> tuple[float, float, float]:
@@ -199,16 +175,17 @@ def _planar_curve(start: pin.SE3, axes, curve, t: float, period: float, ramp: fl
     """A fixed-orientation path ``p0 + B f(phi(t))`` in the plane of two world axes, packed.
 
     ``curve(phi)`` gives f, df/dphi and d2f/dphi2 (2-vectors); phi(t) is ramped in. Returns
-    the desired state packed (:func:`pack_desired`).
+    the desired state as ``path_input`` hands it: ``[0, packed (24)]`` (:func:`pack_desired`).
     """
     phi, dphi, ddphi = _ramped_phase(t, 2.0 * np.pi / period, ramp)
     f, df, ddf = curve(phi)
     basis = np.eye(3)[:, list(axes)]  # (3, 2)
-    out = np.zeros(24)  # packed (pack_desired): no angular velocity or acceleration
-    out[:3] = start.translation + basis @ f
-    out[3:12] = np.reshape(start.rotation, 9)
-    out[12:15] = basis @ (df * dphi)
-    out[18:21] = basis @ (ddf * dphi**2 + df * ddphi)
+    out = np.zeros(25)  # no angular velocity or acceleration
+    out[0] = PACKED
+    out[1:4] = start.translation + basis @ f
+    out[4:13] = np.reshape(start.rotation, 9)
+    out[13:16] = basis @ (df * dphi)
+    out[19:22] = basis @ (ddf * dphi**2 + df * ddphi)
     return out
 
 
@@ -232,6 +209,10 @@ class Circle:
 
     def sample_packed(self, t: float) -> np.ndarray:
         """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        return self.path_input(t)[1:]
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`), a new array."""
         r = self.radius
 
         def curve(phi):
@@ -257,6 +238,10 @@ class FigureEight:
 
     def sample_packed(self, t: float) -> np.ndarray:
         """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        return self.path_input(t)[1:]
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`), a new array."""
         a = self.size
 
         def curve(phi):

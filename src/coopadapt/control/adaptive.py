@@ -40,6 +40,7 @@ from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
 from coopadapt.kernels.control import control_signals, torques_and_rates
 from coopadapt.kernels.control_layout import control_constants, control_layout, torque_constants
 from coopadapt.kernels.geometry import frame_jacobians
+from coopadapt.kernels.paths import PACKED
 from coopadapt.model.placements import FramePlacements
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
@@ -61,6 +62,7 @@ VARIANTS = ("adaptive", "no_adaptation", "no_null_space", "computed_torque")
 _OUTPUT_FIELDS = (
     "e", "e_rate", "v_o", "vdot_o", "s_r", "s_o", "a_r", "v_r", "vdot_r", "null_gradient",
     "half_sum", "half_difference", "rate_o", "f_i", "f_id", "cost", "tau", "rate_r",
+    "desired",
 )  # fmt: skip
 
 
@@ -295,7 +297,7 @@ class AdaptiveController:
         # the signals' views in compute's order, made in one call
         object.__setattr__(self, "_views", itemgetter(*(layout[f] for f in _OUTPUT_FIELDS)))
         object.__setattr__(self, "_status", layout["status"].start)
-        object.__setattr__(self, "_sample_packed", getattr(self.trajectory, "sample_packed", None))
+        object.__setattr__(self, "_path_input", getattr(self.trajectory, "path_input", None))
 
     @property
     def has_lyapunov(self) -> bool:
@@ -421,12 +423,10 @@ class AdaptiveController:
         self._check_sizes(meas, state)
         t = meas.t
         w, lam = self.weighting(t)
-        if self._sample_packed is None:  # a trajectory of the caller's: packed here
-            desired = self.trajectory.sample(t)
-            packed = pack_desired(desired)
+        if self._path_input is None:  # a trajectory of the caller's: packed here
+            path = np.concatenate(([PACKED], pack_desired(self.trajectory.sample(t))))
         else:
-            packed = self._sample_packed(t)
-            desired = unpack_desired(packed)
+            path = self._path_input(t)  # sampled in the kernel
         q, qdot = meas.q, meas.qdot
         model, data = self._stacked.model, self._data
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
@@ -442,7 +442,7 @@ class AdaptiveController:
         integral = self._force_integral(state)
         rotation = meas.load_rotation
         signals = control_signals(
-            *self._constants, w, lam, meas.load_position, rotation, meas.load_twist, packed,
+            *self._constants, w, lam, meas.load_position, rotation, meas.load_twist, t, path,
             q, qdot, self._joint_jacobians, self._joint_jacobian_rates, self._work,
             state.load_parameters, meas.wrenches, integral,
         )  # fmt: skip
@@ -451,7 +451,7 @@ class AdaptiveController:
             self._raise_singular(meas, state)
         (
             e, e_rate, v_o, vdot_o, s_r, s_o, a_r, v_r, vdot_r, null_gradient, half_sum,
-            half_diff, rate_o, f_i, f_id, kernel_costs, tau, rate_r,
+            half_diff, rate_o, f_i, f_id, kernel_costs, tau, rate_r, desired,
         ) = self._views(signals)  # fmt: skip
         if self._costs_in_kernel:
             costs = kernel_costs
@@ -474,7 +474,8 @@ class AdaptiveController:
         return ControlOutput._make(  # _make: tuple.__new__, without the keyword handling
             (
                 tau, rate_r, rate_o, e, e_rate, s_r, s_o, w, lam, costs, null_gradient, f_i,
-                f_id, v_r, a_r, vdot_r, v_o, vdot_o, desired, next_internal, None,
+                f_id, v_r, a_r, vdot_r, v_o, vdot_o, unpack_desired(desired), next_internal,
+                None,
             )
         )  # fmt: skip
 

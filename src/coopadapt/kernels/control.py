@@ -44,6 +44,7 @@ from coopadapt.kernels.linalg import (
     matvec_t,
     max_abs,
 )
+from coopadapt.kernels.paths import path_sample_into
 from coopadapt.kernels.quadratic_cost import quadratic_costs_into
 from coopadapt.kernels.so3 import jlog3, log3
 
@@ -359,7 +360,8 @@ def control_signals(
     position,
     rotation,
     load_twist,
-    desired,
+    t,
+    path,
     q,
     qdot,
     joint_jacobians,
@@ -373,9 +375,9 @@ def control_signals(
 
     ``index`` and ``values`` are the controller's constants
     (:func:`~.control_layout.control_constants`); ``load_twist`` the measured load twist on
-    the task rows (m,); ``desired`` the desired load state packed
-    (:func:`coopadapt.trajectory.pack_desired`: position, rotation row-major, twist,
-    acceleration; (24,)); ``joint_jacobians`` and ``joint_jacobian_rates`` with the grasp
+    the task rows (m,); ``path`` the desired path's ``path_input`` at the time ``t`` (s), sampled
+    here into the signals' ``desired`` (:func:`~.paths.path_sample_into`: position, rotation
+    row-major, twist, acceleration); ``joint_jacobians`` and ``joint_jacobian_rates`` with the grasp
     placements give the grasp Jacobians and their rates
     (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`). ``work`` (2 n + 16 k,) holds
     the caller's ``[gradients (n), hessian_qdot (n), grasps (k, 4, 4) row-major]``: grad H
@@ -388,9 +390,10 @@ def control_signals(
     because each returned array costs Numba's boxing) with the reference signals of
     :func:`_reference_into`, the load's share of the torque and rates of
     :func:`_grasp_wrenches_into`, room for the torque and the robot estimate rates
-    (written by :func:`torques_and_rates`) and, last, a status: the index of the first robot
-    whose grasp Jacobian is singular (assumption A4), else -2 when ``G G^T`` is singular or
-    the load's rate or the internal wrenches are not finite, else -1.
+    (written by :func:`torques_and_rates`), the desired state and, last, a status: the
+    index of the first robot whose grasp Jacobian is singular (assumption A4), else -2 when
+    ``G G^T`` is singular or the load's rate or the internal wrenches are not finite, else
+    -1.
     """
     (
         p, rows, task_columns, starts, supports, has_rotation, feedforward_measured,
@@ -404,12 +407,14 @@ def control_signals(
     gradients = work[:n]
     hessian_qdot = work[n : 2 * n]
     grasps = work[2 * n : 2 * n + 16 * k].reshape((k, 4, 4))
+    at = control_offsets(m, n, k, p)
+    out = np.empty(at[-1])
+    desired = out[at[21] : at[21] + 24]
+    path_sample_into(t, path, desired)
     desired_position = desired[:3]
     desired_rotation = desired[3:12].reshape((3, 3))
     desired_twist = desired[12:18]
     desired_acceleration = desired[18:24]
-    at = control_offsets(m, n, k, p)
-    out = np.empty(at[-1])
     quadratic_costs_into(
         cost_weights, cost_centres, starts, cost_modes, q, qdot, gradients, hessian_qdot,
         out[at[18] : at[18] + k],

@@ -29,7 +29,7 @@ __all__ = [
 CONTROL_FIELDS = (
     "e", "e_rate", "v_o", "vdot_o", "s_o", "a_o6", "v_ff_o6",
     "v_r", "vdot_r", "s_r", "a_r", "half_sum", "half_difference", "null_gradient",
-    "rate_o", "f_i", "f_id", "jt_wrench", "cost", "tau", "rate_r", "status",
+    "rate_o", "f_i", "f_id", "jt_wrench", "cost", "tau", "rate_r", "desired", "status",
 )  # fmt: skip
 
 
@@ -41,7 +41,7 @@ def control_offsets(m, n, k, p):
     array's size.
     """
     mk = m * k
-    sizes = (m, m, m, m, m, 6, 6, n, n, n, n, n, n, k, 10, mk, mk, n, k, n, p, 1)
+    sizes = (m, m, m, m, m, 6, 6, n, n, n, n, n, n, k, 10, mk, mk, n, k, n, p, 24, 1)
     out = np.empty(len(sizes) + 1, dtype=np.int64)
     out[0] = 0
     for i in range(len(sizes)):
