@@ -3,7 +3,8 @@
 :func:`control_signals` gives the load and robot reference signals (Eqs. 29, 33-34, 41-42)
 from the measured state and the grasp Jacobians, and the load's share of the torque and the
 load estimate rate (Eqs. 43-44, 46); the caller then evaluates the robot regressors with
-Pinocchio at the velocities it returns; :func:`torques_and_rates` gives the torque (Eq. 43)
+Pinocchio at the velocities it returns; :func:`torques_and_rates` (in
+:mod:`~coopadapt.kernels.regressor_products`, re-exported here) gives the torque (Eq. 43)
 and the robot estimate rates (Eq. 45). The formulas are derived in
 :mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`. Two calls a
 sample, with the constants in two arrays (:func:`~.control_layout.control_constants`),
@@ -21,11 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from coopadapt.kernels.control_layout import (
-    control_offsets,
-    unpack_constants,
-    unpack_torque_constants,
-)
+from coopadapt.kernels.control_layout import control_offsets, unpack_constants
 from coopadapt.kernels.geometry import (
     cross3,
     frame_jacobian_rates,
@@ -46,6 +43,7 @@ from coopadapt.kernels.linalg import (
 )
 from coopadapt.kernels.paths import path_sample_into
 from coopadapt.kernels.quadratic_cost import quadratic_costs_into
+from coopadapt.kernels.regressor_products import torques_and_rates
 from coopadapt.kernels.so3 import jlog3, log3
 
 __all__ = [
@@ -444,77 +442,3 @@ def control_signals(
         finite = max_abs(out[at[14] : at[17]]) < np.inf  # rate_o, F_I, F_Id
         out[at[-2]] = -1 if ok and finite else -2
     return out
-
-
-@njit(cache=True)
-def _difference_times(plus, minus, x, r0, r1, c0, c1, out):
-    """``out[i] = plus[i, c0:c1] @ x[c0:c1] - minus[i, c0:c1] @ x[c0:c1]`` for rows r0 to r1.
-
-    Each sum adds its terms in column order, as a plain loop would (the same numbers bit for
-    bit); two rows at a time, so that four sums are in flight instead of one.
-    """
-    i = r0
-    while i + 1 < r1:
-        p0 = p1 = m0 = m1 = 0.0
-        for t in range(c0, c1):
-            xt = x[t]
-            p0 += plus[i, t] * xt
-            p1 += plus[i + 1, t] * xt
-            m0 += minus[i, t] * xt
-            m1 += minus[i + 1, t] * xt
-        out[i] = p0 - m0
-        out[i + 1] = p1 - m1
-        i += 2
-    if i < r1:
-        p0 = m0 = 0.0
-        for t in range(c0, c1):
-            xt = x[t]
-            p0 += plus[i, t] * xt
-            m0 += minus[i, t] * xt
-        out[i] = p0 - m0
-
-
-@njit(cache=True)
-def torques_and_rates(
-    regressor_plus, regressor_minus, robot_parameters, weight, signals, index, values
-):
-    """Torques (Eq. 43) and robot estimate rates (Eq. 45), into ``signals``' last fields.
-
-    ``signals`` is the array of :func:`control_signals` (its ``s_r`` and ``jt_wrench``, the
-    load's share of the torque, are read; ``tau`` and ``rate_r`` written), ``index`` and
-    ``values`` the constants of :func:`~.control_layout.torque_constants` (K_r, Gamma_r^-1
-    and the regressor's diagonal blocks). ``Y_r = regressor_plus - regressor_minus`` (n, p)
-    is block-diagonal: block i has the rows ``row_starts[i]:row_starts[i + 1]`` and the
-    columns ``parameter_starts[i]:parameter_starts[i + 1]``
-    (:func:`coopadapt.model.robot.polarised_regressor_terms`), and the products run over
-    the blocks only (the entries elsewhere are zero, so the full products give the same
-    numbers bit for bit, for finite operands; one block covering everything is the plain
-    product):
-
-        tau = Y_r Phat_r - K_r s_r + jt_wrench,   rate_r = -w^2 Gamma_r^-1 Y_r^T s_r
-
-    with ``Y_r x`` as ``(Y+ x) - (Y- x)`` and ``Y_r^T s_r`` as ``(Y+^T s_r) - (Y-^T s_r)``.
-    Returns ``max |[tau, rate_r]|`` (inf if any is not finite).
-    """
-    m, k, n, p, row_starts, parameter_starts, k_r, robot_rate_gains = unpack_torque_constants(
-        index, values
-    )
-    at = control_offsets(m, n, k, p)
-    s_r = signals[at[9] : at[9] + n]
-    jt_wrench = signals[at[17] : at[17] + n]
-    w2 = weight * weight
-    y_p = np.zeros(n)  # Y_r Phat_r
-    y_s = np.zeros(p)  # Y_r^T s_r
-    plus_t, minus_t = regressor_plus.T, regressor_minus.T
-    for blk in range(row_starts.size - 1):
-        r0, r1 = row_starts[blk], row_starts[blk + 1]
-        c0, c1 = parameter_starts[blk], parameter_starts[blk + 1]
-        _difference_times(regressor_plus, regressor_minus, robot_parameters, r0, r1, c0, c1, y_p)
-        _difference_times(plus_t, minus_t, s_r, c0, c1, r0, r1, y_s)
-    tau = at[19]
-    for i in range(n):
-        signals[tau + i] = y_p[i] - k_r[i] * s_r[i] + jt_wrench[i]  # Eq. (43)
-    rate = at[20]
-    for i in range(p):
-        signals[rate + i] = -w2 * robot_rate_gains[i] * y_s[i]  # Eq. (45)
-    return max_abs(signals[tau : rate + p])
