@@ -319,19 +319,20 @@ def _grasp_wrenches_into(
     for i in range(k):
         offsets[i] = matvec3(rotation, grasp_points[:, i])  # r_i
     grasp = restrict_rows(grasp_matrix6(offsets), rows)[:, task_columns]  # G, (m, m k)
-    gram_inv_g, ok = cholesky_solve(gram(grasp), grasp)  # (G G^T)^-1 G, (m, m k)
-    g_pinv = gram_inv_g.T  # G^+ = G^T (G G^T)^-1, (m k, m)
+    # (G G^T)^-1 G, (m, m k): G^+ = G^T (G G^T)^-1 is its transpose, so G^+ x is
+    # matvec_t(gram_inv_g, x) (contiguous rows; the sums of matvec(G^+, x) in their order)
+    gram_inv_g, ok = cholesky_solve(gram(grasp), grasp)
     f_world6 = np.empty(6 * k)  # [R f; R eta] per grasp
     for i in range(k):
         f_world6[6 * i : 6 * i + 3] = matvec3(rotation, internal_force_load[i, :3])
         f_world6[6 * i + 3 : 6 * i + 6] = matvec3(rotation, internal_force_load[i, 3:])
     f_world = f_world6[task_columns]
     # (I - G^+ G) x = x - G^+ (G x)
-    f_id = f_world - matvec(g_pinv, matvec(grasp, f_world))
-    f_i = wrenches - matvec(g_pinv, matvec(grasp, wrenches))
+    f_id = f_world - matvec_t(gram_inv_g, matvec(grasp, f_world))
+    f_i = wrenches - matvec_t(gram_inv_g, matvec(grasp, wrenches))
     out[at[15] : at[15] + mk] = f_i
     out[at[16] : at[16] + mk] = f_id
-    wrench_cmd = matvec(g_pinv, load_wrench) + f_id + k_f * (f_id - f_i)  # Eq. (44)
+    wrench_cmd = matvec_t(gram_inv_g, load_wrench) + f_id + k_f * (f_id - f_i)  # Eq. (44)
     if use_integral:  # K_i z in world axes, kept in the null space of G
         held6 = np.zeros(6 * k)
         scaled = np.zeros(6 * k)
@@ -340,12 +341,15 @@ def _grasp_wrenches_into(
             held6[6 * i : 6 * i + 3] = matvec3(rotation, scaled[6 * i : 6 * i + 3])
             held6[6 * i + 3 : 6 * i + 6] = matvec3(rotation, scaled[6 * i + 3 : 6 * i + 6])
         held = held6[task_columns]
-        wrench_cmd += held - matvec(g_pinv, matvec(grasp, held))
+        wrench_cmd += held - matvec_t(gram_inv_g, matvec(grasp, held))
     jt_wrench = out[at[17] : at[17] + n]
-    for i in range(k):
+    for i in range(k):  # J_i^T wrench_i on the task rows (matvec_t's sums in their order)
         a, b = starts[i], starts[i + 1]
-        jac = restrict_rows(jac6[:, a:b], rows)
-        jt_wrench[a:b] = matvec_t(jac, wrench_cmd[i * m : (i + 1) * m])  # Eq. (43)
+        jt_wrench[a:b] = 0.0
+        for t in range(m):
+            row, wt = rows[t], wrench_cmd[i * m + t]
+            for c in range(a, b):
+                jt_wrench[c] += jac6[row, c] * wt  # Eq. (43)
     return ok
 
 

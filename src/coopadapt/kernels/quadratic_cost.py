@@ -42,14 +42,23 @@ def quadratic_costs_into(m_h, q_c, starts, modes, q, v, gradient, hessian_v, cos
     0 for no cost here (H_i = 0, its gradient outputs untouched), 1 for a cost without its
     rate (``hessian_v`` zeroed), 2 for a cost with ``M_h v``.
     """
-    for i in range(starts.size - 1):
-        a, b = starts[i], starts[i + 1]
-        costs[i] = 0.0
-        if modes[i] == 2:
-            costs[i] = quadratic_cost_into(
-                m_h[a:b, a:b], q_c[a:b], q[a:b], v[a:b], gradient[a:b], hessian_v[a:b]
-            )
-        elif modes[i] == 1:
-            costs[i] = quadratic_cost_into(
-                m_h[a:b, a:b], q_c[a:b], q[a:b], None, gradient[a:b], hessian_v[a:b]
-            )
+    for r in range(starts.size - 1):
+        a, b = starts[r], starts[r + 1]
+        costs[r] = 0.0
+        if modes[r] == 0:
+            continue
+        # quadratic_cost_into on the block, indexed in place (its sums in its order)
+        value = 0.0
+        for i in range(a, b):
+            g = 0.0
+            for j in range(a, b):
+                g += m_h[i, j] * (q[j] - q_c[j])
+            gradient[i] = g
+            value += 0.5 * (q[i] - q_c[i]) * g
+        for i in range(a, b):
+            h = 0.0
+            if modes[r] == 2:
+                for j in range(a, b):
+                    h += m_h[i, j] * v[j]
+            hessian_v[i] = h
+        costs[r] = value
