@@ -22,9 +22,26 @@ def _difference_times(plus, minus, x, r0, r1, c0, c1, out):
     """``out[i] = plus[i, c0:c1] @ x[c0:c1] - minus[i, c0:c1] @ x[c0:c1]`` for rows r0 to r1.
 
     Each sum adds its terms in column order, as a plain loop would (the same numbers bit for
-    bit); two rows at a time, so that four sums are in flight instead of one.
+    bit); four rows at a time, then two, so that eight sums are in flight instead of one.
     """
     i = r0
+    while i + 3 < r1:
+        p0 = p1 = p2 = p3 = m0 = m1 = m2 = m3 = 0.0
+        for t in range(c0, c1):
+            xt = x[t]
+            p0 += plus[i, t] * xt
+            p1 += plus[i + 1, t] * xt
+            p2 += plus[i + 2, t] * xt
+            p3 += plus[i + 3, t] * xt
+            m0 += minus[i, t] * xt
+            m1 += minus[i + 1, t] * xt
+            m2 += minus[i + 2, t] * xt
+            m3 += minus[i + 3, t] * xt
+        out[i] = p0 - m0
+        out[i + 1] = p1 - m1
+        out[i + 2] = p2 - m2
+        out[i + 3] = p3 - m3
+        i += 4
     while i + 1 < r1:
         p0 = p1 = m0 = m1 = 0.0
         for t in range(c0, c1):
