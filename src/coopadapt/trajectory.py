@@ -13,11 +13,9 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
-from numba import njit
 
 from coopadapt.errors import ParameterError
-from coopadapt.kernels.linalg import matmul
-from coopadapt.kernels.so3 import exp3
+from coopadapt.kernels.paths import LEG, PACKED, leg_sample, min_jerk
 
 __all__ = [
     "DesiredState",
@@ -27,6 +25,8 @@ __all__ = [
     "Circle",
     "FigureEight",
     "min_jerk",
+    "pack_desired",
+    "unpack_desired",
 ]
 
 
@@ -40,46 +40,33 @@ class DesiredState(NamedTuple):
 
 
 class Trajectory(Protocol):
-    """Anything that gives a :class:`DesiredState` at a time."""
+    """Anything that gives a :class:`DesiredState` at a time.
+
+    The paths here also have ``sample_packed(t)``, the same numbers in one new array
+    (:func:`pack_desired`), and ``path_input(t)``, what the controller's kernel samples
+    itself (:func:`coopadapt.kernels.paths.path_sample_into`): ``[0, packed state (24)]``
+    or ``[1, minimum-jerk leg (23)]``, an array the path may keep (the caller must not
+    write it).
+    """
 
     def sample(self, t: float) -> DesiredState:
         """The desired state at time ``t`` (s)."""
         ...
 
 
-@njit(cache=True)
-def min_jerk(tau: float) -> tuple[float, float, float]:
-    """The quintic 10 s^3 - 15 s^4 + 6 s^5 and its first two derivatives, clamped to [0, 1]."""
-    if tau <= 0.0:
-        return 0.0, 0.0, 0.0
-    if tau >= 1.0:
-        return 1.0, 0.0, 0.0
-    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-    ds = 30.0 * tau**2 * (1.0 - tau) ** 2
-    dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau)
-    return s, ds, dds
-
-
-@njit(cache=True)
-def _leg_sample(t, leg):
-    """One minimum-jerk leg at t: ``[p (3), R (9, row-major), twist (6), acceleration (6)]``.
-
-    ``leg`` is ``[t0, duration, p0 (3), R0 (9, row-major), dp (3), theta (3), axis_world
-    (3)]`` (one array: each argument costs Numba's dispatch).
-    """
-    t0, duration = leg[0], leg[1]
-    p0, r0, dp = leg[2:5], leg[5:14].reshape((3, 3)), leg[14:17]
-    theta, axis_world = leg[17:20], leg[20:23]
-    s, ds, dds = min_jerk((t - t0) / duration)
-    ds, dds = ds / duration, dds / duration**2
+def pack_desired(desired: DesiredState) -> np.ndarray:
+    """``[position (3), rotation (9, row-major), twist (6), acceleration (6)]``, (24,)."""
     out = np.empty(24)
-    out[:3] = p0 + s * dp
-    out[3:12] = matmul(r0, exp3(s * theta)).ravel()  # theta: the leg's body rotation vector
-    out[12:15] = ds * dp
-    out[15:18] = ds * axis_world
-    out[18:21] = dds * dp
-    out[21:24] = dds * axis_world
+    out[:3] = desired.position
+    out[3:12] = np.reshape(desired.rotation, 9)
+    out[12:18] = desired.twist
+    out[18:24] = desired.acceleration
     return out
+
+
+def unpack_desired(packed: np.ndarray) -> DesiredState:
+    """The :class:`DesiredState` whose fields are views of ``packed`` (:func:`pack_desired`)."""
+    return DesiredState(packed[:3], packed[3:12].reshape(3, 3), packed[12:18], packed[18:24])
 
 
 @dataclass(frozen=True)
@@ -89,12 +76,23 @@ class Hold:
     pose: pin.SE3
 
     def __post_init__(self):
-        object.__setattr__(self, "_position", self.pose.translation.copy())
-        object.__setattr__(self, "_rotation", self.pose.rotation.copy())
+        path = np.zeros(25)  # at rest: zero twist and acceleration
+        path[0] = PACKED
+        path[1:4] = self.pose.translation
+        path[4:13] = np.reshape(self.pose.rotation, 9)
+        object.__setattr__(self, "_path", path)
 
     def sample(self, t: float) -> DesiredState:
         """The held pose, at rest."""
-        return DesiredState(self._position.copy(), self._rotation.copy(), np.zeros(6), np.zeros(6))
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        return self._path[1:].copy()
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`): the held state."""
+        return self._path
 
 
 @dataclass(frozen=True)
@@ -117,8 +115,8 @@ class Waypoints:
             raise ParameterError("waypoint times", list(times), "strictly increasing")
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "poses", tuple(self.poses))
-        legs = []  # per leg, in one array: start, duration, start position and rotation,
-        # translation, body rotation vector, its world axis
+        legs = []  # per leg, as path_input hands it: the kind, then start, duration,
+        # start position and rotation, translation, body rotation vector, its world axis
         for (t0, t1), (a, b) in zip(
             zip(times[:-1], times[1:], strict=True),
             zip(self.poses[:-1], self.poses[1:], strict=True),
@@ -128,7 +126,7 @@ class Waypoints:
             legs.append(
                 np.concatenate(
                     [
-                        [t0, t1 - t0],
+                        [LEG, t0, t1 - t0],
                         a.translation,
                         np.ascontiguousarray(a.rotation).ravel(),
                         b.translation - a.translation,
@@ -142,14 +140,21 @@ class Waypoints:
 
     def sample(self, t: float) -> DesiredState:
         """Position, rotation, twist and acceleration at ``t``."""
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        path = self.path_input(t)
+        return leg_sample(t, path[1:24]) if path[0] == LEG else path[1:].copy()
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`): the leg at t."""
         times = self.times
         if t <= times[0] or len(times) == 1:
-            return self._ends[0].sample(t)
+            return self._ends[0].path_input(t)
         if t >= times[-1]:
-            return self._ends[1].sample(t)
-        leg = bisect.bisect_right(times, t) - 1
-        out = _leg_sample(t, self._legs[leg])
-        return DesiredState(out[:3], out[3:12].reshape(3, 3), out[12:18], out[18:24])
+            return self._ends[1].path_input(t)
+        return self._legs[bisect.bisect_right(times, t) - 1]
 
 
 def _ramped_phase(t: float, omega: float, ramp: float) -> tuple[float, float, float]:
@@ -167,21 +172,21 @@ def _ramped_phase(t: float, omega: float, ramp: float) -> tuple[float, float, fl
 
 
 def _planar_curve(start: pin.SE3, axes, curve, t: float, period: float, ramp: float):
-    """A fixed-orientation path ``p0 + B f(phi(t))`` in the plane of two world axes.
+    """A fixed-orientation path ``p0 + B f(phi(t))`` in the plane of two world axes, packed.
 
-    ``curve(phi)`` gives f, df/dphi and d2f/dphi2 (2-vectors); phi(t) is ramped in.
+    ``curve(phi)`` gives f, df/dphi and d2f/dphi2 (2-vectors); phi(t) is ramped in. Returns
+    the desired state as ``path_input`` hands it: ``[0, packed (24)]`` (:func:`pack_desired`).
     """
     phi, dphi, ddphi = _ramped_phase(t, 2.0 * np.pi / period, ramp)
     f, df, ddf = curve(phi)
     basis = np.eye(3)[:, list(axes)]  # (3, 2)
-    vel = basis @ (df * dphi)
-    acc = basis @ (ddf * dphi**2 + df * ddphi)
-    return DesiredState(
-        start.translation + basis @ f,
-        start.rotation.copy(),
-        np.r_[vel, 0.0, 0.0, 0.0],
-        np.r_[acc, 0.0, 0.0, 0.0],
-    )
+    out = np.zeros(25)  # no angular velocity or acceleration
+    out[0] = PACKED
+    out[1:4] = start.translation + basis @ f
+    out[4:13] = np.reshape(start.rotation, 9)
+    out[13:16] = basis @ (df * dphi)
+    out[19:22] = basis @ (ddf * dphi**2 + df * ddphi)
+    return out
 
 
 @dataclass(frozen=True)
@@ -200,6 +205,14 @@ class Circle:
 
     def sample(self, t: float) -> DesiredState:
         """Desired state at ``t``."""
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        return self.path_input(t)[1:]
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`), a new array."""
         r = self.radius
 
         def curve(phi):
@@ -221,6 +234,14 @@ class FigureEight:
 
     def sample(self, t: float) -> DesiredState:
         """Desired state at ``t``."""
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        return self.path_input(t)[1:]
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`), a new array."""
         a = self.size
 
         def curve(phi):

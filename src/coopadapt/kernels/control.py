@@ -3,7 +3,8 @@
 :func:`control_signals` gives the load and robot reference signals (Eqs. 29, 33-34, 41-42)
 from the measured state and the grasp Jacobians, and the load's share of the torque and the
 load estimate rate (Eqs. 43-44, 46); the caller then evaluates the robot regressors with
-Pinocchio at the velocities it returns; :func:`torques_and_rates` gives the torque (Eq. 43)
+Pinocchio at the velocities it returns; :func:`torques_and_rates` (in
+:mod:`~coopadapt.kernels.regressor_products`, re-exported here) gives the torque (Eq. 43)
 and the robot estimate rates (Eq. 45). The formulas are derived in
 :mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`. Two calls a
 sample, with the constants in two arrays (:func:`~.control_layout.control_constants`),
@@ -40,7 +41,9 @@ from coopadapt.kernels.linalg import (
     matvec_t,
     max_abs,
 )
+from coopadapt.kernels.paths import path_sample_into
 from coopadapt.kernels.quadratic_cost import quadratic_costs_into
+from coopadapt.kernels.regressor_products import torques_and_rates
 from coopadapt.kernels.so3 import jlog3, log3
 
 __all__ = [
@@ -285,6 +288,7 @@ def _grasp_wrenches_into(
     force_integral,
     use_integral,
     jac6,
+    at,
 ):
     """The load's share of Eqs. (43)-(46), into ``out``'s fields ``rate_o`` to ``jt_wrench``.
 
@@ -303,7 +307,6 @@ def _grasp_wrenches_into(
     k = starts.size - 1
     n = jac6.shape[1]
     mk = m * k
-    at = control_offsets(m, n, k)
     s_o = out[at[4] : at[4] + m]
     load_acceleration6 = out[at[5] : at[5] + 6]
     load_velocity_ff6 = out[at[6] : at[6] + 6]
@@ -316,19 +319,20 @@ def _grasp_wrenches_into(
     for i in range(k):
         offsets[i] = matvec3(rotation, grasp_points[:, i])  # r_i
     grasp = restrict_rows(grasp_matrix6(offsets), rows)[:, task_columns]  # G, (m, m k)
-    gram_inv_g, ok = cholesky_solve(gram(grasp), grasp)  # (G G^T)^-1 G, (m, m k)
-    g_pinv = gram_inv_g.T  # G^+ = G^T (G G^T)^-1, (m k, m)
+    # (G G^T)^-1 G, (m, m k): G^+ = G^T (G G^T)^-1 is its transpose, so G^+ x is
+    # matvec_t(gram_inv_g, x) (contiguous rows; the sums of matvec(G^+, x) in their order)
+    gram_inv_g, ok = cholesky_solve(gram(grasp), grasp)
     f_world6 = np.empty(6 * k)  # [R f; R eta] per grasp
     for i in range(k):
         f_world6[6 * i : 6 * i + 3] = matvec3(rotation, internal_force_load[i, :3])
         f_world6[6 * i + 3 : 6 * i + 6] = matvec3(rotation, internal_force_load[i, 3:])
     f_world = f_world6[task_columns]
     # (I - G^+ G) x = x - G^+ (G x)
-    f_id = f_world - matvec(g_pinv, matvec(grasp, f_world))
-    f_i = wrenches - matvec(g_pinv, matvec(grasp, wrenches))
+    f_id = f_world - matvec_t(gram_inv_g, matvec(grasp, f_world))
+    f_i = wrenches - matvec_t(gram_inv_g, matvec(grasp, wrenches))
     out[at[15] : at[15] + mk] = f_i
     out[at[16] : at[16] + mk] = f_id
-    wrench_cmd = matvec(g_pinv, load_wrench) + f_id + k_f * (f_id - f_i)  # Eq. (44)
+    wrench_cmd = matvec_t(gram_inv_g, load_wrench) + f_id + k_f * (f_id - f_i)  # Eq. (44)
     if use_integral:  # K_i z in world axes, kept in the null space of G
         held6 = np.zeros(6 * k)
         scaled = np.zeros(6 * k)
@@ -337,12 +341,15 @@ def _grasp_wrenches_into(
             held6[6 * i : 6 * i + 3] = matvec3(rotation, scaled[6 * i : 6 * i + 3])
             held6[6 * i + 3 : 6 * i + 6] = matvec3(rotation, scaled[6 * i + 3 : 6 * i + 6])
         held = held6[task_columns]
-        wrench_cmd += held - matvec(g_pinv, matvec(grasp, held))
+        wrench_cmd += held - matvec_t(gram_inv_g, matvec(grasp, held))
     jt_wrench = out[at[17] : at[17] + n]
-    for i in range(k):
+    for i in range(k):  # J_i^T wrench_i on the task rows (matvec_t's sums in their order)
         a, b = starts[i], starts[i + 1]
-        jac = restrict_rows(jac6[:, a:b], rows)
-        jt_wrench[a:b] = matvec_t(jac, wrench_cmd[i * m : (i + 1) * m])  # Eq. (43)
+        jt_wrench[a:b] = 0.0
+        for t in range(m):
+            row, wt = rows[t], wrench_cmd[i * m + t]
+            for c in range(a, b):
+                jt_wrench[c] += jac6[row, c] * wt  # Eq. (43)
     return ok
 
 
@@ -355,17 +362,13 @@ def control_signals(
     position,
     rotation,
     load_twist,
-    desired_position,
-    desired_rotation,
-    desired_twist,
-    desired_acceleration,
+    t,
+    path,
     q,
     qdot,
     joint_jacobians,
     joint_jacobian_rates,
-    grasps,
-    gradients,
-    hessian_qdot,
+    work,
     load_parameters,
     wrenches,
     force_integral,
@@ -374,22 +377,28 @@ def control_signals(
 
     ``index`` and ``values`` are the controller's constants
     (:func:`~.control_layout.control_constants`); ``load_twist`` the measured load twist on
-    the task rows (m,); ``joint_jacobians``, ``joint_jacobian_rates`` and ``grasps`` give the
-    grasp Jacobians and their rates (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`);
-    ``gradients`` and ``hessian_qdot`` are grad H and Hess H qdot, stacked (written here
-    first when the constants hold quadratic costs,
-    :func:`~.quadratic_cost.quadratic_costs_into`, read as given otherwise); ``wrenches`` the
-    measured F_e (m k,); ``force_integral`` the internal-force integrator z (m k,).
+    the task rows (m,); ``path`` the desired path's ``path_input`` at the time ``t`` (s), sampled
+    here into the signals' ``desired`` (:func:`~.paths.path_sample_into`: position, rotation
+    row-major, twist, acceleration); ``joint_jacobians`` and ``joint_jacobian_rates`` with the grasp
+    placements give the grasp Jacobians and their rates
+    (:func:`~coopadapt.kernels.geometry.frame_jacobian_rates`). ``work`` (2 n + 16 k,) holds
+    the caller's ``[gradients (n), hessian_qdot (n), grasps (k, 4, 4) row-major]``: grad H
+    and Hess H qdot, stacked (written here first when the constants hold quadratic costs,
+    :func:`~.quadratic_cost.quadratic_costs_into`, read as given otherwise), and the grasp
+    frames' world placements; ``wrenches`` the measured F_e (m k,); ``force_integral`` the
+    internal-force integrator z (m k,).
 
     Returns one flat array (its layout: :func:`~.control_layout.control_layout`; one array
     because each returned array costs Numba's boxing) with the reference signals of
-    :func:`_reference_into` and the load's share of the torque and rates of
-    :func:`_grasp_wrenches_into`, and a status: the index of the first robot whose grasp
-    Jacobian is singular (assumption A4), else -2 when ``G G^T`` is singular or the load's
-    rate or the internal wrenches are not finite, else -1.
+    :func:`_reference_into`, the load's share of the torque and rates of
+    :func:`_grasp_wrenches_into`, room for the torque and the robot estimate rates
+    (written by :func:`torques_and_rates`), the desired state and, last, a status: the
+    index of the first robot whose grasp Jacobian is singular (assumption A4), else -2 when
+    ``G G^T`` is singular or the load's rate or the internal wrenches are not finite, else
+    -1.
     """
     (
-        rows, task_columns, starts, supports, has_rotation, feedforward_measured,
+        p, rows, task_columns, starts, supports, has_rotation, feedforward_measured,
         use_integral, gamma, singular_bound, grasp_points, null_space_gains, gravity, k_o,
         load_rate_gains, k_f, k_i, internal_force_load, cost_modes, cost_weights,
         cost_centres,
@@ -397,8 +406,17 @@ def control_signals(
     m = rows.size
     k = starts.size - 1
     n = q.size
-    at = control_offsets(m, n, k)
+    gradients = work[:n]
+    hessian_qdot = work[n : 2 * n]
+    grasps = work[2 * n : 2 * n + 16 * k].reshape((k, 4, 4))
+    at = control_offsets(m, n, k, p)
     out = np.empty(at[-1])
+    desired = out[at[21] : at[21] + 24]
+    path_sample_into(t, path, desired)
+    desired_position = desired[:3]
+    desired_rotation = desired[3:12].reshape((3, 3))
+    desired_twist = desired[12:18]
+    desired_acceleration = desired[18:24]
     quadratic_costs_into(
         cost_weights, cost_centres, starts, cost_modes, q, qdot, gradients, hessian_qdot,
         out[at[18] : at[18] + k],
@@ -420,83 +438,11 @@ def control_signals(
     ok = _grasp_wrenches_into(
         out, rows, task_columns, starts, weight, rotation, twist6, gravity, load_parameters,
         load_rate_gains, k_o, grasp_points, internal_force_load, wrenches, k_f, k_i,
-        force_integral, use_integral, jac6,
+        force_integral, use_integral, jac6, at,
     )  # fmt: skip
     if singular >= 0:
-        return out, singular
-    finite = max_abs(out[at[14] : at[17]]) < np.inf  # rate_o, F_I, F_Id
-    return out, -1 if ok and finite else -2
-
-
-@njit(cache=True)
-def _difference_times(plus, minus, x, r0, r1, c0, c1, out):
-    """``out[i] = plus[i, c0:c1] @ x[c0:c1] - minus[i, c0:c1] @ x[c0:c1]`` for rows r0 to r1.
-
-    Each sum adds its terms in column order, as a plain loop would (the same numbers bit for
-    bit); two rows at a time, so that four sums are in flight instead of one.
-    """
-    i = r0
-    while i + 1 < r1:
-        p0 = p1 = m0 = m1 = 0.0
-        for t in range(c0, c1):
-            xt = x[t]
-            p0 += plus[i, t] * xt
-            p1 += plus[i + 1, t] * xt
-            m0 += minus[i, t] * xt
-            m1 += minus[i + 1, t] * xt
-        out[i] = p0 - m0
-        out[i + 1] = p1 - m1
-        i += 2
-    if i < r1:
-        p0 = m0 = 0.0
-        for t in range(c0, c1):
-            xt = x[t]
-            p0 += plus[i, t] * xt
-            m0 += minus[i, t] * xt
-        out[i] = p0 - m0
-
-
-@njit(cache=True)
-def torques_and_rates(
-    regressor_plus,
-    regressor_minus,
-    robot_parameters,
-    robot_rate_gains,
-    k_r,
-    weight,
-    s_r,
-    jt_wrench,
-    row_starts,
-    parameter_starts,
-):
-    """Torques (Eq. 43) and robot estimate rates (Eq. 45): ``[tau, rate_r]``, one array.
-
-    ``Y_r = regressor_plus - regressor_minus`` (n, p) is block-diagonal: block i has the
-    rows ``row_starts[i]:row_starts[i + 1]`` and the columns ``parameter_starts[i]:
-    parameter_starts[i + 1]`` (:func:`coopadapt.model.robot.polarised_regressor_terms`),
-    and the products run over the blocks only (the entries elsewhere are zero, so the
-    full products give the same numbers bit for bit, for finite operands; one block
-    covering everything is the plain product). ``jt_wrench`` is the load's share of the
-    torque from :func:`control_signals`:
-
-        tau = Y_r Phat_r - K_r s_r + jt_wrench,   rate_r = -w^2 Gamma_r^-1 Y_r^T s_r
-
-    with ``Y_r x`` as ``(Y+ x) - (Y- x)`` and ``Y_r^T s_r`` as ``(Y+^T s_r) - (Y-^T s_r)``.
-    """
-    n = s_r.size
-    p = robot_parameters.size
-    w2 = weight * weight
-    y_p = np.zeros(n)  # Y_r Phat_r
-    y_s = np.zeros(p)  # Y_r^T s_r
-    plus_t, minus_t = regressor_plus.T, regressor_minus.T
-    for blk in range(row_starts.size - 1):
-        r0, r1 = row_starts[blk], row_starts[blk + 1]
-        c0, c1 = parameter_starts[blk], parameter_starts[blk + 1]
-        _difference_times(regressor_plus, regressor_minus, robot_parameters, r0, r1, c0, c1, y_p)
-        _difference_times(plus_t, minus_t, s_r, c0, c1, r0, r1, y_s)
-    out = np.empty(n + p)
-    for i in range(n):
-        out[i] = y_p[i] - k_r[i] * s_r[i] + jt_wrench[i]  # Eq. (43)
-    for i in range(p):
-        out[n + i] = -w2 * robot_rate_gains[i] * y_s[i]  # Eq. (45)
+        out[at[-2]] = singular
+    else:
+        finite = max_abs(out[at[14] : at[17]]) < np.inf  # rate_o, F_I, F_Id
+        out[at[-2]] = -1 if ok and finite else -2
     return out
