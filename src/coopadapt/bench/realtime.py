@@ -19,8 +19,9 @@ from coopadapt.scenario import DEFAULT_SCENARIO, load_scenario
 __all__ = ["measure", "describe", "SETTINGS", "GOAL"]
 
 CYCLES = {False: 100_000, True: 2_000}  # full, quick
-#: how the bench runs the loop (run_simulated's options)
-SETTINGS = {"spin_s": 8e-4, "robot_spin_s": 2e-4, "priority": None}
+#: how the bench runs the loop (run_simulated's options): the robot spins the whole 1 ms
+#: period (it never sleeps), the runner the last 0.8 ms before each deadline
+SETTINGS = {"spin_s": 8e-4, "robot_spin_s": 1e-3, "priority": None}
 #: issue 18's goal for two Pandas
 GOAL = {"p999_us": 300.0, "missed_fraction": 1e-3}
 

@@ -38,15 +38,16 @@ __all__ = ["realtime"]
 @click.option(
     "--robot-spin-us",
     type=click.FloatRange(min=0.0),
-    default=200.0,
-    show_default=True,
-    help="the same for the simulated robot's ticks (us)",
+    default=None,
+    help="the same for the simulated robot's ticks (us)  [default: the whole period: it "
+    "never sleeps]",
 )
 @click.option(
     "--priority",
     type=click.IntRange(1, 99),
     default=None,
-    help="SCHED_FIFO priority for both processes (needs the privilege)",
+    help="SCHED_FIFO priority for both processes (needs the privilege; give spins below "
+    "the period with it: a FIFO process that never sleeps is throttled 50 ms a second)",
 )
 @click.option(
     "--no-pin",
@@ -82,7 +83,7 @@ def realtime(file, cycles, rate, spin_us, robot_spin_us, priority, no_pin, locks
         lockstep=lockstep,
         pin=not no_pin,
         spin_s=spin_us * 1e-6,
-        robot_spin_s=robot_spin_us * 1e-6,
+        robot_spin_s=None if robot_spin_us is None else robot_spin_us * 1e-6,
         priority=priority,
     )
     figures = report.figures()

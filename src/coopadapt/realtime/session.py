@@ -34,7 +34,7 @@ def run_simulated(
     record: bool = False,
     pin: bool = True,
     spin_s: float = 8e-4,
-    robot_spin_s: float = 2e-4,
+    robot_spin_s: float | None = None,
     poll_sleep_s: float = 0.0,
     priority: int | None = None,
 ) -> LoopReport:
@@ -43,7 +43,8 @@ def run_simulated(
     At the scenario's own control rate; with ``pin``, the runner and the robot on two
     different CPUs. ``spin_s``: how long before a deadline the runner stops sleeping (on
     this machine a controller woken from a sleep computes 2-3 times slower than one kept
-    busy: docs/realtime.md), ``robot_spin_s`` the same for the robot's ticks; the other
+    busy: docs/realtime.md), ``robot_spin_s`` the same for the robot's ticks (None: the
+    whole period, the robot never sleeps, :class:`SimulatedRobot`); the other
     options are :func:`run_fixed_rate`'s and :class:`SimulatedRobot`'s.
     """
     from coopadapt.scenario import build

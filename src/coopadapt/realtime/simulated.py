@@ -42,8 +42,11 @@ class SimulatedRobot:
         Wait for each torque instead of the clock (tests: the offline loop's numbers).
     cpu : int or None
         The CPU the robot process is pinned to (None: unpinned).
-    spin_s : float
-        How long before each tick the robot stops sleeping and spins (s).
+    spin_s : float or None
+        How long before each tick the robot stops sleeping and spins (s); None (the
+        default): the whole period, so that it never sleeps (a process woken from a sleep
+        steps 3 times slower on this project's VM, and its wake-ups come late:
+        docs/realtime.md).
     priority : int or None
         The robot process's ``SCHED_FIFO`` priority (None: ordinary scheduling).
     startup_timeout_s : float
@@ -56,7 +59,7 @@ class SimulatedRobot:
         *,
         lockstep: bool = False,
         cpu: int | None = None,
-        spin_s: float = 2e-4,
+        spin_s: float | None = None,
         priority: int | None = None,
         startup_timeout_s: float = 120.0,
     ):
@@ -70,7 +73,7 @@ class SimulatedRobot:
         )
         self._scenario = built.scenario
         self._cpu = cpu
-        self._spin_s = spin_s
+        self._spin_s = built.control_period if spin_s is None else spin_s
         self._priority = priority
         self._startup_timeout_s = startup_timeout_s
         self._block: SharedBlock | None = None
