@@ -1,11 +1,11 @@
 """The KKT backend: one Pinocchio pass for all robots, then one compiled closed-chain solve.
 
-Each evaluation runs CRBA (in the WORLD convention, which fills the joint Jacobians as well)
-and the nonlinear effects once on the robots' stacked model (block-diagonal D, C qdot + G,
-and the joints' velocities and bias accelerations), reads each grasp frame's placement, and
-hands them to :func:`coopadapt.kernels.kkt_factors.chain_factor`, which builds the grasp
-Jacobians, their drift ``Jdot_e qdot`` (from the grasp joints' motions: no Jacobian rates
-pass) and the load's terms and factors
+Each evaluation runs CRBA (in the WORLD convention, which fills the joint Jacobians and
+placements as well) and the nonlinear effects once on the robots' stacked model
+(block-diagonal D, C qdot + G, and the joints' velocities and bias accelerations), and hands
+them to :func:`coopadapt.kernels.kkt_factors.chain_factor`, which builds the grasp
+placements and Jacobians, their drift ``Jdot_e qdot`` (from the grasp joints' motions: no
+Jacobian rates pass, no frame calls) and the load's terms and factors
 the KKT system of :mod:`coopadapt.plant.dynamics` (its Schur complement); then
 :func:`~coopadapt.kernels.kkt_factors.chain_resolve` solves it for a torque. It works for
 every task space and gives what ``forward_dynamics`` gives (tested to round-off), as does
@@ -97,7 +97,7 @@ class KktChain:
         )
 
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        """Pinocchio on the stacked model: D, J, C qdot + G, the joints' motions, the grasps."""
+        """Pinocchio on the stacked model: D, J, C qdot + G, the joints' placements and motions."""
         model, data = self._model, self._data
         self._factored = False  # until a factorisation of this pass
         pin.crba(model, data, q, pin.Convention.WORLD)  # D (upper triangle), J, joint placements
