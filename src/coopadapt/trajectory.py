@@ -69,8 +69,25 @@ def unpack_desired(packed: np.ndarray) -> DesiredState:
     return DesiredState(packed[:3], packed[3:12].reshape(3, 3), packed[12:18], packed[18:24])
 
 
+class _PackedPath:
+    """A path that hands out ``path_input(t)``; :meth:`sample` and :meth:`sample_packed` follow."""
+
+    def path_input(self, t: float) -> np.ndarray:
+        """What the controller's kernel samples (see :class:`Trajectory`)."""
+        raise NotImplementedError
+
+    def sample(self, t: float) -> DesiredState:
+        """The desired state at time ``t`` (s): position, rotation, twist, acceleration."""
+        return unpack_desired(self.sample_packed(t))
+
+    def sample_packed(self, t: float) -> np.ndarray:
+        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
+        path = self.path_input(t)
+        return leg_sample(t, path[1:24]) if path[0] == LEG else path[1:].copy()
+
+
 @dataclass(frozen=True)
-class Hold:
+class Hold(_PackedPath):
     """Stay at one pose."""
 
     pose: pin.SE3
@@ -82,21 +99,13 @@ class Hold:
         path[4:13] = np.reshape(self.pose.rotation, 9)
         object.__setattr__(self, "_path", path)
 
-    def sample(self, t: float) -> DesiredState:
-        """The held pose, at rest."""
-        return unpack_desired(self.sample_packed(t))
-
-    def sample_packed(self, t: float) -> np.ndarray:
-        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
-        return self._path[1:].copy()
-
     def path_input(self, t: float) -> np.ndarray:
         """What the controller's kernel samples (see :class:`Trajectory`): the held state."""
         return self._path
 
 
 @dataclass(frozen=True)
-class Waypoints:
+class Waypoints(_PackedPath):
     """Poses reached at given times, each leg timed by a minimum-jerk profile.
 
     Position moves along the straight segment and orientation along the geodesic
@@ -137,15 +146,6 @@ class Waypoints:
             )
         object.__setattr__(self, "_legs", tuple(legs))
         object.__setattr__(self, "_ends", (Hold(self.poses[0]), Hold(self.poses[-1])))
-
-    def sample(self, t: float) -> DesiredState:
-        """Position, rotation, twist and acceleration at ``t``."""
-        return unpack_desired(self.sample_packed(t))
-
-    def sample_packed(self, t: float) -> np.ndarray:
-        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
-        path = self.path_input(t)
-        return leg_sample(t, path[1:24]) if path[0] == LEG else path[1:].copy()
 
     def path_input(self, t: float) -> np.ndarray:
         """What the controller's kernel samples (see :class:`Trajectory`): the leg at t."""
@@ -190,7 +190,7 @@ def _planar_curve(start: pin.SE3, axes, curve, t: float, period: float, ramp: fl
 
 
 @dataclass(frozen=True)
-class Circle:
+class Circle(_PackedPath):
     """A circle in the plane of two world axes, orientation fixed, speed ramped in smoothly.
 
     The load frame starts at ``start`` (on the circle) and goes round a centre ``radius``
@@ -202,14 +202,6 @@ class Circle:
     period: float
     axes: tuple[int, int] = (0, 1)
     ramp: float = 1.0
-
-    def sample(self, t: float) -> DesiredState:
-        """Desired state at ``t``."""
-        return unpack_desired(self.sample_packed(t))
-
-    def sample_packed(self, t: float) -> np.ndarray:
-        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
-        return self.path_input(t)[1:]
 
     def path_input(self, t: float) -> np.ndarray:
         """What the controller's kernel samples (see :class:`Trajectory`), a new array."""
@@ -223,7 +215,7 @@ class Circle:
 
 
 @dataclass(frozen=True)
-class FigureEight:
+class FigureEight(_PackedPath):
     """A lemniscate ``(a sin phi, a sin phi cos phi)`` in the plane of two world axes."""
 
     start: pin.SE3
@@ -231,14 +223,6 @@ class FigureEight:
     period: float
     axes: tuple[int, int] = (0, 1)
     ramp: float = 1.0
-
-    def sample(self, t: float) -> DesiredState:
-        """Desired state at ``t``."""
-        return unpack_desired(self.sample_packed(t))
-
-    def sample_packed(self, t: float) -> np.ndarray:
-        """:meth:`sample` packed (:func:`pack_desired`), a new array."""
-        return self.path_input(t)[1:]
 
     def path_input(self, t: float) -> np.ndarray:
         """What the controller's kernel samples (see :class:`Trajectory`), a new array."""

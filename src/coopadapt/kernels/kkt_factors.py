@@ -41,7 +41,7 @@ from coopadapt.kernels.geometry import (
     load_regressor6_into,
 )
 from coopadapt.kernels.kkt_layout import constant_views, index_views, work_views
-from coopadapt.kernels.linalg import cholesky_into, forward_substitute
+from coopadapt.kernels.linalg import cholesky_into, forward_substitute, matvec_into
 
 __all__ = [
     "chain_grasps",
@@ -80,7 +80,7 @@ def chain_grasps(index, constants, joint_placements, grasps):
     :class:`coopadapt.model.placements.JointKinematics`); each grasp frame's parent joint and
     placement in it are in ``index`` and ``constants``.
     """
-    rows, _, starts, _, grasp_joints = index_views(index)
+    _, _, starts, _, grasp_joints = index_views(index)
     k = starts.size - 1
     grasp_in_joint = constant_views(constants, k)[6]
     for i in range(k):
@@ -128,9 +128,8 @@ def chain_factor(
     Jacobians (:func:`~coopadapt.kernels.geometry.frame_jacobians`), and the grasp joints'
     motions each robot's drift ``Jdot_e qdot``
     (:func:`~coopadapt.kernels.geometry.frame_bias_acceleration`); the load's spatial
-    inertia about
-    its frame origin in its own axes gives ``M = X M_body X^T`` with ``X = diag(R, R)``; the
-    load's bias ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18).
+    inertia about its frame origin in its own axes gives ``M = X M_body X^T`` with ``X =
+    diag(R, R)``; the load's bias ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18).
 
     Returns False if a robot's ``J_i J_i^T`` has an eigenvalue at or below the A4 bound
     (the controller's test) or a factorisation fails (a pivot below 1e-13 of its matrix's
@@ -149,11 +148,7 @@ def chain_factor(
     chain_grasps(index, constants, joint_placements, grasps)
     frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
     a0, b0 = starts[0], starts[1]
-    for r in range(6):  # J_e0 qdot_0
-        s = 0.0
-        for j in range(a0, b0):
-            s += jac6[r, j] * qdot[j]
-        grasp_twist0[r] = s
+    matvec_into(jac6[:, a0:b0], qdot[a0:b0], grasp_twist0)  # J_e0 qdot_0
     position = pose[:3]  # written in place
     load_state_into(grasps[0], load_to_grasp0, grasp_points, grasp_twist0, position, rotation,
                     twist6, offsets)  # fmt: skip
@@ -217,11 +212,7 @@ def chain_factor(
             load_mass6[r, c] = s
     zero6[:] = 0.0
     load_regressor6_into(rotation, twist6, twist6, zero6, gravity, regressor)
-    for r in range(6):
-        s = 0.0
-        for t in range(10):
-            s += regressor[r, t] * load_parameters[t]
-        load_bias6[r] = s
+    matvec_into(regressor, load_parameters, load_bias6)
     scale = 0.0
     for r in range(m):
         load_bias[r] = load_bias6[rows[r]]

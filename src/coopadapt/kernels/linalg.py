@@ -19,6 +19,7 @@ __all__ = [
     "matmul_tn",
     "gram",
     "matvec",
+    "matvec_into",
     "matvec_t",
     "quadratic_form_upper",
     "max_abs",
@@ -166,15 +167,21 @@ def gram(a):
 
 @njit(cache=True)
 def matvec(a, x):
-    """``A x`` by loops."""
+    """``A x`` by loops, as a new array (:func:`matvec_into`)."""
+    out = np.empty(a.shape[0])
+    matvec_into(a, x, out)
+    return out
+
+
+@njit(cache=True)
+def matvec_into(a, x, out):
+    """``A x`` by loops into ``out``: each entry one sum, in column order."""
     p, q = a.shape
-    out = np.zeros(p)
     for i in range(p):
         s = 0.0
         for t in range(q):
             s += a[i, t] * x[t]
         out[i] = s
-    return out
 
 
 @njit(cache=True)
