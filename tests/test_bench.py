@@ -61,6 +61,10 @@ def test_bench_quick_writes_every_documented_key(quick_bench):
     assert set(realtime) >= {"p50_us", "p99_us", "p999_us", "missed_fraction", "cycles"}
     assert 0.0 < realtime["p50_us"] <= realtime["p99_us"] <= realtime["p999_us"]
     assert 0.0 <= realtime["missed_fraction"] <= 1.0
+    assert ("the host took" in output) == (realtime["host_steal_s"] is not None)
+    host = data["machine"]  # what tells one host from another
+    assert set(host) >= {"cpu_model", "cpu_mhz", "cpus", "python_build", "python_probe_us"}
+    assert "machine " in output and "Python probe" in output
 
 
 @pytest.mark.parametrize("key", BY)

@@ -5,6 +5,8 @@ step figures in fresh processes, the 1 kHz loop against a second process). The f
 in sections, one module each, run in this order; each module's docstring lists
 its keys in the JSON (``coopadapt bench --out FILE.json``):
 
+* :mod:`coopadapt.bench.machine`: the CPU, the Python build and a speed probe of the host,
+  with the libraries' versions;
 * :mod:`coopadapt.bench.steps`: one controller step, one plant step, the Pinocchio floor,
   by number of robots and of joints;
 * :mod:`coopadapt.bench.loop`: the default scenario's real-time factor and where a control
@@ -22,32 +24,21 @@ Shared pieces: :mod:`coopadapt.bench.stats` (percentiles, medians with their spr
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-import numpy as np
-import pinocchio as pin
-
-from coopadapt.bench import loop, mujoco_peer, realtime, steps, sweep, work_precision
+from coopadapt.bench import loop, machine, mujoco_peer, realtime, steps, sweep, work_precision
 from coopadapt.bench.sweep import sweep_scaling
 
 __all__ = ["SECTIONS", "run_benchmarks", "format_table", "write_json", "sweep_scaling"]
 
 #: the bench's sections in the order they run: modules with ``measure(quick) -> dict`` and
 #: ``describe(result) -> list[str]``
-SECTIONS = (steps, loop, mujoco_peer, work_precision, realtime)
+SECTIONS = (machine, steps, loop, mujoco_peer, work_precision, realtime)
 
 
 def run_benchmarks(quick: bool = False) -> dict:
-    """Every section's figures in one dict, with the machine's library versions."""
-    out: dict = {
-        "machine": {
-            "python": sys.version.split()[0],
-            "pinocchio": pin.__version__,
-            "numpy": np.__version__,
-            "numba": __import__("numba").__version__,
-        }
-    }
+    """Every section's figures in one dict, the machine's first."""
+    out: dict = {}
     for section in SECTIONS:
         out |= section.measure(quick)
     if out["mujoco_step_us"]["us"]:

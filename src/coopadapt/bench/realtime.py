@@ -7,16 +7,18 @@
   to writing its torque), ``missed_fraction`` (samples whose torque was written after their
   deadline, or never), ``cycles``, the response times from the period's start
   (``response_*_us``), the robot's own step times and tick lateness (``robot``), the
-  settings used and the goal (p99.9 <= 300 us, misses <= 0.1 %). docs/realtime.md defines
-  each figure.
+  settings used, the goal (p99.9 <= 300 us, misses <= 0.1 %) and ``host_steal_s``, the CPU
+  time the virtual machine's host took from it during the run
+  (:class:`coopadapt.bench.stats.HostSteal`). docs/realtime.md defines each figure.
 """
 
 from __future__ import annotations
 
-from coopadapt.realtime import at_rate, run_simulated
-from coopadapt.scenario import DEFAULT_SCENARIO, load_scenario
+from coopadapt.bench.stats import HostSteal
+from coopadapt.realtime import LoopReport, at_rate, run_simulated
+from coopadapt.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
-__all__ = ["measure", "describe", "SETTINGS", "GOAL"]
+__all__ = ["measure", "run_measured", "describe", "SETTINGS", "GOAL"]
 
 CYCLES = {False: 100_000, True: 2_000}  # full, quick
 #: how the bench runs the loop (run_simulated's options): the robot spins the whole 1 ms
@@ -26,11 +28,18 @@ SETTINGS = {"spin_s": 8e-4, "robot_spin_s": 1e-3, "priority": None}
 GOAL = {"p999_us": 300.0, "missed_fraction": 1e-3}
 
 
+def run_measured(scenario: Scenario, cycles: int, **options) -> tuple[LoopReport, dict]:
+    """:func:`run_simulated` with ``options``: its report, and its figures with the host's steal."""
+    with HostSteal() as steal:
+        report = run_simulated(scenario, cycles, **options)
+    return report, report.figures() | {"host_steal_s": steal.seconds}
+
+
 def measure(quick: bool = False) -> dict:
     """The ``realtime_1khz`` figures above, as a dict."""
     scenario = at_rate(load_scenario(DEFAULT_SCENARIO), 1000.0)
-    report = run_simulated(scenario, CYCLES[quick], **SETTINGS)
-    return {"realtime_1khz": report.figures() | {"settings": dict(SETTINGS), "goal": GOAL}}
+    _, figures = run_measured(scenario, CYCLES[quick], **SETTINGS)
+    return {"realtime_1khz": figures | {"settings": dict(SETTINGS), "goal": GOAL}}
 
 
 def describe(result: dict) -> list[str]:
@@ -40,6 +49,8 @@ def describe(result: dict) -> list[str]:
         return []
     met = f["p999_us"] <= GOAL["p999_us"] and f["missed_fraction"] <= GOAL["missed_fraction"]
     robot = f["robot"]
+    steal = f.get("host_steal_s")
+    host = "" if steal is None else f"; the host took {1e3 * steal:.0f} ms of CPU meanwhile"
     return [
         f"1 kHz loop ({f['cycles']} periods)    latency p50 {f['p50_us']:.0f} us, p99 "
         f"{f['p99_us']:.0f}, p99.9 {f['p999_us']:.0f}, max {f['max_us']:.0f}; missed "
@@ -48,5 +59,5 @@ def describe(result: dict) -> list[str]:
         f"  plant process (us)           step p50 {robot.get('plant_p50_us', float('nan')):.0f}"
         f", p99.9 {robot.get('plant_p999_us', float('nan')):.0f}; tick late p99.9 "
         f"{robot.get('tick_late_p999_us', float('nan')):.0f}; torques held "
-        f"{robot.get('held', 0)} of {robot.get('ticks', 0)} ticks",
+        f"{robot.get('held', 0)} of {robot.get('ticks', 0)} ticks{host}",
     ]

@@ -2,7 +2,8 @@
 
 :class:`OthersLoad` measures how busy the machine was with other processes while a block
 ran (Linux: ``/proc/stat`` less this process's own CPU time), so that a figure taken on a
-busy machine can be told from one taken on a quiet machine.
+busy machine can be told from one taken on a quiet machine; :class:`HostSteal` how much CPU
+time the virtual machine's host took away meanwhile.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["percentiles", "time_calls", "median_spread", "OthersLoad"]
+__all__ = ["percentiles", "time_calls", "median_spread", "OthersLoad", "HostSteal"]
 
 
 def percentiles(samples_s: list[float]) -> dict[str, float]:
@@ -55,15 +56,51 @@ def median_spread(values: list[float]) -> dict[str, float | list[float]]:
     }
 
 
-def _busy_seconds() -> float | None:
-    """CPU seconds all processes have used since boot (all cores), or None without /proc."""
+def _cpu_ticks() -> list[int] | None:
+    """/proc/stat's first line: user, nice, system, idle, iowait, irq, softirq, steal (ticks)."""
     try:
         with open("/proc/stat") as f:
-            fields = [int(x) for x in f.readline().split()[1:9]]
+            return [int(x) for x in f.readline().split()[1:9]]
     except (OSError, ValueError):
         return None
-    user, nice, system, _idle, _iowait, irq, softirq, steal = fields
+
+
+def _busy_seconds() -> float | None:
+    """CPU seconds all processes have used since boot (all cores), or None without /proc."""
+    ticks = _cpu_ticks()
+    if ticks is None or len(ticks) < 8:
+        return None
+    user, nice, system, _idle, _iowait, irq, softirq, steal = ticks
     return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
+
+
+def _steal_seconds() -> float | None:
+    """CPU seconds the hypervisor has given to other guests since boot (all vCPUs), or None."""
+    ticks = _cpu_ticks()
+    if ticks is None or len(ticks) < 8:
+        return None
+    return ticks[7] / os.sysconf("SC_CLK_TCK")
+
+
+class HostSteal:
+    """Seconds of this virtual machine's CPU time that its host gave elsewhere in a ``with`` block.
+
+    ``seconds`` (all vCPUs together; None where ``/proc/stat`` has no steal count): time
+    when a vCPU was ready to run and its host ran something else instead. A 1 kHz loop
+    misses every deadline of such a stall, however fast its controller; the figure tells a
+    run on a disturbed host from a run on a quiet one. Accurate to one clock tick (10 ms).
+    """
+
+    seconds: float | None = None
+
+    def __enter__(self) -> HostSteal:
+        self._start = _steal_seconds()
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        end = _steal_seconds()
+        if end is not None and self._start is not None:
+            self.seconds = max(0.0, end - self._start)
 
 
 class OthersLoad:

@@ -71,13 +71,13 @@ def realtime(file, cycles, rate, spin_us, robot_spin_us, priority, no_pin, locks
     Prints the controller's latency percentiles (reading a sample to writing its torque)
     and the fraction of missed deadlines; docs/realtime.md defines them.
     """
-    from coopadapt.bench.realtime import describe
-    from coopadapt.realtime import at_rate, run_simulated
+    from coopadapt.bench.realtime import describe, run_measured
+    from coopadapt.realtime import at_rate
     from coopadapt.scenario import load_scenario
 
     scenario = at_rate(load_scenario(scenario_path(file)), rate)
     note_first_compile()
-    report = run_simulated(
+    report, figures = run_measured(
         scenario,
         cycles,
         lockstep=lockstep,
@@ -86,7 +86,6 @@ def realtime(file, cycles, rate, spin_us, robot_spin_us, priority, no_pin, locks
         robot_spin_s=None if robot_spin_us is None else robot_spin_us * 1e-6,
         priority=priority,
     )
-    figures = report.figures()
     for line in describe({"realtime_1khz": figures}):
         click.echo(line)
     if report.failure is not None:
