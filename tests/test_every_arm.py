@@ -22,6 +22,13 @@ SWEEPS = Path(__file__).resolve().parents[1] / "scenarios" / "sweeps"
 # load from losing it.
 RESIDUAL_TOLERANCE = 1e-9
 ERROR_TOLERANCE = 0.1
+# find_start's climb stops on a step criterion, so where it puts the grasps depends on the
+# host's round-off (its LAPACK kernels): the second robot's base of the cases that run
+# moved by at most 5.3e-9 m between the hosts of 2026-12-15 and 2026-12-22 (the refused
+# five-joint arms by 0.7 mm: their climb is another problem, and a refused case's bases do
+# not matter, since it is refused on robots[0] before anything is placed). 1e-6 m is far
+# above the first and far below a changed case (another arm's grasp: centimetres).
+BASE_TOLERANCE_M = 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -93,4 +100,30 @@ def test_the_sweep_file_of_the_docs_holds_these_cases():
     for case, arm in zip(cases, ours, strict=True):
         expected = {key: value for key, value in arm.scenario.items() if key != "name"}
         found = {key: value for key, value in case["scenario"].items() if key != "name"}
-        assert found == expected, arm.id
+        if arm.refused is not None:  # where it would have placed the robots does not matter
+            expected, found = (_without_bases(tree) for tree in (expected, found))
+        assert _same_case(found, expected), (arm.id, found, expected)
+
+
+def _without_bases(scenario: dict) -> dict:
+    robots = [{k: v for k, v in r.items() if k != "base"} for r in scenario["robots"]]
+    return scenario | {"robots": robots}
+
+
+def _same_case(found, expected) -> bool:
+    """Equal scenario trees, numbers to within BASE_TOLERANCE_M (the only floats: bases)."""
+    if isinstance(expected, dict):
+        return (
+            isinstance(found, dict)
+            and found.keys() == expected.keys()
+            and all(_same_case(found[k], expected[k]) for k in expected)
+        )
+    if isinstance(expected, list | tuple):
+        return (
+            isinstance(found, list | tuple)
+            and len(found) == len(expected)
+            and all(_same_case(f, e) for f, e in zip(found, expected, strict=True))
+        )
+    if isinstance(expected, float) and not isinstance(expected, bool):
+        return isinstance(found, int | float) and abs(found - expected) <= BASE_TOLERANCE_M
+    return found == expected
