@@ -2,11 +2,12 @@
 
 Not run by pytest. Times, on the default scenario's initial state (medians of 9 rounds,
 microseconds per call): the Pinocchio calls the plant and the controller need (the floor),
-the compiled closed-chain solve alone and as the plant calls it, one plant step, one
-controller step; then the controller inside the loop (its first call in each period)
-against the same call repeated at once (warm caches). Run it alone on the machine:
+the compiled closed-chain solve alone and as the plant calls it, one plant step and the
+compiled calls it is made of, one controller step; then the controller inside the loop
+(its first call in each period) against the same call repeated at once (warm caches). Run
+it alone on the machine:
 
-    flock -x /work/coord/cpu.lock python tools/hot_path_probe.py
+    .venv/bin/python tools/hot_path_probe.py
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.kernels.kkt_factors import chain_factor, chain_resolve
+from coopadapt.kernels.integrate import rk4_combine, rk4_point
+from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.scenario import DEFAULT_SCENARIO, build, load_scenario
 
@@ -73,8 +75,27 @@ def main() -> None:
         chain.solve(q, v, tau, None, False, False)
 
     print(f"closed-chain solve at a state whose Pinocchio pass is shared: {_us(unfactored):.1f} us")
+    chain._terms(q, v)
+    fresh = _us(lambda: chain_solve(*args, tau, chain._no_wrench, out))
+    joints = chain._joints
+    check = _us(
+        lambda: chain_closure(chain._index, chain._constants, v, chain._joint_jacobians,
+                              joints.placements, chain._grasp_to_load, chain._grasps)
+    )  # fmt: skip
+    q_out, v_out = np.empty_like(q), np.empty_like(v)
+    point = _us(lambda: rk4_point(q, v, v, v, 1e-3, q_out, v_out))
+    combine = _us(lambda: rk4_combine(q, v, v, v, v, v, v, v, v, 2e-3))
+    print(f"one call for a fresh stage (chain_solve) {fresh:.1f} us, the grasp check's kernel "
+          f"(chain_closure) {check:.1f} us, RK4's arithmetic 3 x {point:.2f} + "
+          f"{combine:.2f} us")  # fmt: skip
     step = _us(lambda: plant.step(state, tau, 2e-3), 500)
     print(f"plant step (5 Pinocchio passes here, 4 in a run): {step:.1f} us")
+    # a step in a run: stage 1 shares the last check's pass (factors and substitutions),
+    # stages 2-4 a pass and one call each, the check a pass and its kernel
+    compiled = factor + resolve + 3 * (floor_plant + fresh) + floor_plant + check
+    compiled += 3 * point + combine
+    print(f"  its compiled calls in a run: {compiled:.1f} us; the step less its fifth pass: "
+          f"{step - floor_plant:.1f} us")  # fmt: skip
     meas = built.sensors.measure(state, tau)
     isolated = _us(lambda: controller.compute(meas, built.estimates), 1000)
     print(f"controller step, the same sample repeated: {isolated:.1f} us")
