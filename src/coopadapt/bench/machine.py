@@ -25,7 +25,7 @@ import os
 import sys
 import sysconfig
 import time
-from importlib import metadata
+from importlib import import_module
 
 from coopadapt.bench.stats import median_spread
 
@@ -91,10 +91,11 @@ def python_probe(rounds: int = PROBE_ROUNDS, iterations: int = PROBE_ITERATIONS)
     return median_spread(walls)
 
 
-def _version(distribution: str) -> str | None:
+def _version(module: str) -> str | None:
+    """A module's ``__version__``, or None if it is not installed (MuJoCo is optional)."""
     try:
-        return metadata.version(distribution)
-    except metadata.PackageNotFoundError:
+        return import_module(module).__version__
+    except ImportError:
         return None
 
 
@@ -112,7 +113,7 @@ def measure(quick: bool = False) -> dict:
     return {
         "machine": {
             "python": sys.version.split()[0],
-            "pinocchio": _version("pin"),
+            "pinocchio": _version("pinocchio"),
             "numpy": _version("numpy"),
             "numba": _version("numba"),
             "mujoco": _version("mujoco"),

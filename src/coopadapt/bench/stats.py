@@ -57,18 +57,22 @@ def median_spread(values: list[float]) -> dict[str, float | list[float]]:
 
 
 def _cpu_ticks() -> list[int] | None:
-    """/proc/stat's first line: user, nice, system, idle, iowait, irq, softirq, steal (ticks)."""
+    """/proc/stat's first line: user, nice, system, idle, iowait, irq, softirq, steal (ticks).
+
+    None without /proc or where the line has no steal count.
+    """
     try:
         with open("/proc/stat") as f:
-            return [int(x) for x in f.readline().split()[1:9]]
+            ticks = [int(x) for x in f.readline().split()[1:9]]
     except (OSError, ValueError):
         return None
+    return ticks if len(ticks) == 8 else None
 
 
 def _busy_seconds() -> float | None:
     """CPU seconds all processes have used since boot (all cores), or None without /proc."""
     ticks = _cpu_ticks()
-    if ticks is None or len(ticks) < 8:
+    if ticks is None:
         return None
     user, nice, system, _idle, _iowait, irq, softirq, steal = ticks
     return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
@@ -77,9 +81,7 @@ def _busy_seconds() -> float | None:
 def _steal_seconds() -> float | None:
     """CPU seconds the hypervisor has given to other guests since boot (all vCPUs), or None."""
     ticks = _cpu_ticks()
-    if ticks is None or len(ticks) < 8:
-        return None
-    return ticks[7] / os.sysconf("SC_CLK_TCK")
+    return None if ticks is None else ticks[7] / os.sysconf("SC_CLK_TCK")
 
 
 class HostSteal:
