@@ -230,8 +230,11 @@ def test_an_exception_in_the_loop_stops_the_robot_and_frees_the_segment(built):
         with SimulatedRobot(built) as robot:
             pid, name = robot.pid, robot.name
             assert name in _segments()
+            # the 10th call: the loop has run, and a runner starved by other jobs (the
+            # robot holds its last torque meanwhile) has little time to make it diverge
+            # first, as it did once at the 50th call, at t = 0.094 s, with two jobs on the CPUs
             run_fixed_rate(
-                robot, _Interrupting(built.controller, 50), built.estimates, 1000, cpu=min(cpus)
+                robot, _Interrupting(built.controller, 10), built.estimates, 1000, cpu=min(cpus)
             )
     assert _segments() == before
     with pytest.raises(ProcessLookupError):  # ended and reaped
