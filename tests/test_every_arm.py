@@ -124,6 +124,6 @@ def _same_case(found, expected) -> bool:
             and len(found) == len(expected)
             and all(_same_case(f, e) for f, e in zip(found, expected, strict=True))
         )
-    if isinstance(expected, float) and not isinstance(expected, bool):
+    if isinstance(expected, float):
         return isinstance(found, int | float) and abs(found - expected) <= BASE_TOLERANCE_M
     return found == expected

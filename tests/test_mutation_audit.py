@@ -26,11 +26,11 @@ def _audit():
     return module
 
 
-MUTANTS = _audit().MUTANTS
+AUDIT = _audit()
 
 
-@pytest.mark.parametrize("mutant", [pytest.param(m, id=m.name) for m in MUTANTS])
+@pytest.mark.parametrize("mutant", [pytest.param(m, id=m.name) for m in AUDIT.MUTANTS])
 def test_each_mutant_replaces_one_line_that_exists(mutant):
-    source = (ROOT / mutant.path).read_text()
-    assert source.count(mutant.old) == 1, f"{mutant.name}: {mutant.old!r} in {mutant.path}"
+    count = AUDIT.occurrences(ROOT, mutant)
+    assert count == 1, f"{mutant.name}: {mutant.old!r} found {count} times in {mutant.path}"
     assert mutant.new != mutant.old

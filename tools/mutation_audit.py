@@ -258,10 +258,15 @@ FIRST = [
 IGNORE = shutil.ignore_patterns(".git", ".venv", "runs", ".pytest_cache", "*.h5")
 
 
+def occurrences(root: Path, mutant: Mutant) -> int:
+    """How often the mutant's line occurs in its file under ``root`` (1 for a valid mutant)."""
+    return (root / mutant.path).read_text().count(mutant.old)
+
+
 def _apply(root: Path, mutant: Mutant) -> None:
     path = root / mutant.path
     source = path.read_text()
-    count = source.count(mutant.old)
+    count = occurrences(root, mutant)
     if count != 1:
         raise SystemExit(f"mutant {mutant.name}: {mutant.old!r} found {count} times in {path}")
     path.write_text(source.replace(mutant.old, mutant.new))
