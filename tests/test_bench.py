@@ -62,6 +62,8 @@ def test_bench_quick_writes_every_documented_key(quick_bench):
     assert 0.0 < realtime["p50_us"] <= realtime["p99_us"] <= realtime["p999_us"]
     assert 0.0 <= realtime["missed_fraction"] <= 1.0
     assert ("the host took" in output) == (realtime["host_steal_s"] is not None)
+    assert ("other tasks here" in output) == (realtime["other_tasks_s"] is not None)
+    assert all(seconds >= 0.01 for _, seconds in realtime["other_tasks_top"])
     host = data["machine"]  # what tells one host from another
     assert set(host) >= {"cpu_model", "cpu_mhz", "cpus", "python_build", "python_probe_us"}
     assert "machine " in output and "Python probe" in output

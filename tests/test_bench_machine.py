@@ -1,8 +1,11 @@
-"""The bench's record of its host: the CPU, the Python build, the probe, the host's steal."""
+"""The bench's record of its host: the CPU, the Python build, the probe, what else ran."""
 
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
+import sys
 import sysconfig
 
 import pytest
@@ -89,3 +92,87 @@ def test_host_steal_is_none_without_a_steal_count(monkeypatch):
     with stats.HostSteal() as steal:
         pass
     assert steal.seconds is None
+
+
+def _write_tasks(proc, tasks):
+    """A fake /proc: ``tasks`` maps pid to (name, parent pid, start, utime, stime ticks)."""
+    for entry in proc.iterdir():
+        (entry / "stat").unlink()
+        entry.rmdir()
+    for pid, (name, parent, start, utime, stime) in tasks.items():
+        (proc / str(pid)).mkdir()
+        fields = ["S", parent, *[0] * 9, utime, stime, 0, 0, 20, 0, 1, 0, start, 4096]
+        (proc / str(pid) / "stat").write_text(f"{pid} ({name}) " + " ".join(map(str, fields)))
+
+
+def test_task_times_reads_names_with_spaces_and_parentheses(tmp_path):
+    tick = os.sysconf("SC_CLK_TCK")
+    _write_tasks(tmp_path, {7: ("odd) (name", 1, 80, 30, 12), 9: ("kdamond.0", 2, 3, 0, 5)})
+    (tmp_path / "self").mkdir()  # not a task
+    assert stats.task_times(str(tmp_path)) == {
+        7: ("odd) (name", 1, 80, 42 / tick),
+        9: ("kdamond.0", 2, 3, 5 / tick),
+    }
+
+
+def test_other_tasks_count_what_others_gained_and_leave_this_process_out(tmp_path):
+    tick = os.sysconf("SC_CLK_TCK")
+    own = os.getpid()
+    before = {
+        own: ("pytest", 1, 50, 100, 0),  # this process: left out
+        own + 1: ("robot", own, 60, 50, 0),  # its child (the simulated robot): left out
+        3: ("kdamond.0", 2, 1, 40, 10),  # gains 30 ticks
+        4: ("ended", 1, 1, 9, 9),  # gone at the end: not counted
+        5: ("reused", 1, 1, 500, 0),  # its pid taken by a later task: that one from zero
+        6: ("kworker/1:1-events", 2, 1, 300, 0),  # renamed, the same task: gains 3
+    }
+    after = {
+        own: ("pytest", 1, 50, 900, 0),
+        own + 1: ("robot", own, 60, 950, 0),
+        3: ("kdamond.0", 2, 1, 60, 20),
+        5: ("newcomer", 1, 70, 2, 0),
+        6: ("kworker/1:1-mm_percpu_wq", 2, 1, 303, 0),
+        8: ("kworker/0:1", 2, 70, 0, 4),  # started during the block: from zero
+        10: ("kworker/0:1", 2, 75, 0, 1),  # a second task of that name: summed
+    }
+    _write_tasks(tmp_path, before)
+    with stats.OtherTasks(keep=2, proc=str(tmp_path)) as others:
+        _write_tasks(tmp_path, after)
+    assert others.seconds == pytest.approx((30 + 2 + 3 + 5) / tick)
+    assert others.top == [["kdamond.0", pytest.approx(30 / tick)], ["kworker/0:1", 5 / tick]]
+
+
+def test_other_tasks_find_a_grandchild_at_the_cpu_time_it_reports(tmp_path):
+    # a task of this machine's own, not the child a 1 kHz run starts: it burns CPU, prints
+    # its process_time and stays alive (a task that ends before the block does is missed)
+    burner = (
+        "import sys, time\n"
+        "open('/proc/self/comm', 'w').write('ca-burner')\n"
+        "t = time.process_time()\n"
+        "while time.process_time() - t < 0.3: pass\n"
+        "print(time.process_time(), flush=True)\n"
+        "time.sleep(60)\n"
+    )
+    if not os.path.exists("/proc/self/stat"):
+        pytest.skip("no /proc on this system")
+    script = tmp_path / "burn.py"
+    script.write_text(burner)
+    with stats.OtherTasks(keep=50) as others:  # through sh: a grandchild of this process
+        shell = subprocess.Popen(
+            ["sh", "-c", f'"{sys.executable}" "{script}" & wait'],
+            stdout=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
+        try:
+            burned = float(shell.stdout.readline())
+        except ValueError:
+            os.killpg(shell.pid, signal.SIGKILL)
+            raise
+    os.killpg(shell.pid, signal.SIGKILL)
+    shell.wait()
+    shell.stdout.close()
+    used = dict(others.top)
+    tick = 1.0 / os.sysconf("SC_CLK_TCK")
+    assert used["ca-burner"] == pytest.approx(burned, abs=2 * tick)  # utime, stime: a tick each
+    assert others.seconds >= used["ca-burner"]

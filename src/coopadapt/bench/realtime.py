@@ -7,14 +7,17 @@
   to writing its torque), ``missed_fraction`` (samples whose torque was written after their
   deadline, or never), ``cycles``, the response times from the period's start
   (``response_*_us``), the robot's own step times and tick lateness (``robot``), the
-  settings used, the goal (p99.9 <= 300 us, misses <= 0.1 %) and ``host_steal_s``, the CPU
+  settings used, the goal (p99.9 <= 300 us, misses <= 0.1 %), ``host_steal_s``, the CPU
   time the virtual machine's host took from it during the run
-  (:class:`coopadapt.bench.stats.HostSteal`). docs/realtime.md defines each figure.
+  (:class:`coopadapt.bench.stats.HostSteal`), and ``other_tasks_s`` with
+  ``other_tasks_top``, the CPU time the machine's other tasks used meanwhile, in all and
+  the largest by name (:class:`coopadapt.bench.stats.OtherTasks`). docs/realtime.md
+  defines each figure.
 """
 
 from __future__ import annotations
 
-from coopadapt.bench.stats import HostSteal
+from coopadapt.bench.stats import HostSteal, OtherTasks
 from coopadapt.realtime import LoopReport, at_rate, run_simulated
 from coopadapt.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 
@@ -29,10 +32,18 @@ GOAL = {"p999_us": 300.0, "missed_fraction": 1e-3}
 
 
 def run_measured(scenario: Scenario, cycles: int, **options) -> tuple[LoopReport, dict]:
-    """:func:`run_simulated` with ``options``: its report, and its figures with the host's steal."""
-    with HostSteal() as steal:
+    """:func:`run_simulated` with ``options``: its report, and its figures with what else ran.
+
+    What else ran: the host's steal (``host_steal_s``) and the machine's other tasks
+    (``other_tasks_s``, ``other_tasks_top``), over the whole run, set-up included.
+    """
+    with HostSteal() as steal, OtherTasks() as others:
         report = run_simulated(scenario, cycles, **options)
-    return report, report.figures() | {"host_steal_s": steal.seconds}
+    return report, report.figures() | {
+        "host_steal_s": steal.seconds,
+        "other_tasks_s": others.seconds,
+        "other_tasks_top": others.top,
+    }
 
 
 def measure(quick: bool = False) -> dict:
@@ -49,8 +60,14 @@ def describe(result: dict) -> list[str]:
         return []
     met = f["p999_us"] <= GOAL["p999_us"] and f["missed_fraction"] <= GOAL["missed_fraction"]
     robot = f["robot"]
-    steal = f.get("host_steal_s")
-    host = "" if steal is None else f"; the host took {1e3 * steal:.0f} ms of CPU meanwhile"
+    steal, others = f.get("host_steal_s"), f.get("other_tasks_s")
+    meanwhile = []
+    if steal is not None:
+        meanwhile.append(f"the host took {1e3 * steal:.0f} ms of CPU meanwhile")
+    if others is not None:
+        top = ", ".join(f"{name} {1e3 * s:.0f}" for name, s in f.get("other_tasks_top", []))
+        meanwhile.append(f"other tasks here {1e3 * others:.0f} ms" + (f" ({top})" if top else ""))
+    host = "".join(f"; {part}" for part in meanwhile)
     return [
         f"1 kHz loop ({f['cycles']} periods)    latency p50 {f['p50_us']:.0f} us, p99 "
         f"{f['p99_us']:.0f}, p99.9 {f['p999_us']:.0f}, max {f['max_us']:.0f}; missed "

@@ -3,7 +3,8 @@
 :class:`OthersLoad` measures how busy the machine was with other processes while a block
 ran (Linux: ``/proc/stat`` less this process's own CPU time), so that a figure taken on a
 busy machine can be told from one taken on a quiet machine; :class:`HostSteal` how much CPU
-time the virtual machine's host took away meanwhile.
+time the virtual machine's host took away meanwhile; :class:`OtherTasks` which of the
+machine's own other tasks (processes and kernel threads) ran meanwhile, and for how long.
 """
 
 from __future__ import annotations
@@ -15,7 +16,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["percentiles", "time_calls", "median_spread", "OthersLoad", "HostSteal"]
+__all__ = [
+    "percentiles",
+    "time_calls",
+    "median_spread",
+    "OthersLoad",
+    "HostSteal",
+    "OtherTasks",
+]
 
 
 def percentiles(samples_s: list[float]) -> dict[str, float]:
@@ -129,3 +137,74 @@ class OthersLoad:
 def _own_seconds() -> float:
     times = os.times()
     return times.user + times.system
+
+
+def task_times(proc: str = "/proc") -> dict[int, tuple[str, int, int, float]]:
+    """Every task's ``(name, parent pid, start, CPU seconds)`` by pid, from ``<pid>/stat``.
+
+    ``start`` is the task's start time since boot (clock ticks), which tells a task from a
+    later one given the same pid; the CPU seconds are user and system time (``utime +
+    stime``, a process's threads together). Tasks that end while they are read are left out;
+    an empty dict without ``proc``.
+    """
+    tick = os.sysconf("SC_CLK_TCK")
+    out = {}
+    try:
+        entries = [e for e in os.listdir(proc) if e.isdigit()]
+    except OSError:
+        return out
+    for entry in entries:
+        try:
+            with open(f"{proc}/{entry}/stat") as f:
+                line = f.read()
+        except OSError:  # ended meanwhile
+            continue
+        name, _, rest = line[line.find("(") + 1 :].rpartition(")")  # a name may hold ") "
+        fields = rest.split()
+        try:  # after the name: state, ppid, ..., utime (12th), stime (13th), ..., start (20th)
+            cpu_s = (int(fields[11]) + int(fields[12])) / tick
+            out[int(entry)] = (name, int(fields[1]), int(fields[19]), cpu_s)
+        except (IndexError, ValueError):
+            continue
+    return out
+
+
+class OtherTasks:
+    """The CPU time the machine's other tasks used during a ``with`` block, by task.
+
+    Other tasks: every process and kernel thread except this process and its direct
+    children (a 1 kHz run's simulated robot). ``seconds`` is their total (None without
+    /proc), ``top`` the largest, ``[name, seconds]`` from the largest down, those of 10 ms or
+    more (at most ``keep``; a kernel worker's name carries the work queue it last served).
+    A task started during the block counts from zero; one that ended during it is missed.
+    Accurate to one clock tick (10 ms) per task. On a virtual machine these tasks, not only
+    the host's steal, take the CPUs a fixed-rate loop spins on (the guest's own memory
+    reclaim, for one: docs/realtime.md).
+    """
+
+    def __init__(self, keep: int = 3, proc: str = "/proc"):
+        self.keep, self.proc = keep, proc
+        self.seconds: float | None = None
+        self.top: list[list] = []
+
+    def __enter__(self) -> OtherTasks:
+        self._start = task_times(self.proc)
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        end = task_times(self.proc)
+        if not end:
+            return
+        own = os.getpid()
+        used: dict[str, float] = {}
+        for pid, (name, parent, start, seconds) in end.items():
+            if pid == own or parent == own:
+                continue
+            before = self._start.get(pid)
+            same = before is not None and before[2] == start  # not a new task on an old pid
+            spent = seconds - (before[3] if same else 0.0)
+            if spent > 0.0:
+                used[name] = used.get(name, 0.0) + spent
+        self.seconds = sum(used.values())
+        largest = sorted(used.items(), key=lambda item: -item[1])
+        self.top = [[name, seconds] for name, seconds in largest[: self.keep] if seconds >= 0.01]
