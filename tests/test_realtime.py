@@ -33,6 +33,7 @@ from coopadapt.realtime import (
     run_simulated,
 )
 from coopadapt.realtime.shm import SEGMENT_PREFIX
+from coopadapt.realtime.simulated import FIFO_SPIN_SHARE
 from coopadapt.scenario import DEFAULT_SCENARIO, build, load_scenario
 
 SHM = Path("/dev/shm")
@@ -203,6 +204,21 @@ def built():
     out = build(scenario)
     out.warm_up()
     return out
+
+
+@pytest.mark.parametrize(
+    ("spin_s", "priority", "expected_share"),
+    [(None, None, 1.0), (None, 50, FIFO_SPIN_SHARE), (3e-4, 50, None)],
+    ids=["ordinary-spins-the-period", "fifo-sleeps-a-fifth", "given-spin-kept"],
+)
+def test_robot_spin_default_leaves_a_fifo_robot_asleep_part_of_each_period(
+    built, spin_s, priority, expected_share
+):
+    # a FIFO robot that never slept would starve its CPU's kernel workers (docs/realtime.md)
+    robot = SimulatedRobot(built, spin_s=spin_s, priority=priority)  # no process started yet
+    expected = spin_s if expected_share is None else expected_share * built.control_period
+    assert robot.spin_s == expected
+    assert robot.pid is None
 
 
 def test_killed_robot_process_is_one_line_error_not_a_hang(built):

@@ -39,15 +39,16 @@ __all__ = ["realtime"]
     "--robot-spin-us",
     type=click.FloatRange(min=0.0),
     default=None,
-    help="the same for the simulated robot's ticks (us)  [default: the whole period: it "
-    "never sleeps]",
+    help="the same for the simulated robot's ticks (us)  [default: the whole period, it "
+    "never sleeps; with --priority, 80 % of it]",
 )
 @click.option(
     "--priority",
     type=click.IntRange(1, 99),
     default=None,
-    help="SCHED_FIFO priority for both processes (needs the privilege; give spins below "
-    "the period with it: a FIFO process that never sleeps is throttled 50 ms a second)",
+    help="SCHED_FIFO priority for both processes (needs the privilege; keep spins below "
+    "the period with it: a FIFO process that never sleeps starves its CPU's kernel workers "
+    "or is throttled 50 ms a second)",
 )
 @click.option(
     "--no-pin",

@@ -24,10 +24,14 @@ import numpy as np
 from coopadapt.realtime.interface import RobotInfo, RobotLinkError, Sample
 from coopadapt.realtime.shm import COMMAND, STATUS, Layout, SharedBlock
 
-__all__ = ["SimulatedRobot"]
+__all__ = ["SimulatedRobot", "FIFO_SPIN_SHARE"]
 
 _log = logging.getLogger("coopadapt.realtime.simulated")
 _STOP_GRACE_S = 2.0  # how long a stopping robot may take before it is terminated
+#: under SCHED_FIFO the robot spins this share of each period before its tick, and sleeps
+#: the rest: 0.09-0.13 % of deadlines missed against 0.25 % spinning the whole period
+#: (docs/realtime.md, 2026-12-23)
+FIFO_SPIN_SHARE = 0.8
 
 
 class SimulatedRobot:
@@ -43,10 +47,12 @@ class SimulatedRobot:
     cpu : int or None
         The CPU the robot process is pinned to (None: unpinned).
     spin_s : float or None
-        How long before each tick the robot stops sleeping and spins (s); None (the
+        How long before each tick the robot stops sleeping and spins (s). None (the
         default): the whole period, so that it never sleeps (a process woken from a sleep
         steps 3 times slower on this project's VM, and its wake-ups come late:
-        docs/realtime.md).
+        docs/realtime.md); with a ``priority``, :data:`FIFO_SPIN_SHARE` of the period, so
+        that it sleeps the rest (a FIFO process that never sleeps starves its CPU's kernel
+        workers, or is throttled by the kernel).
     priority : int or None
         The robot process's ``SCHED_FIFO`` priority (None: ordinary scheduling).
     startup_timeout_s : float
@@ -73,7 +79,9 @@ class SimulatedRobot:
         )
         self._scenario = built.scenario
         self._cpu = cpu
-        self._spin_s = built.control_period if spin_s is None else spin_s
+        if spin_s is None:
+            spin_s = built.control_period * (1.0 if priority is None else FIFO_SPIN_SHARE)
+        self._spin_s = spin_s
         self._priority = priority
         self._startup_timeout_s = startup_timeout_s
         self._block: SharedBlock | None = None
@@ -155,6 +163,11 @@ class SimulatedRobot:
     def name(self) -> str | None:
         """The shared-memory segment's name (under /dev/shm), while open."""
         return None if self._block is None else self._block.name
+
+    @property
+    def spin_s(self) -> float:
+        """How long before each tick the robot stops sleeping and spins (s)."""
+        return self._spin_s
 
     @property
     def pid(self) -> int | None:
