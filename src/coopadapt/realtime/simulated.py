@@ -29,8 +29,9 @@ __all__ = ["SimulatedRobot", "FIFO_SPIN_SHARE"]
 _log = logging.getLogger("coopadapt.realtime.simulated")
 _STOP_GRACE_S = 2.0  # how long a stopping robot may take before it is terminated
 #: under SCHED_FIFO the robot spins this share of each period before its tick, and sleeps
-#: the rest: 0.09-0.13 % of deadlines missed against 0.25 % spinning the whole period
-#: (docs/realtime.md, 2026-12-23)
+#: the rest, so that its CPU's kernel workers can run: a median of 0.120 % of deadlines
+#: missed over 7 runs, against 0.253 % in a run spinning the whole period
+#: (docs/realtime.md, "Without steal")
 FIFO_SPIN_SHARE = 0.8
 
 
