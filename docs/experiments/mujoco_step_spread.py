@@ -15,36 +15,43 @@ from __future__ import annotations
 
 import subprocess
 import sys
-
-ONE_PROCESS = """
 import time
-import numpy as np
-import mujoco
-from coopadapt.bench.mujoco_peer import bench_load, pandas_around_load, set_chain_state
-from coopadapt.bench.mujoco_peer import welded_chain
 
-system, q, pose = pandas_around_load(2)
-chain = welded_chain(system, bench_load(), timestep=2e-3, weld_timeconst=4e-3,
-                     integrator="Euler", solimp=(0.9, 0.95, 0.001, 0.5, 2.0))
-medians = []
-for _ in range(3):
-    set_chain_state(chain, q, np.zeros(system.nv), pose, np.zeros(6))
-    samples = []
-    for _ in range(3000):
-        start = time.perf_counter()
-        mujoco.mj_step(chain.model, chain.data)
-        samples.append(time.perf_counter() - start)
-    medians.append(1e6 * float(np.median(samples)))
-print(" ".join(f"{m:.1f}" for m in medians))
-"""
+import numpy as np
+
+from coopadapt.bench.mujoco_peer import (
+    bench_load,
+    pandas_around_load,
+    set_chain_state,
+    welded_chain,
+)
+
+
+def one_process() -> None:
+    """Print this process's three round medians of the MuJoCo step (us)."""
+    import mujoco
+
+    system, q, pose = pandas_around_load(2)
+    chain = welded_chain(system, bench_load(), timestep=2e-3, weld_timeconst=4e-3,
+                         integrator="Euler", solimp=(0.9, 0.95, 0.001, 0.5, 2.0))  # fmt: skip
+    medians = []
+    for _ in range(3):
+        set_chain_state(chain, q, np.zeros(system.nv), pose, np.zeros(6))
+        samples = []
+        for _ in range(3000):
+            start = time.perf_counter()
+            mujoco.mj_step(chain.model, chain.data)
+            samples.append(time.perf_counter() - start)
+        medians.append(1e6 * float(np.median(samples)))
+    print(" ".join(f"{m:.1f}" for m in medians))
 
 
 def main(processes: int) -> None:
-    """Print each process's three round medians (us), then the range over all of them."""
+    """Print each fresh process's three round medians (us), then the range over all."""
     every = []
     for k in range(processes):
         line = subprocess.run(
-            [sys.executable, "-c", ONE_PROCESS], capture_output=True, text=True, check=True
+            [sys.executable, __file__, "--one"], capture_output=True, text=True, check=True
         ).stdout.strip()
         every += [float(x) for x in line.split()]
         print(f"process {k + 1}: {line} us")
@@ -52,4 +59,7 @@ def main(processes: int) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 6)
+    if sys.argv[1:] == ["--one"]:
+        one_process()
+    else:
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 6)
