@@ -7,6 +7,7 @@ import json
 import pytest
 from click.testing import CliRunner
 
+from coopadapt.bench.realtime import SETTINGS
 from coopadapt.cli import cli
 
 KEYS = (
@@ -62,7 +63,9 @@ def test_bench_quick_writes_every_documented_key(quick_bench):
     assert 0.0 < realtime["p50_us"] <= realtime["p99_us"] <= realtime["p999_us"]
     assert 0.0 <= realtime["missed_fraction"] <= 1.0
     assert ("the host took" in output) == (realtime["host_steal_s"] is not None)
-    assert ("other tasks here" in output) == (realtime["other_tasks_s"] is not None)
+    assert ("other tasks used" in output) == (realtime["other_tasks_s"] is not None)
+    assert realtime["settings"] == SETTINGS  # and the robot spun as they say
+    assert realtime["robot"]["spin_s"] == SETTINGS["robot_spin_s"]
     assert all(seconds >= 0.01 for _, seconds in realtime["other_tasks_top"])
     host = data["machine"]  # what tells one host from another
     assert set(host) >= {"cpu_model", "cpu_mhz", "cpus", "python_build", "python_probe_us"}

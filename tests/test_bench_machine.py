@@ -106,18 +106,18 @@ def _write_tasks(proc, tasks):
 
 
 def test_task_times_reads_names_with_spaces_and_parentheses(tmp_path):
-    tick = os.sysconf("SC_CLK_TCK")
     _write_tasks(tmp_path, {7: ("odd) (name", 1, 80, 30, 12), 9: ("kdamond.0", 2, 3, 0, 5)})
     (tmp_path / "self").mkdir()  # not a task
     assert stats.task_times(str(tmp_path)) == {
-        7: ("odd) (name", 1, 80, 42 / tick),
-        9: ("kdamond.0", 2, 3, 5 / tick),
+        7: ("odd) (name", 1, 80, 42),
+        9: ("kdamond.0", 2, 3, 5),
     }
 
 
-def test_other_tasks_count_what_others_gained_and_leave_this_process_out(tmp_path):
+def test_other_tasks_count_what_others_gained_and_leave_this_process_out(tmp_path, monkeypatch):
     tick = os.sysconf("SC_CLK_TCK")
-    own = os.getpid()
+    own = 500  # this process, as the class sees it: no other fake pid is 500 or 501
+    monkeypatch.setattr(stats.os, "getpid", lambda: own)
     before = {
         own: ("pytest", 1, 50, 100, 0),  # this process: left out
         own + 1: ("robot", own, 60, 50, 0),  # its child (the simulated robot): left out
@@ -139,7 +139,20 @@ def test_other_tasks_count_what_others_gained_and_leave_this_process_out(tmp_pat
     with stats.OtherTasks(keep=2, proc=str(tmp_path)) as others:
         _write_tasks(tmp_path, after)
     assert others.seconds == pytest.approx((30 + 2 + 3 + 5) / tick)
-    assert others.top == [["kdamond.0", pytest.approx(30 / tick)], ["kworker/0:1", 5 / tick]]
+    assert others.top == [["kdamond.0", 30 / tick], ["kworker/0:1", 5 / tick]]
+
+
+def test_other_tasks_keep_a_single_tick_and_give_none_without_a_first_reading(tmp_path):
+    tick = os.sysconf("SC_CLK_TCK")
+    _write_tasks(tmp_path, {3: ("kworker/1:1", 2, 1, 7, 3)})
+    with stats.OtherTasks(proc=str(tmp_path)) as others:
+        _write_tasks(tmp_path, {3: ("kworker/1:1", 2, 1, 7, 4)})  # one tick: 10 ms
+    assert others.top == [["kworker/1:1", 1 / tick]]
+    missing = tmp_path / "missing"
+    with stats.OtherTasks(proc=str(missing)) as blind:
+        missing.mkdir()  # /proc appears only after the block began: no difference to take
+        _write_tasks(missing, {3: ("kworker/1:1", 2, 1, 7, 4)})
+    assert blind.seconds is None and blind.top == []
 
 
 def test_other_tasks_find_a_grandchild_at_the_cpu_time_it_reports(tmp_path):

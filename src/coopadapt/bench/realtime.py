@@ -35,7 +35,9 @@ def run_measured(scenario: Scenario, cycles: int, **options) -> tuple[LoopReport
     """:func:`run_simulated` with ``options``: its report, and its figures with what else ran.
 
     What else ran: the host's steal (``host_steal_s``) and the machine's other tasks
-    (``other_tasks_s``, ``other_tasks_top``), over the whole run, set-up included.
+    (``other_tasks_s``, ``other_tasks_top``), over the whole :func:`run_simulated` call
+    (the build, the robot process's start and the loop). ``settings``: the ``options``
+    given (the robot's spin as it ran is in ``robot.spin_s``).
     """
     with HostSteal() as steal, OtherTasks() as others:
         report = run_simulated(scenario, cycles, **options)
@@ -43,6 +45,7 @@ def run_measured(scenario: Scenario, cycles: int, **options) -> tuple[LoopReport
         "host_steal_s": steal.seconds,
         "other_tasks_s": others.seconds,
         "other_tasks_top": others.top,
+        "settings": dict(options),
     }
 
 
@@ -50,7 +53,7 @@ def measure(quick: bool = False) -> dict:
     """The ``realtime_1khz`` figures above, as a dict."""
     scenario = at_rate(load_scenario(DEFAULT_SCENARIO), 1000.0)
     _, figures = run_measured(scenario, CYCLES[quick], **SETTINGS)
-    return {"realtime_1khz": figures | {"settings": dict(SETTINGS), "goal": GOAL}}
+    return {"realtime_1khz": figures | {"goal": GOAL}}  # figures["settings"]: SETTINGS
 
 
 def describe(result: dict) -> list[str]:
@@ -65,8 +68,9 @@ def describe(result: dict) -> list[str]:
     if steal is not None:
         meanwhile.append(f"the host took {1e3 * steal:.0f} ms of CPU meanwhile")
     if others is not None:
-        top = ", ".join(f"{name} {1e3 * s:.0f}" for name, s in f.get("other_tasks_top", []))
-        meanwhile.append(f"other tasks here {1e3 * others:.0f} ms" + (f" ({top})" if top else ""))
+        top = ", ".join(f"{name} {1e3 * s:.0f} ms" for name, s in f.get("other_tasks_top", []))
+        top = f" ({top})" if top else ""
+        meanwhile.append(f"the machine's other tasks used {1e3 * others:.0f} ms{top}")
     host = "".join(f"; {part}" for part in meanwhile)
     return [
         f"1 kHz loop ({f['cycles']} periods)    latency p50 {f['p50_us']:.0f} us, p99 "

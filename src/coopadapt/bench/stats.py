@@ -139,15 +139,14 @@ def _own_seconds() -> float:
     return times.user + times.system
 
 
-def task_times(proc: str = "/proc") -> dict[int, tuple[str, int, int, float]]:
-    """Every task's ``(name, parent pid, start, CPU seconds)`` by pid, from ``<pid>/stat``.
+def task_times(proc: str = "/proc") -> dict[int, tuple[str, int, int, int]]:
+    """Every task's ``(name, parent pid, start, CPU ticks)`` by pid, from ``<pid>/stat``.
 
     ``start`` is the task's start time since boot (clock ticks), which tells a task from a
-    later one given the same pid; the CPU seconds are user and system time (``utime +
-    stime``, a process's threads together). Tasks that end while they are read are left out;
-    an empty dict without ``proc``.
+    later one given the same pid; the CPU ticks are user and system time (``utime +
+    stime``, a process's threads together; ``os.sysconf("SC_CLK_TCK")`` of them a second).
+    Tasks that end while they are read are left out; an empty dict without ``proc``.
     """
-    tick = os.sysconf("SC_CLK_TCK")
     out = {}
     try:
         entries = [e for e in os.listdir(proc) if e.isdigit()]
@@ -162,8 +161,8 @@ def task_times(proc: str = "/proc") -> dict[int, tuple[str, int, int, float]]:
         name, _, rest = line[line.find("(") + 1 :].rpartition(")")  # a name may hold ") "
         fields = rest.split()
         try:  # after the name: state, ppid, ..., utime (12th), stime (13th), ..., start (20th)
-            cpu_s = (int(fields[11]) + int(fields[12])) / tick
-            out[int(entry)] = (name, int(fields[1]), int(fields[19]), cpu_s)
+            ticks = int(fields[11]) + int(fields[12])
+            out[int(entry)] = (name, int(fields[1]), int(fields[19]), ticks)
         except (IndexError, ValueError):
             continue
     return out
@@ -172,14 +171,16 @@ def task_times(proc: str = "/proc") -> dict[int, tuple[str, int, int, float]]:
 class OtherTasks:
     """The CPU time the machine's other tasks used during a ``with`` block, by task.
 
-    Other tasks: every process and kernel thread except this process and its direct
-    children (a 1 kHz run's simulated robot). ``seconds`` is their total (None without
-    /proc), ``top`` the largest, ``[name, seconds]`` from the largest down, those of 10 ms or
-    more (at most ``keep``; a kernel worker's name carries the work queue it last served).
-    A task started during the block counts from zero; one that ended during it is missed.
-    Accurate to one clock tick (10 ms) per task. On a virtual machine these tasks, not only
-    the host's steal, take the CPUs a fixed-rate loop spins on (the guest's own memory
-    reclaim, for one: docs/realtime.md).
+    Other tasks: every process and kernel thread visible in ``proc`` and alive at the end of
+    the block (one that ended during it is missed), except this process and its direct
+    children still running (a 1 kHz run's simulated robot has been stopped by then).
+    ``seconds`` is their total (None without ``proc``), ``top`` the largest, ``[name,
+    seconds]`` from the largest down, those of one clock tick (10 ms) or more, at most
+    ``keep`` (a kernel worker's name carries the work queue it last served). A task started
+    during the block counts from zero. Each task's figure is accurate to two clock ticks (its
+    user and its system time are each counted in whole ticks). On a virtual machine these
+    tasks, not only the host's steal, take the CPUs a fixed-rate loop spins on (the guest's
+    own memory reclaim, for one: docs/realtime.md).
     """
 
     def __init__(self, keep: int = 3, proc: str = "/proc"):
@@ -193,18 +194,19 @@ class OtherTasks:
 
     def __exit__(self, *_exc) -> None:
         end = task_times(self.proc)
-        if not end:
+        if not end or not self._start:  # without both, every task would count from boot
             return
         own = os.getpid()
-        used: dict[str, float] = {}
-        for pid, (name, parent, start, seconds) in end.items():
+        used: dict[str, int] = {}  # ticks by name
+        for pid, (name, parent, start, ticks) in end.items():
             if pid == own or parent == own:
                 continue
             before = self._start.get(pid)
             same = before is not None and before[2] == start  # not a new task on an old pid
-            spent = seconds - (before[3] if same else 0.0)
-            if spent > 0.0:
-                used[name] = used.get(name, 0.0) + spent
-        self.seconds = sum(used.values())
-        largest = sorted(used.items(), key=lambda item: -item[1])
-        self.top = [[name, seconds] for name, seconds in largest[: self.keep] if seconds >= 0.01]
+            spent = ticks - (before[3] if same else 0)
+            if spent > 0:
+                used[name] = used.get(name, 0) + spent
+        tick = os.sysconf("SC_CLK_TCK")
+        self.seconds = sum(used.values()) / tick
+        largest = sorted(used.items(), key=lambda item: (-item[1], item[0]))
+        self.top = [[name, ticks / tick] for name, ticks in largest[: self.keep]]

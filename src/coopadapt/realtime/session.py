@@ -44,8 +44,10 @@ def run_simulated(
     different CPUs. ``spin_s``: how long before a deadline the runner stops sleeping (on
     this machine a controller woken from a sleep computes 2-3 times slower than one kept
     busy: docs/realtime.md), ``robot_spin_s`` the same for the robot's ticks (None: the
-    whole period, the robot never sleeps, :class:`SimulatedRobot`); the other
-    options are :func:`run_fixed_rate`'s and :class:`SimulatedRobot`'s.
+    whole period, the robot never sleeps; with a ``priority``,
+    :data:`coopadapt.realtime.simulated.FIFO_SPIN_SHARE` of it: :class:`SimulatedRobot`);
+    the other options are :func:`run_fixed_rate`'s and :class:`SimulatedRobot`'s. The
+    report's ``robot`` figures include the spin the robot used (``spin_s``).
     """
     from coopadapt.scenario import build
 
@@ -76,5 +78,10 @@ def run_simulated(
             poll_sleep_s=poll_sleep_s,
             priority=priority,
         )
-    report.robot = {"ticks": robot.ticks, "held": robot.held, **robot.figures}
+    report.robot = {
+        "ticks": robot.ticks,
+        "held": robot.held,
+        "spin_s": robot.spin_s,
+        **robot.figures,
+    }
     return report
