@@ -5,10 +5,10 @@ Reads the figures that ``coopadapt realtime --out FILE.json`` (or a bench JSON's
 host's steal during the run (``host_steal_s``, in ms, and as a share of the two vCPUs'
 time), the CPU time of the machine's other tasks (``other_tasks_s``, in ms, where the run
 recorded it, and its largest task), the missed fraction, the runner's share of it (the
-torques late although their sample was read in time, and the samples skipped: at most what
-the controller's side caused, since a robot that publishes two samples back to back after a
-stall also makes the runner skip one), the latency p99.9, and the robot's tick lateness at
-p99.9. Then two least-squares lines of the missed fraction: on the steal
+torques late although their sample was read in time, and the samples skipped: an upper
+bound on what the controller's side caused, since a robot that publishes two samples back
+to back after a stall also makes the runner skip one), the latency p99.9, and the robot's
+tick lateness at p99.9. Then two least-squares lines of the missed fraction: on the steal
 share, through the runs that have it, and on the share of the steal and the other tasks
 together, through the runs that have both. Each gives how many deadlines a run misses per
 unit of CPU time taken from it, and what it would miss with none taken (the intercept),
