@@ -98,10 +98,11 @@ def _life_of_a_run(path, out) -> tuple[float, float]:
 
 
 def test_sigkill_at_20_random_moments_leaves_a_readable_file(tmp_path):
-    # A 60 s planar run lasts about 1.5-3 s on 2 cores after about 1.3 s of start-up (both
-    # measured first, by one whole run); kills drawn from 0.3 s to a little past the run's
-    # end land in the start-up (no folder yet), in the run and after it.
-    path = _write(tmp_path, _planar(60.0))
+    # A 15 s planar run lasts some 8 s on 2 cores, start-up and files included (measured
+    # first, by one whole run; on 2026-12-23 a 60 s run took 12.9 s and a 30 s one 9.5 s, so
+    # 60 s made this test 94-112 s); kills drawn from 0.3 s to a little past the run's end
+    # land in the start-up (no folder yet), in the run and after it.
+    path = _write(tmp_path, _planar(15.0))
     appears, ends = _life_of_a_run(path, tmp_path / "whole")
     rng = random.Random(20)
     files = []
