@@ -34,6 +34,7 @@ import pinocchio as pin
 from coopadapt.bench.stats import OthersLoad, median_spread, percentiles, time_calls
 from coopadapt.bench.systems import bench_load, controller_and_state, pandas_around_load
 from coopadapt.errors import CoopAdaptError
+from coopadapt.kernels.newton_euler import recursion_index
 from coopadapt.model.library import planar_robot
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant import Sensors
@@ -81,19 +82,24 @@ def step_case(system, q, pose, load) -> StepCase:
 def floor_calls(system, q) -> Callable[[int], None]:
     """The Pinocchio calls of one controller step, to be timed alone.
 
-    One pass on the robots' stacked model each: joint Jacobians and their rates, the grasp
-    placements, and the two regressors of the polarised Y_r.
+    One pass on the robots' stacked model: joint Jacobians and their rates, then the grasp
+    placements. Where the model has joints that the regressor's recursion does not cover
+    (:func:`coopadapt.kernels.newton_euler.recursion_index` is None), also the two
+    regressors of the polarised Y_r that the controller then calls.
     """
     stacked = system.stacked_model()
     model, data = stacked.model, stacked.model.createData()
     v = np.full(system.nv, 0.1)
+    n_parameters = sum(r.n_parameters for r in system.robots)
+    regressors = recursion_index(model, n_parameters) is None
 
     def calls(_j: int) -> None:
         pin.computeJointJacobiansTimeVariation(model, data, q, v)
         for frame in stacked.grasp_frame_ids:
             pin.updateFramePlacement(model, data, frame)
-        pin.computeJointTorqueRegressor(model, data, q, v, v)
-        pin.computeJointTorqueRegressor(stacked.weightless, data, q, v, v)
+        if regressors:
+            pin.computeJointTorqueRegressor(model, data, q, v, v)
+            pin.computeJointTorqueRegressor(stacked.weightless, data, q, v, v)
 
     return calls
 

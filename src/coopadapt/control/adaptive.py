@@ -40,8 +40,10 @@ from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
 from coopadapt.kernels.control import control_signals, torques_and_rates
 from coopadapt.kernels.control_layout import control_constants, control_layout, torque_constants
 from coopadapt.kernels.geometry import frame_jacobians
+from coopadapt.kernels.newton_euler import recursion_index, recursion_work
 from coopadapt.kernels.paths import PACKED
-from coopadapt.model.placements import FramePlacements
+from coopadapt.kernels.regressor_products import recursive_torques_and_rates
+from coopadapt.model.placements import FramePlacements, JointKinematics
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 from coopadapt.plant.sensors import Measurement
@@ -292,6 +294,23 @@ class AdaptiveController:
             "_torque_constants",
             torque_constants(m, k, self._k_r, self._rate_r, row_starts, parameter_starts),
         )
+        # Y_r Phat_r and Y_r^T s_r from one recursion over the joints where the model allows
+        # it (kernels/newton_euler.py), else from Pinocchio's polarised regressor
+        recursion = recursion_index(stacked.model, n_params)
+        recursion_args = refresh = None
+        if recursion is not None:
+            joints = JointKinematics(stacked.model, data)  # data.oMi after the Jacobians' pass
+            refresh = None if joints.in_place else joints.refresh
+            gravity = stacked.model.gravity
+            recursion_args = (
+                recursion,
+                np.concatenate([gravity.linear, gravity.angular]),
+                data.J,
+                joints.placements,
+                recursion_work(recursion),
+            )
+        object.__setattr__(self, "_recursion_args", recursion_args)
+        object.__setattr__(self, "_refresh_joints", refresh)
         layout = control_layout(m, n, k, n_params)
         object.__setattr__(self, "_layout", layout)
         # the signals' views in compute's order, made in one call
@@ -405,8 +424,11 @@ class AdaptiveController:
     def compute(self, meas: Measurement, state: ControllerState) -> ControlOutput:
         """The torque and the estimate rates for one sample (pure in its arguments).
 
-        Pinocchio gives the grasp Jacobians, their rates and the regressors; the arithmetic
-        of Eqs. (29)-(46) runs in the compiled kernels of :mod:`coopadapt.kernels.control`.
+        Pinocchio gives the grasp Jacobians, their rates and the joints' placements; the
+        arithmetic of Eqs. (29)-(46) runs in the compiled kernels of
+        :mod:`coopadapt.kernels.control`, the regressor's products Y_r Phat_r and Y_r^T s_r
+        in one recursion over the joints (:mod:`coopadapt.kernels.newton_euler`), or, for
+        a model with joints it does not cover, from Pinocchio's polarised regressor.
         The result depends only on the arguments, but the controller computes in its own
         scratch arrays: one controller must not be shared by threads running at once.
 
@@ -430,6 +452,8 @@ class AdaptiveController:
         q, qdot = meas.q, meas.qdot
         model, data = self._stacked.model, self._data
         pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
+        if self._refresh_joints is not None:  # the joints' placements are copies
+            self._refresh_joints()
         self._placements.update(self._grasps)
         if not self._costs_in_kernel:  # costs other than quadratic ones (or none)
             grads, hess_v = self._gradients, self._hessian_qdot
@@ -455,13 +479,18 @@ class AdaptiveController:
         ) = self._views(signals)  # fmt: skip
         if self._costs_in_kernel:
             costs = kernel_costs
-        y_plus, y_minus = polarised_regressor_terms(
-            model, self._stacked.weightless, data, q, half_sum, half_diff, a_r,
-            self._no_acceleration,
-        )  # fmt: skip  # Y_r = y_plus - y_minus, block-diagonal (n, p)
-        largest = torques_and_rates(
-            y_plus, y_minus, state.robot_parameters, w, signals, *self._torque_constants
-        )  # writes tau and rate_r into signals
+        if self._recursion_args is not None:  # writes tau and rate_r into signals
+            largest = recursive_torques_and_rates(
+                *self._recursion_args, state.robot_parameters, w, signals, *self._torque_constants
+            )
+        else:
+            y_plus, y_minus = polarised_regressor_terms(
+                model, self._stacked.weightless, data, q, half_sum, half_diff, a_r,
+                self._no_acceleration,
+            )  # fmt: skip  # Y_r = y_plus - y_minus, block-diagonal (n, p)
+            largest = torques_and_rates(
+                y_plus, y_minus, state.robot_parameters, w, signals, *self._torque_constants
+            )
         if status != -1 or not math.isfinite(largest):  # status -2: G G^T singular
             raise self._non_finite(meas, state)  # or the load's terms non-finite
         if self.robust.active:

@@ -91,9 +91,9 @@ def compiled_cache_present() -> bool:
     Checks the on-disk index of a kernel that every run compiles (the controller's); if
     Numba's cache layout cannot be read, answers True (no warning rather than a wrong one).
     """
-    from coopadapt.kernels.control import torques_and_rates
+    from coopadapt.kernels.control import control_signals
 
     try:
-        return os.path.exists(torques_and_rates._cache._cache_file._index_path)
+        return os.path.exists(control_signals._cache._cache_file._index_path)
     except AttributeError:
         return True

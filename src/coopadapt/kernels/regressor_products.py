@@ -2,8 +2,10 @@
 
 :func:`torques_and_rates` multiplies the polarised regressor
 (:func:`coopadapt.model.robot.polarised_regressor_terms`) by the estimates and by s_r over
-its diagonal blocks only, and writes the torque and the robot estimate rates into the
-signals' array of :func:`~coopadapt.kernels.control.control_signals`.
+its diagonal blocks only; :func:`recursive_torques_and_rates` gets the same two products
+from one Newton-Euler recursion over Pinocchio's kinematics, without forming the regressor
+(:mod:`coopadapt.kernels.newton_euler`). Both write the torque and the robot estimate rates
+into the signals' array of :func:`~coopadapt.kernels.control.control_signals`.
 """
 
 from __future__ import annotations
@@ -13,8 +15,9 @@ from numba import njit
 
 from coopadapt.kernels.control_layout import control_offsets, unpack_torque_constants
 from coopadapt.kernels.linalg import max_abs
+from coopadapt.kernels.newton_euler import polarised_products
 
-__all__ = ["torques_and_rates"]
+__all__ = ["torques_and_rates", "recursive_torques_and_rates"]
 
 
 @njit(cache=True)
@@ -89,8 +92,6 @@ def torques_and_rates(
     )
     at = control_offsets(m, n, k, p)
     s_r = signals[at[9] : at[9] + n]
-    jt_wrench = signals[at[17] : at[17] + n]
-    w2 = weight * weight
     y_p = np.zeros(n)  # Y_r Phat_r
     y_s = np.zeros(p)  # Y_r^T s_r
     plus_t, minus_t = regressor_plus.T, regressor_minus.T
@@ -99,6 +100,44 @@ def torques_and_rates(
         c0, c1 = parameter_starts[blk], parameter_starts[blk + 1]
         _difference_times(regressor_plus, regressor_minus, robot_parameters, r0, r1, c0, c1, y_p)
         _difference_times(plus_t, minus_t, s_r, c0, c1, r0, r1, y_s)
+    return _write_torques_and_rates(signals, at, y_p, y_s, k_r, robot_rate_gains, weight)
+
+
+@njit(cache=True)
+def recursive_torques_and_rates(
+    recursion, gravity6, joint_jacobians, joint_placements, work, robot_parameters, weight,
+    signals, index, values,
+):  # fmt: skip
+    """:func:`torques_and_rates` with ``Y_r Phat_r`` and ``Y_r^T s_r`` from the recursion.
+
+    ``recursion``, ``gravity6``, ``joint_jacobians``, ``joint_placements`` and ``work`` are
+    the arguments of :func:`~coopadapt.kernels.newton_euler.polarised_products` (the
+    Jacobians' pass of this sample at q); the velocities ``(qdot +- v_r) / 2``, ``a_r`` and
+    ``s_r`` are read from ``signals``. The same numbers as :func:`torques_and_rates` on
+    Pinocchio's polarised regressor to round-off, without its two passes.
+    """
+    m, k, n, p, _, _, k_r, robot_rate_gains = unpack_torque_constants(index, values)
+    at = control_offsets(m, n, k, p)
+    y_p = np.empty(n)  # Y_r Phat_r
+    y_s = np.empty(p)  # Y_r^T s_r
+    polarised_products(
+        recursion, gravity6, joint_jacobians, joint_placements,
+        signals[at[11] : at[11] + n], signals[at[12] : at[12] + n], signals[at[10] : at[10] + n],
+        signals[at[9] : at[9] + n], robot_parameters, work, y_p, y_s,
+    )  # fmt: skip
+    return _write_torques_and_rates(signals, at, y_p, y_s, k_r, robot_rate_gains, weight)
+
+
+@njit(cache=True)
+def _write_torques_and_rates(signals, at, y_p, y_s, k_r, robot_rate_gains, weight):
+    """The torque (Eq. 43) and rate_r (Eq. 45) into ``signals``, from Y_r Phat_r and Y_r^T s_r.
+
+    Returns ``max |[tau, rate_r]|`` (inf if any is not finite).
+    """
+    n, p = y_p.size, y_s.size
+    s_r = signals[at[9] : at[9] + n]
+    jt_wrench = signals[at[17] : at[17] + n]
+    w2 = weight * weight
     tau = at[19]
     for i in range(n):
         signals[tau + i] = y_p[i] - k_r[i] * s_r[i] + jt_wrench[i]  # Eq. (43)

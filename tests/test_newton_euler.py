@@ -1,0 +1,122 @@
+"""The regressor's products by recursion against Pinocchio's polarised regressor.
+
+:func:`coopadapt.kernels.newton_euler.polarised_products` gives ``Y_r x`` and ``Y_r^T s``
+without forming ``Y_r``; here Pinocchio's two regressor passes (independent code) form it,
+and the products agree to round-off: the largest difference seen was 1.3e-15 of the largest
+entry (the branching tree; 7e-16 for two Pandas), against a tolerance of 1e-12 of it. A
+sign or a frame wrong in any term moves the products by a share of order one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from coopadapt.control import AdaptiveController, ControllerState
+from coopadapt.kernels.newton_euler import polarised_products, recursion_index, recursion_work
+from coopadapt.model.placements import JointKinematics
+from coopadapt.plant import Plant, Sensors
+from coopadapt.trajectory import Hold
+from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
+
+SYSTEMS = [
+    pytest.param(two_pandas, id="pandas"),
+    pytest.param(two_planar_arms, id="planar-3R"),
+    pytest.param(two_ppp_robots, id="ppp"),
+]
+RELATIVE = 1e-12  # of the largest entry; measured 1.3e-15 at most
+
+
+def _tree_model() -> pin.Model:
+    """A branching tree of every joint kind the recursion covers, with off-axis bodies."""
+    rng = np.random.default_rng(7)
+    model = pin.Model()
+    kinds = [
+        pin.JointModelRX(), pin.JointModelPY(),
+        pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8])),
+        pin.JointModelPrismaticUnaligned(np.array([0.0, 0.6, 0.8])),
+        pin.JointModelRUBZ(), pin.JointModelRZ(), pin.JointModelPX(),
+    ]  # fmt: skip
+    parents = [0, 1, 2, 1, 4, 0, 6]  # joints 3 and 4 branch off joint 1; 6 is a second root
+    for i, (kind, parent) in enumerate(zip(kinds, parents, strict=True)):
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        joint = model.addJoint(parent, kind, placement, f"j{i}")
+        inertia = pin.Inertia(
+            rng.uniform(0.5, 2.0), 0.2 * rng.normal(size=3), np.diag(rng.uniform(0.1, 0.3, 3))
+        )
+        model.appendBodyToJoint(joint, inertia, pin.SE3.Identity())
+    model.gravity = pin.Motion(np.array([0.3, -0.2, -9.81]), np.zeros(3))
+    return model
+
+
+def _products_against_pinocchio(model, q, seed):
+    rng = np.random.default_rng(seed)
+    n = model.nv
+    qdot, half_sum, half_difference, acceleration, s = rng.normal(size=(5, n))
+    parameters = np.concatenate(
+        [model.inertias[j].toDynamicParameters() for j in range(1, model.njoints)]
+    ) * rng.uniform(0.5, 1.5, size=10 * (model.njoints - 1))
+    weightless = pin.Model(model)
+    weightless.gravity = pin.Motion.Zero()
+    data = model.createData()
+    expected = pin.computeJointTorqueRegressor(
+        model, data, q, half_sum, acceleration
+    ) - pin.computeJointTorqueRegressor(weightless, data, q, half_difference, np.zeros(n))
+    pin.computeJointJacobiansTimeVariation(model, data, q, qdot)  # what the controller runs
+    joints = JointKinematics(model, data)
+    joints.refresh()
+    index = recursion_index(model, parameters.size)
+    assert index is not None
+    gravity6 = np.concatenate([model.gravity.linear, model.gravity.angular])
+    y_p, y_s = np.full(n, np.nan), np.full(parameters.size, np.nan)  # written whole
+    polarised_products(index, gravity6, data.J, joints.placements, half_sum, half_difference,
+                       acceleration, s, parameters, recursion_work(index), y_p, y_s)  # fmt: skip
+    for got, want in ((y_p, expected @ parameters), (y_s, expected.T @ s)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=RELATIVE * np.abs(want).max())
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_recursive_products_equal_pinocchios_polarised_regressor(make, seed):
+    system, q, _ = make()
+    q = q + 0.3 * np.random.default_rng(seed).normal(size=q.size)
+    _products_against_pinocchio(system.stacked_model().model, q, seed)
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_recursive_products_cover_every_listed_joint_kind_on_a_branching_tree(seed):
+    model = _tree_model()
+    bound = np.ones(model.nq)
+    _products_against_pinocchio(model, pin.randomConfiguration(model, -bound, bound), seed)
+
+
+def test_recursion_refuses_joints_it_does_not_cover_and_other_parameter_counts():
+    model = _tree_model()
+    assert recursion_index(model, 10 * (model.njoints - 1)) is not None
+    assert recursion_index(model, 10 * (model.njoints - 1) - 10) is None
+    ball = pin.Model(model)
+    joint = ball.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
+    ball.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
+    assert recursion_index(ball, 10 * (ball.njoints - 1)) is None
+
+
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_controller_torques_and_rates_equal_those_from_pinocchios_regressor(make):
+    """The controller's default path (the recursion) against its regressor path."""
+    system, q, load_pose = make()
+    rng = np.random.default_rng(5)
+    plant = Plant(system, box_load(), step=2e-3)
+    state = plant.initial_state(load_pose, q)
+    state = state._replace(qdot=state.qdot + 0.1 * rng.normal(size=q.size))
+    meas = Sensors(plant).measure(state, np.zeros(system.nv))
+    robots = np.concatenate([r.parameters for r in system.robots])
+    estimates = ControllerState(robots * rng.uniform(0.5, 1.5, robots.size), box_load().parameters)
+    by_recursion = AdaptiveController(system, Hold(load_pose))
+    assert by_recursion._recursion_args is not None
+    by_regressor = AdaptiveController(system, Hold(load_pose))
+    object.__setattr__(by_regressor, "_recursion_args", None)  # the fallback's path
+    got, want = by_recursion.compute(meas, estimates), by_regressor.compute(meas, estimates)
+    for a, b in ((got.tau, want.tau), (got.robot_parameter_rate, want.robot_parameter_rate)):
+        assert np.abs(b).max() > 0.0
+        np.testing.assert_allclose(a, b, rtol=0, atol=RELATIVE * np.abs(b).max())
