@@ -3,7 +3,8 @@
 Not run by pytest. Times, on the default scenario's initial state (medians of 9 rounds,
 microseconds per call): the Pinocchio calls the plant and the controller need (the floor),
 the compiled closed-chain solve alone and as the plant calls it, one plant step and the
-compiled calls it is made of, one controller step; then the controller inside the loop
+compiled calls it is made of, one controller step, the regressor's products by the
+controller's recursion and by Pinocchio's regressor; then the controller inside the loop
 (its first call in each period) against the same call repeated at once (warm caches). Run
 it alone on the machine:
 
@@ -19,6 +20,7 @@ import pinocchio as pin
 
 from coopadapt.kernels.integrate import rk4_combine, rk4_point
 from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
+from coopadapt.kernels.regressor_products import recursive_torques_and_rates, torques_and_rates
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.scenario import DEFAULT_SCENARIO, build, load_scenario
 
@@ -56,7 +58,6 @@ def main() -> None:
         pin.computeJointJacobiansTimeVariation(stacked.model, cdata, q, v)
         for frame in stacked.grasp_frame_ids:
             pin.updateFramePlacement(stacked.model, cdata, frame)
-        polarised_regressor_terms(stacked.model, stacked.weightless, cdata, q, half, half, half)
 
     floor_plant, floor_controller = _us(plant_pass), _us(controller_calls)
     print(f"Pinocchio floor: plant 4 x {floor_plant:.1f} us, controller {floor_controller:.1f} us")
@@ -99,6 +100,26 @@ def main() -> None:
     meas = built.sensors.measure(state, tau)
     isolated = _us(lambda: controller.compute(meas, built.estimates), 1000)
     print(f"controller step, the same sample repeated: {isolated:.1f} us")
+    # the regressor's products of one sample: the controller's recursion, and the two
+    # regressor passes and their products that it replaces (any signals: the cost is the same)
+    signals = np.random.default_rng(0).normal(size=max(s.stop for s in controller._layout.values()))
+    robots, weight = built.estimates.robot_parameters, 1.0
+    pin.computeJointJacobiansTimeVariation(stacked.model, cdata, q, v)
+    recursion = _us(
+        lambda: recursive_torques_and_rates(*controller._recursion_args, robots, weight, signals,
+                                            *controller._torque_constants)
+    )  # fmt: skip
+
+    def by_regressor():
+        plus, minus = polarised_regressor_terms(
+            stacked.model, stacked.weightless, cdata, q, half, half, half
+        )
+        torques_and_rates(plus, minus, robots, weight, signals, *controller._torque_constants)
+
+    print(
+        f"the regressor's products Y_r Phat_r and Y_r^T s_r: by the recursion {recursion:.1f} "
+        f"us, by Pinocchio's two regressor passes and their products {_us(by_regressor):.1f} us"
+    )
     first, again = [], []
     compute = controller.compute
 

@@ -1,13 +1,15 @@
-"""The controller's arithmetic, Eqs. (29)-(46), as two compiled kernels around the regressors.
+"""The controller's arithmetic, Eqs. (29)-(46), as two compiled kernels a sample.
 
 :func:`control_signals` gives the load and robot reference signals (Eqs. 29, 33-34, 41-42)
 from the measured state and the grasp Jacobians, and the load's share of the torque and the
-load estimate rate (Eqs. 43-44, 46); the caller then evaluates the robot regressors with
-Pinocchio at the velocities it returns; :func:`torques_and_rates` (in
-:mod:`~coopadapt.kernels.regressor_products`, re-exported here) gives the torque (Eq. 43)
-and the robot estimate rates (Eq. 45). The formulas are derived in
-:mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`. Two calls a
-sample, with the constants in two arrays (:func:`~.control_layout.control_constants`),
+load estimate rate (Eqs. 43-44, 46). :func:`recursive_torques_and_rates` then gives the
+torque (Eq. 43) and the robot estimate rates (Eq. 45) at the velocities it returns, by one
+recursion over the joints (:mod:`~coopadapt.kernels.newton_euler`); for joints that the
+recursion does not cover, the caller evaluates the robot regressors with Pinocchio and
+:func:`torques_and_rates` multiplies them (both kernels in
+:mod:`~coopadapt.kernels.regressor_products`, re-exported here). The formulas are
+derived in :mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`. Two
+calls a sample, with the constants in two arrays (:func:`~.control_layout.control_constants`),
 because Numba's dispatch costs about 60 ns an argument and each returned array about
 0.35 us.
 
@@ -43,13 +45,14 @@ from coopadapt.kernels.linalg import (
 )
 from coopadapt.kernels.paths import path_sample_into
 from coopadapt.kernels.quadratic_cost import quadratic_costs_into
-from coopadapt.kernels.regressor_products import torques_and_rates
+from coopadapt.kernels.regressor_products import recursive_torques_and_rates, torques_and_rates
 from coopadapt.kernels.so3 import jlog3, log3
 
 __all__ = [
     "load_reference6",
     "control_signals",
     "torques_and_rates",
+    "recursive_torques_and_rates",
 ]
 
 
