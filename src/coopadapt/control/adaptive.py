@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from operator import itemgetter
 from typing import ClassVar
 
@@ -140,6 +140,11 @@ class Gains:
     def __post_init__(self):
         if not (np.isfinite(self.gamma) and self.gamma > 0.0):
             raise ParameterError("gain gamma", self.gamma, "positive (1/s)")
+
+
+def _rebuild(cls, given: dict):
+    """A controller of class ``cls`` made anew from its fields (what its pickles call)."""
+    return cls(**given)
 
 
 @dataclass(frozen=True, eq=False)
@@ -317,6 +322,16 @@ class AdaptiveController:
         object.__setattr__(self, "_views", itemgetter(*(layout[f] for f in _OUTPUT_FIELDS)))
         object.__setattr__(self, "_status", layout["status"].start)
         object.__setattr__(self, "_path_input", getattr(self.trajectory, "path_input", None))
+
+    def __reduce__(self):
+        """Copies and pickles rebuild the controller from its fields (``__post_init__`` again).
+
+        Its scratch holds views into its Pinocchio data (``data.J``, ``data.dJ``, the joints'
+        placements), which a copy would turn into frozen arrays that no pass fills: the
+        torques would come from the Jacobians of the state at the copy.
+        """
+        given = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+        return (_rebuild, (type(self), given))
 
     @property
     def has_lyapunov(self) -> bool:

@@ -60,6 +60,7 @@ class ConstrainedChain:
             constraint.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(0.0, 0.0))
             constraints.append(constraint)
         self.system = system
+        self.load = load
         self.model = model
         self.constraints = constraints
         self.data = model.createData()
@@ -79,6 +80,10 @@ class ConstrainedChain:
         self._n0 = system.robots[0].nv
         self._load_to_grasp0 = system.transform_load_to_grasp0
         self._grasp0_to_load = system.transform_grasp_to_load[0]
+
+    def __reduce__(self):
+        """Copies and pickles rebuild the chain (Pinocchio's constraint models do not pickle)."""
+        return (ConstrainedChain, (self.system, self.load))
 
     def _grasp_jacobians(self, q: np.ndarray) -> np.ndarray:
         """Every robot's world-aligned grasp Jacobian, its own columns, (6, n)."""

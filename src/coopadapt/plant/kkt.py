@@ -96,6 +96,14 @@ class KktChain:
             self._work,
         )
 
+    def __reduce__(self):
+        """Copies and pickles rebuild the chain over data of their own.
+
+        Its arrays are views into its Pinocchio data (``data.J``, ``data.M``, ``data.nle``,
+        the joints' terms), which a copy would turn into frozen arrays that no pass fills.
+        """
+        return (KktChain, (self.system, self.load))
+
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
         """Pinocchio on the stacked model: D, J, C qdot + G, the joints' placements and motions."""
         model, data = self._model, self._data
