@@ -24,7 +24,7 @@ terms at ``(u_+, a_r)`` less the weightless ones at ``(u_-, 0)``.
 One joint, one velocity: the recursion covers joints of one degree of freedom whose motion
 subspace is constant in their own axes (revolute and prismatic, aligned or not, bounded or
 not: :data:`RECURSIVE_JOINTS`); a model with any other joint keeps Pinocchio's regressor.
-Everything is compared with Pinocchio's regressor in ``tests/test_kernels.py``.
+Both products are compared with Pinocchio's regressor in ``tests/test_newton_euler.py``.
 """
 
 from __future__ import annotations
