@@ -70,6 +70,16 @@ def test_a_copied_controller_computes_as_the_original(composite, copier):
     twin = copier(controller)
     meas = sensors.measure(moved, tau)
     want, got = controller.compute(meas, estimates), twin.compute(meas, estimates)
-    for a, b in zip(got, want, strict=True):
-        if isinstance(b, np.ndarray):
-            np.testing.assert_array_equal(a, b)
+    _assert_same(got, want)
+
+
+def _assert_same(got, want):
+    """Equal arrays and numbers, through tuples (the outputs, the composite's filters)."""
+    if isinstance(want, tuple):
+        assert isinstance(got, tuple) and len(got) == len(want)
+        for a, b in zip(got, want, strict=True):
+            _assert_same(a, b)
+    elif isinstance(want, np.ndarray):
+        np.testing.assert_array_equal(got, want)
+    else:
+        assert got == want or (got != got and want != want)  # NaN equals NaN here

@@ -37,8 +37,9 @@ def _tree_model() -> pin.Model:
         pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8])),
         pin.JointModelPrismaticUnaligned(np.array([0.0, 0.6, 0.8])),
         pin.JointModelRUBZ(), pin.JointModelRZ(), pin.JointModelPX(),
+        pin.JointModelHelicalUnaligned(np.array([0.8, 0.6, 0.0]), 0.05), pin.JointModelHZ(-0.1),
     ]  # fmt: skip
-    parents = [0, 1, 2, 1, 4, 0, 6]  # joints 3 and 4 branch off joint 1; 6 is a second root
+    parents = [0, 1, 2, 1, 4, 0, 6, 3, 8]  # 3 and 4 branch off 1; 6 is a second root
     for i, (kind, parent) in enumerate(zip(kinds, parents, strict=True)):
         placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
         joint = model.addJoint(parent, kind, placement, f"j{i}")
@@ -95,10 +96,11 @@ def test_recursion_refuses_joints_it_does_not_cover_and_other_parameter_counts()
     model = _tree_model()
     assert recursion_index(model, 10 * (model.njoints - 1)) is not None
     assert recursion_index(model, 10 * (model.njoints - 1) - 10) is None
-    ball = pin.Model(model)
-    joint = ball.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
-    ball.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
-    assert recursion_index(ball, 10 * (ball.njoints - 1)) is None
+    for other in (pin.JointModelSpherical(), pin.JointModelComposite(pin.JointModelRX())):
+        extended = pin.Model(model)  # a ball joint (three velocities), a one-velocity composite
+        joint = extended.addJoint(0, other, pin.SE3.Identity(), "other")
+        extended.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
+        assert recursion_index(extended, 10 * (extended.njoints - 1)) is None
 
 
 @pytest.mark.parametrize("make", SYSTEMS)
@@ -120,3 +122,20 @@ def test_controller_torques_and_rates_equal_those_from_pinocchios_regressor(make
     for a, b in ((got.tau, want.tau), (got.robot_parameter_rate, want.robot_parameter_rate)):
         assert np.abs(b).max() > 0.0
         np.testing.assert_allclose(a, b, rtol=0, atol=RELATIVE * np.abs(b).max())
+
+
+def test_controller_with_copied_joint_placements_computes_as_with_views(monkeypatch):
+    """Where Pinocchio's data cannot be viewed in place, the refreshed copies give the same."""
+    system, q, load_pose = two_pandas()
+    plant = Plant(system, box_load(), step=2e-3)
+    state = plant.initial_state(load_pose, q)
+    meas = Sensors(plant).measure(state, np.zeros(system.nv))
+    estimates = ControllerState(np.concatenate([r.parameters for r in system.robots]),
+                                box_load().parameters)  # fmt: skip
+    with_views = AdaptiveController(system, Hold(load_pose))
+    monkeypatch.setattr("coopadapt.model.placements._vector_view", lambda *args: None)
+    with_copies = AdaptiveController(system, Hold(load_pose))
+    assert with_copies._refresh_joints is not None and with_views._refresh_joints is None
+    got, want = with_copies.compute(meas, estimates), with_views.compute(meas, estimates)
+    np.testing.assert_array_equal(got.tau, want.tau)
+    np.testing.assert_array_equal(got.robot_parameter_rate, want.robot_parameter_rate)

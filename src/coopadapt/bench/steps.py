@@ -2,8 +2,9 @@
 
 * ``controller_step_us``: one controller step of two Pandas (p50, p99, p999 over many
   states of a run);
-* ``floor_us``: the Pinocchio calls that one controller step needs, timed alone: the floor
-  that the Python overhead sits on (``overhead_ratio`` = p50 / floor);
+* ``floor_us``: the Pinocchio calls that one controller step makes, timed alone: the floor
+  that the rest of the step, Python and the compiled arithmetic, sits on
+  (``overhead_ratio`` = p50 / floor);
 * ``plant_step_us``: one RK4 plant step of 2 ms with the grasp check (and projection where
   needed), from states and torques of a run;
 * ``controller_step_us_by_k``: the controller's p50 for k = 2, 3, 4, 8 Pandas around one

@@ -306,7 +306,7 @@ class AdaptiveController:
         if recursion is not None:
             joints = JointKinematics(stacked.model, data)  # data.oMi after the Jacobians' pass
             refresh = None if joints.in_place else joints.refresh
-            gravity = stacked.model.gravity
+            gravity = stacked.model.gravity  # fixed with the model, as in control_constants
             recursion_args = (
                 recursion,
                 np.concatenate([gravity.linear, gravity.angular]),

@@ -22,8 +22,9 @@ pi`` (using ``w^T (v x* h) = -(v x w)^T h``). The polarised products are the wit
 terms at ``(u_+, a_r)`` less the weightless ones at ``(u_-, 0)``.
 
 One joint, one velocity: the recursion covers joints of one degree of freedom whose motion
-subspace is constant in their own axes (revolute and prismatic, aligned or not, bounded or
-not: :data:`RECURSIVE_JOINTS`); a model with any other joint keeps Pinocchio's regressor.
+subspace is constant in their own axes (revolute, prismatic and helical, aligned or not,
+bounded or not: :data:`RECURSIVE_JOINTS`); a model with any other joint (spherical,
+planar, free-flyer, composite, mimic) keeps Pinocchio's regressor.
 Both products are compared with Pinocchio's regressor in ``tests/test_newton_euler.py``.
 """
 
@@ -47,6 +48,7 @@ RECURSIVE_JOINTS = frozenset(
     for name in (
         "RX", "RY", "RZ", "RevoluteUnaligned", "RUBX", "RUBY", "RUBZ",
         "RevoluteUnboundedUnaligned", "PX", "PY", "PZ", "PrismaticUnaligned",
+        "HX", "HY", "HZ", "HelicalUnaligned",
     )
 )  # fmt: skip
 
@@ -58,8 +60,9 @@ def recursion_index(model: pin.Model, n_parameters: int) -> np.ndarray | None:
     """``[njoints, parents (njoints), velocity index (njoints)]`` for the recursion, or None.
 
     None where a joint is not one of :data:`RECURSIVE_JOINTS` or the parameters are not ten
-    per joint in the joints' order (``n_parameters != 10 (njoints - 1)``): the caller then
-    uses Pinocchio's regressor.
+    per joint (``n_parameters != 10 (njoints - 1)``): the caller then uses Pinocchio's
+    regressor. The parameters are assumed in the joints' order, joint j's ten at
+    ``10 (j - 1)``, as Pinocchio's regressor lays out its columns.
     """
     count = model.njoints
     if n_parameters != 10 * (count - 1) or model.nv != count - 1:
