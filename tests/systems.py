@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 import coopadapt as ca
 from coopadapt.model.system import CooperativeSystem
@@ -184,3 +185,12 @@ def run_rich(system, q, pose, *, period, duration, gains, wrong=True, costs=True
         internal_force=squeeze_wrenches(system, 10.0),
         composite=composite,
     )
+
+
+#: the three systems the kernel tests run on, as pytest parameters (each a maker of
+#: ``(system, q, load_pose)``)
+SYSTEMS = [
+    pytest.param(two_pandas, id="pandas"),
+    pytest.param(two_planar_arms, id="planar-3R"),
+    pytest.param(two_ppp_robots, id="ppp"),
+]

@@ -28,13 +28,7 @@ from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.plant import Plant, Sensors
 from coopadapt.spatial import se3
 from coopadapt.trajectory import Hold, Waypoints
-from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
-
-SYSTEMS = [
-    pytest.param(two_pandas, id="pandas"),
-    pytest.param(two_planar_arms, id="planar-3R"),
-    pytest.param(two_ppp_robots, id="ppp"),
-]
+from systems import SYSTEMS, box_load, two_pandas
 
 
 def _block_diagonal(rng, rows, params):

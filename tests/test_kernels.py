@@ -20,14 +20,9 @@ from coopadapt.model.placements import FramePlacements, JointKinematics
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.plant import Plant, Sensors
 from coopadapt.trajectory import Hold
-from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
+from systems import SYSTEMS, box_load, two_pandas, two_planar_arms, two_ppp_robots
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-SYSTEMS = [
-    pytest.param(two_pandas, id="pandas"),
-    pytest.param(two_planar_arms, id="planar-3R"),
-    pytest.param(two_ppp_robots, id="ppp"),
-]
 
 
 def _rotation_vectors():

@@ -18,13 +18,8 @@ from coopadapt.kernels.newton_euler import polarised_products, recursion_index, 
 from coopadapt.model.placements import JointKinematics
 from coopadapt.plant import Plant, Sensors
 from coopadapt.trajectory import Hold
-from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
+from systems import SYSTEMS, box_load, two_pandas
 
-SYSTEMS = [
-    pytest.param(two_pandas, id="pandas"),
-    pytest.param(two_planar_arms, id="planar-3R"),
-    pytest.param(two_ppp_robots, id="ppp"),
-]
 RELATIVE = 1e-12  # of the largest entry; measured 1.3e-15 at most
 
 
@@ -115,9 +110,10 @@ def test_controller_torques_and_rates_equal_those_from_pinocchios_regressor(make
     robots = np.concatenate([r.parameters for r in system.robots])
     estimates = ControllerState(robots * rng.uniform(0.5, 1.5, robots.size), box_load().parameters)
     by_recursion = AdaptiveController(system, Hold(load_pose))
-    assert by_recursion._recursion_args is not None
+    assert not by_recursion.regressor_passes
     by_regressor = AdaptiveController(system, Hold(load_pose))
     object.__setattr__(by_regressor, "_recursion_args", None)  # the fallback's path
+    assert by_regressor.regressor_passes
     got, want = by_recursion.compute(meas, estimates), by_regressor.compute(meas, estimates)
     for a, b in ((got.tau, want.tau), (got.robot_parameter_rate, want.robot_parameter_rate)):
         assert np.abs(b).max() > 0.0

@@ -35,7 +35,6 @@ import pinocchio as pin
 from coopadapt.bench.stats import OthersLoad, median_spread, percentiles, time_calls
 from coopadapt.bench.systems import bench_load, controller_and_state, pandas_around_load
 from coopadapt.errors import CoopAdaptError
-from coopadapt.kernels.newton_euler import recursion_index
 from coopadapt.model.library import planar_robot
 from coopadapt.model.system import CooperativeSystem
 from coopadapt.plant import Sensors
@@ -80,19 +79,17 @@ def step_case(system, q, pose, load) -> StepCase:
     )
 
 
-def floor_calls(system, q) -> Callable[[int], None]:
-    """The Pinocchio calls of one controller step, to be timed alone.
+def floor_calls(controller, q) -> Callable[[int], None]:
+    """The Pinocchio calls of one step of ``controller`` at q, to be timed alone.
 
     One pass on the robots' stacked model: joint Jacobians and their rates, then the grasp
-    placements. Where the model has joints that the regressor's recursion does not cover
-    (:func:`coopadapt.kernels.newton_euler.recursion_index` is None), also the two
-    regressors of the polarised Y_r that the controller then calls.
+    placements; and the two regressors of the polarised Y_r where the controller forms them
+    (:attr:`~coopadapt.control.AdaptiveController.regressor_passes`).
     """
-    stacked = system.stacked_model()
+    stacked = controller.system.stacked_model()
     model, data = stacked.model, stacked.model.createData()
-    v = np.full(system.nv, 0.1)
-    n_parameters = sum(r.n_parameters for r in system.robots)
-    regressors = recursion_index(model, n_parameters) is None
+    v = np.full(model.nv, 0.1)
+    regressors = controller.regressor_passes
 
     def calls(_j: int) -> None:
         pin.computeJointJacobiansTimeVariation(model, data, q, v)
@@ -143,8 +140,8 @@ def timed_rounds(rounds: int, n_main: int, n_each: int, offset: int = 0) -> dict
         cases[f"k{k}"] = step_case(*pandas_around_load(k), load)
     for links in LINKS:
         cases[f"n{links}"] = step_case(*_planar_pair(links), load)
-    system, q, _ = pandas_around_load(2)
-    floor_call = floor_calls(system, q)
+    system, q, pose = pandas_around_load(2)
+    floor_call = floor_calls(controller_and_state(system, q, pose, load)[2], q)
     names = list(cases)
     out: dict = {"controller": {name: [] for name in names}, "plant": {}, "floor": [], "others": []}
     for r in range(offset, offset + rounds):

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
+from functools import partial
 from operator import itemgetter
 from typing import ClassVar
 
@@ -140,11 +141,6 @@ class Gains:
     def __post_init__(self):
         if not (np.isfinite(self.gamma) and self.gamma > 0.0):
             raise ParameterError("gain gamma", self.gamma, "positive (1/s)")
-
-
-def _rebuild(cls, given: dict):
-    """A controller of class ``cls`` made anew from its fields (what its pickles call)."""
-    return cls(**given)
 
 
 @dataclass(frozen=True, eq=False)
@@ -331,7 +327,16 @@ class AdaptiveController:
         torques would come from the Jacobians of the state at the copy.
         """
         given = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
-        return (_rebuild, (type(self), given))
+        return (partial(type(self), **given), ())
+
+    @property
+    def regressor_passes(self) -> bool:
+        """Whether :meth:`compute` forms Pinocchio's polarised regressor (two passes).
+
+        False where the recursion of :mod:`coopadapt.kernels.newton_euler` covers every
+        joint of the robots (it then gives the regressor's products without them).
+        """
+        return self._recursion_args is None
 
     @property
     def has_lyapunov(self) -> bool:

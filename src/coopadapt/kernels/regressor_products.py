@@ -118,8 +118,8 @@ def recursive_torques_and_rates(
     """
     m, k, n, p, _, _, k_r, robot_rate_gains = unpack_torque_constants(index, values)
     at = control_offsets(m, n, k, p)
-    y_p = np.empty(n)  # Y_r Phat_r
-    y_s = np.empty(p)  # Y_r^T s_r
+    y_p = signals[at[19] : at[19] + n]  # Y_r Phat_r, in tau's place
+    y_s = signals[at[20] : at[20] + p]  # Y_r^T s_r, in rate_r's place
     polarised_products(
         recursion, gravity6, joint_jacobians, joint_placements,
         signals[at[11] : at[11] + n], signals[at[12] : at[12] + n], signals[at[10] : at[10] + n],
@@ -132,7 +132,8 @@ def recursive_torques_and_rates(
 def _write_torques_and_rates(signals, at, y_p, y_s, k_r, robot_rate_gains, weight):
     """The torque (Eq. 43) and rate_r (Eq. 45) into ``signals``, from Y_r Phat_r and Y_r^T s_r.
 
-    Returns ``max |[tau, rate_r]|`` (inf if any is not finite).
+    ``y_p`` and ``y_s`` may be the fields ``tau`` and ``rate_r`` themselves (each entry is
+    read before it is written). Returns ``max |[tau, rate_r]|`` (inf if any is not finite).
     """
     n, p = y_p.size, y_s.size
     s_r = signals[at[9] : at[9] + n]
