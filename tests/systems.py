@@ -187,6 +187,32 @@ def run_rich(system, q, pose, *, period, duration, gains, wrong=True, costs=True
     )
 
 
+def branching_tree(parents=(0, 1, 2, 1, 4, 0, 6, 3, 8)) -> pin.Model:
+    """A branching tree of every one-velocity joint kind, with off-axis bodies and gravity.
+
+    ``parents``: each joint's parent (joint i + 1's); by default 3 and 4 branch off 1, 6 is
+    a second root, and 8 hangs off 3 after other branches (not in depth-first order).
+    """
+    rng = np.random.default_rng(7)
+    model = pin.Model()
+    kinds = [
+        pin.JointModelRX(), pin.JointModelPY(),
+        pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8])),
+        pin.JointModelPrismaticUnaligned(np.array([0.0, 0.6, 0.8])),
+        pin.JointModelRUBZ(), pin.JointModelRZ(), pin.JointModelPX(),
+        pin.JointModelHelicalUnaligned(np.array([0.8, 0.6, 0.0]), 0.05), pin.JointModelHZ(-0.1),
+    ]  # fmt: skip
+    for i, (kind, parent) in enumerate(zip(kinds, parents, strict=True)):
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+        joint = model.addJoint(parent, kind, placement, f"j{i}")
+        inertia = pin.Inertia(
+            rng.uniform(0.5, 2.0), 0.2 * rng.normal(size=3), np.diag(rng.uniform(0.1, 0.3, 3))
+        )
+        model.appendBodyToJoint(joint, inertia, pin.SE3.Identity())
+    model.gravity = pin.Motion(np.array([0.3, -0.2, -9.81]), np.zeros(3))
+    return model
+
+
 #: the three systems the kernel tests run on, as pytest parameters (each a maker of
 #: ``(system, q, load_pose)``)
 SYSTEMS = [

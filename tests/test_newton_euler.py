@@ -18,32 +18,9 @@ from coopadapt.kernels.newton_euler import polarised_products, recursion_index, 
 from coopadapt.model.placements import JointKinematics
 from coopadapt.plant import Plant, Sensors
 from coopadapt.trajectory import Hold
-from systems import SYSTEMS, box_load, two_pandas
+from systems import SYSTEMS, box_load, branching_tree, two_pandas
 
 RELATIVE = 1e-12  # of the largest entry; measured 1.3e-15 at most
-
-
-def _tree_model() -> pin.Model:
-    """A branching tree of every joint kind the recursion covers, with off-axis bodies."""
-    rng = np.random.default_rng(7)
-    model = pin.Model()
-    kinds = [
-        pin.JointModelRX(), pin.JointModelPY(),
-        pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8])),
-        pin.JointModelPrismaticUnaligned(np.array([0.0, 0.6, 0.8])),
-        pin.JointModelRUBZ(), pin.JointModelRZ(), pin.JointModelPX(),
-        pin.JointModelHelicalUnaligned(np.array([0.8, 0.6, 0.0]), 0.05), pin.JointModelHZ(-0.1),
-    ]  # fmt: skip
-    parents = [0, 1, 2, 1, 4, 0, 6, 3, 8]  # 3 and 4 branch off 1; 6 is a second root
-    for i, (kind, parent) in enumerate(zip(kinds, parents, strict=True)):
-        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
-        joint = model.addJoint(parent, kind, placement, f"j{i}")
-        inertia = pin.Inertia(
-            rng.uniform(0.5, 2.0), 0.2 * rng.normal(size=3), np.diag(rng.uniform(0.1, 0.3, 3))
-        )
-        model.appendBodyToJoint(joint, inertia, pin.SE3.Identity())
-    model.gravity = pin.Motion(np.array([0.3, -0.2, -9.81]), np.zeros(3))
-    return model
 
 
 def _products_against_pinocchio(model, q, seed):
@@ -82,13 +59,13 @@ def test_recursive_products_equal_pinocchios_polarised_regressor(make, seed):
 
 @pytest.mark.parametrize("seed", [3, 4])
 def test_recursive_products_cover_every_listed_joint_kind_on_a_branching_tree(seed):
-    model = _tree_model()
+    model = branching_tree()
     bound = np.ones(model.nq)
     _products_against_pinocchio(model, pin.randomConfiguration(model, -bound, bound), seed)
 
 
 def test_recursion_refuses_joints_it_does_not_cover_and_other_parameter_counts():
-    model = _tree_model()
+    model = branching_tree()
     assert recursion_index(model, 10 * (model.njoints - 1)) is not None
     assert recursion_index(model, 10 * (model.njoints - 1) - 10) is None
     for other in (pin.JointModelSpherical(), pin.JointModelComposite(pin.JointModelRX())):

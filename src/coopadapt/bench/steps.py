@@ -59,7 +59,7 @@ def step_case(system, q, pose, load) -> StepCase:
     """The controller at measurements along a 0.2 s run, the plant at the run's states.
 
     The plant steps start at the run's own states with its torques (each step starts at a
-    new state, so its first stage cannot share the grasp check's Pinocchio pass as it does
+    new state, so its first stage cannot share the grasp check's terms as it does
     in a run).
     """
     plant, state, controller, estimates = controller_and_state(system, q, pose, load)

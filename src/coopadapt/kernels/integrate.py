@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["rk4_point", "rk4_combine"]
+__all__ = ["rk4_point", "rk4_combine", "rk4_combine_into"]
 
 
 @njit(cache=True)
@@ -20,8 +20,14 @@ def rk4_point(q, qdot, kq, kv, c, q_out, qdot_out):
 def rk4_combine(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h):
     """The RK4 update ``x + h/6 (k1 + 2 k2 + 2 k3 + k4)`` of (q, qdot), with k1q = qdot, (2, n)."""
     out = np.empty((2, q.size))
+    rk4_combine_into(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h, out)
+    return out
+
+
+@njit(cache=True)
+def rk4_combine_into(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h, out):
+    """:func:`rk4_combine` into ``out`` (2, n)."""
     h6 = h / 6.0
     for i in range(q.size):
         out[0, i] = q[i] + h6 * (qdot[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
         out[1, i] = qdot[i] + h6 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
-    return out

@@ -114,6 +114,25 @@ def _to_body(placement, world, at, body, to):
 
 
 @njit(cache=True, inline="always")
+def _wrench_to_world(placement, wrench):
+    """``wrench`` (6,), in the joint's axes about its origin, to world axes about the origin.
+
+    ``placement`` (12,): the joint's rotation R (column-major) and position p;
+    ``f = R f_b``, ``n = R n_b + p x f``.
+    """
+    f0, f1, f2, n0, n1, n2 = wrench[0], wrench[1], wrench[2], wrench[3], wrench[4], wrench[5]
+    px, py, pz = placement[9], placement[10], placement[11]
+    for t in range(3):  # row t of R
+        r0, r1, r2 = placement[t], placement[3 + t], placement[6 + t]
+        wrench[t] = r0 * f0 + r1 * f1 + r2 * f2
+        wrench[3 + t] = r0 * n0 + r1 * n1 + r2 * n2
+    fx, fy, fz = wrench[0], wrench[1], wrench[2]
+    wrench[3] += py * fz - pz * fy
+    wrench[4] += pz * fx - px * fz
+    wrench[5] += px * fy - py * fx
+
+
+@njit(cache=True, inline="always")
 def _inertia_times(pi, o, body, y):
     """``I(pi[o:o + 10]) body[y:y + 6]`` in the joint's axes, as six numbers.
 
@@ -233,17 +252,7 @@ def polarised_products(
             _cross_into(body, v, w, 30, 1.0)  # v x w, in the joint's axes
             _add_coefficients(body, w, a, sign, y_s, o)
             _add_coefficients(body, 30, v, -sign, y_s, o)
-        # the body's wrench to world axes about the origin: f = R f_b, n = R n_b + p x f
-        f0, f1, f2, n0, n1, n2 = wrench[0], wrench[1], wrench[2], wrench[3], wrench[4], wrench[5]
-        px, py, pz = placement[9], placement[10], placement[11]
-        for t in range(3):  # row t of R
-            r0, r1, r2 = placement[t], placement[3 + t], placement[6 + t]
-            wrench[t] = r0 * f0 + r1 * f1 + r2 * f2
-            wrench[3 + t] = r0 * n0 + r1 * n1 + r2 * n2
-        fx, fy, fz = wrench[0], wrench[1], wrench[2]
-        wrench[3] += py * fz - pz * fy
-        wrench[4] += pz * fx - px * fz
-        wrench[5] += px * fy - py * fx
+        _wrench_to_world(placement, wrench)
     for j in range(count - 1, 0, -1):  # the subtrees' wrenches, leaves first
         wrench = work[j, wrench_at:]
         c = velocities[j]

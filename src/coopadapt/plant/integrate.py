@@ -24,7 +24,7 @@ __all__ = ["rk4_step", "Rk4Scratch", "GraspProjector"]
 
 
 #: ``accel_into(q, qdot, out, fresh)`` writes qdd (n,) into ``out[:n]``; ``fresh``: the state
-#: is new (not the step's start, whose Pinocchio pass and factors the caller may share)
+#: is new (not the step's start, whose terms and factors the caller may share)
 AccelerationInto = Callable[[np.ndarray, np.ndarray, np.ndarray, bool], None]
 
 

@@ -1,17 +1,23 @@
-"""The KKT backend: one Pinocchio pass for all robots, then one compiled closed-chain solve.
+"""The KKT backend: the stacked model's terms at a state, then one compiled closed-chain solve.
 
-Each evaluation runs CRBA (in the WORLD convention, which fills the joint Jacobians and
-placements as well) and the nonlinear effects once on the robots' stacked model
-(block-diagonal D, C qdot + G, and the joints' velocities and bias accelerations), and hands
-them to :func:`coopadapt.kernels.kkt_factors.chain_factor`, which builds the grasp
-placements and Jacobians, their drift ``Jdot_e qdot`` (from the grasp joints' motions: no
-Jacobian rates pass, no frame calls) and the load's terms and factors
-the KKT system of :mod:`coopadapt.plant.dynamics` (its Schur complement); then
+Each evaluation takes, on the robots' stacked model, what CRBA (in the WORLD convention,
+which fills the joint Jacobians and placements as well) and the nonlinear effects leave:
+block-diagonal D, C qdot + G, and the joints' velocities and bias accelerations. Where the
+robots' joints are all of one velocity with a fixed axis (revolute, prismatic, helical:
+every arm coopadapt loads), the compiled recursions of :mod:`coopadapt.kernels.rigid_body`
+compute them, tested against Pinocchio's passes to round-off; for other joints Pinocchio's
+``crba`` and ``nonLinearEffects`` do. They go to
+:func:`coopadapt.kernels.kkt_factors.chain_factor`, which builds the grasp placements and
+Jacobians, their drift ``Jdot_e qdot`` (from the grasp joints' motions: no Jacobian rates
+pass, no frame calls) and the load's terms and factors of the KKT system of
+:mod:`coopadapt.plant.dynamics` (its Schur complement); then
 :func:`~coopadapt.kernels.kkt_factors.chain_resolve` solves it for a torque. It works for
 every task space and gives what ``forward_dynamics`` gives (tested to round-off), as does
 the ``constraintDynamics`` backend (:mod:`coopadapt.plant.constrained`) it is checked
 against. Consecutive calls at one state (the grasp check, the sensors, RK4's first stage)
-share one Pinocchio pass, and the solves among them one factorisation.
+share one pass and the solves among them one factorisation; with the recursions, RK4's
+three inner stages, at states nothing else reads, run as one compiled call
+(:meth:`KktChain.rk4_step`).
 """
 
 from __future__ import annotations
@@ -21,8 +27,10 @@ import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError
 from coopadapt.kernels.geometry import frame_jacobians
+from coopadapt.kernels.inner_stages import rk4_inner_stages
 from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
 from coopadapt.kernels.kkt_layout import pack_constants, pack_index, pose_row, work_shape
+from coopadapt.kernels.rigid_body import pass_terms, terms_constants, terms_index, terms_work
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.placements import JointKinematics
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
@@ -42,16 +50,12 @@ class KktChain:
         self._data = stacked.model.createData()
         self._frames = stacked.grasp_frame_ids
         self._supports = stacked.supports
-        # views into data that every Pinocchio pass refreshes
-        self._joint_jacobians = self._data.J
-        self._mass_upper = self._data.M
-        self._bias = self._data.nle
         self._rows = np.array(system.task.rows, dtype=np.int64)
         self._columns = np.asarray(system.task_columns, dtype=np.int64)
         self._starts = np.array([0] + [s.stop for s in system.slices], dtype=np.int64)
         self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
         self._no_wrench = np.zeros(6)
-        self._key = b""  # the (q, qdot) of the terms in data, as bytes
+        self._key = b""  # the (q, qdot) of the state's terms, as bytes
         self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
         cuts = np.cumsum([0, n, m, m * k]).tolist()
@@ -82,19 +86,65 @@ class KktChain:
             load.parameters,
             placements_in_joints,
         )
-        self._joints = JointKinematics(self._model, self._data)
-        self._refresh = None if self._joints.in_place else self._joints.refresh
-        # the state's arguments after qdot, arrays that each Pinocchio pass fills in place
-        self._state_terms = (
-            self._mass_upper,
-            self._bias,
-            self._joint_jacobians,
-            self._joints.placements,
-            self._joints.velocities,
-            self._joints.bias_accelerations,
-            self._grasps,
-            self._work,
-        )
+        index = terms_index(self._model)
+        self._refresh = None
+        if index is None:  # Pinocchio's passes, read in place where the layout allows
+            joints = JointKinematics(self._model, self._data)
+            self._refresh = None if joints.in_place else joints.refresh
+            pass_terms_ = (self._data.M, self._data.nle, self._data.J, joints.placements,
+                           joints.velocities, joints.bias_accelerations)  # fmt: skip
+            self._recursion = None
+            self._stage_args = None
+        else:  # the compiled recursions, into arrays of the chain's own
+            model = self._model
+            gravity6 = np.concatenate([model.gravity.linear, model.gravity.angular])
+            self._recursion = (index, terms_constants(model, index), gravity6)
+            pass_terms_ = self._pass_arrays()
+            # RK4's inner stages (:meth:`rk4_step`) solve in arrays apart from the state's,
+            # so that the step's start keeps its terms and factors (the grasp check, the
+            # sensors and the first stage share them)
+            self._stage_args = (
+                *self._recursion, self._index, self._constants, *self._pass_arrays(),
+                np.empty_like(self._grasps), np.zeros_like(self._work), terms_work(index),
+            )  # fmt: skip
+            self._terms_work = terms_work(index)
+        # the state's arguments after qdot: D (upper triangle), C qdot + G, the joints'
+        # Jacobian columns (world axes), placements, velocities and bias accelerations, then
+        # the grasp placements and the factors
+        self._state_terms = (*pass_terms_, self._grasps, self._work)
+        self._mass_upper, self._bias, self._joint_jacobians = pass_terms_[:3]
+
+    def _pass_arrays(self) -> tuple:
+        """Arrays for a pass's terms: D, C qdot + G, J, the joints' placements and motions."""
+        n, count = self.system.nv, self._model.njoints
+        return (np.zeros((n, n)), np.zeros(n), np.zeros((6, n)), np.zeros((count, 12)),
+                np.zeros((count, 6)), np.zeros((count, 6)))  # fmt: skip
+
+    @property
+    def compiled_terms(self) -> bool:
+        """Whether the compiled recursions give the terms (else Pinocchio's passes do)."""
+        return self._recursion is not None
+
+    def rk4_step(self, q, qdot, tau, load_wrench, h, scratch) -> np.ndarray | None:
+        """One RK4 step of ``h`` seconds under ``tau`` held: ``[q; qdot]`` (2, n), a new array.
+
+        The first stage is :meth:`solve_into` at (q, qdot), sharing the pass and the factors
+        at that state; the three inner ones are one compiled call
+        (:func:`coopadapt.kernels.inner_stages.rk4_inner_stages`), in ``scratch``
+        (:class:`coopadapt.plant.integrate.Rk4Scratch`). None where that call did not solve
+        (a singular or non-finite stage) or the joints are not covered: the caller then runs
+        the stages through Pinocchio, which raises what failed.
+        """
+        if self._stage_args is None:
+            return None
+        wrench = self._no_wrench if load_wrench is None else load_wrench
+        self.solve_into(q, qdot, tau, wrench, scratch.rows[0])
+        index, constants, gravity6, chain_index, chain_constants, *terms = self._stage_args
+        end = np.empty((2, q.size))
+        status = rk4_inner_stages(index, constants, gravity6, chain_index, chain_constants, q,
+                                  qdot, h, tau, wrench, scratch.points, scratch.rates, *terms,
+                                  end)  # fmt: skip
+        return end if status == 0 else None
 
     def __reduce__(self):
         """Copies and pickles rebuild the chain over data of their own.
@@ -105,9 +155,16 @@ class KktChain:
         return (KktChain, (self.system, self.load))
 
     def _terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        """Pinocchio on the stacked model: D, J, C qdot + G, the joints' placements and motions."""
-        model, data = self._model, self._data
+        """D, J, C qdot + G, the joints' placements and motions on the stacked model at a state.
+
+        By the compiled recursions where they cover the joints, else by Pinocchio's CRBA
+        (WORLD convention) and nonlinear effects.
+        """
         self._factored = False  # until a factorisation of this pass
+        if self._recursion is not None:
+            pass_terms(*self._recursion, q, qdot, *self._state_terms[:6], self._terms_work)
+            return
+        model, data = self._model, self._data
         pin.crba(model, data, q, pin.Convention.WORLD)  # D (upper triangle), J, joint placements
         pin.nonLinearEffects(model, data, q, qdot)  # C qdot + G, data.v, data.a_gf
         if self._refresh is not None:  # the joints' terms are copies, not views
@@ -133,7 +190,7 @@ class KktChain:
     def closure(self, q: np.ndarray, qdot: np.ndarray) -> tuple[float, float]:
         """The largest grasp pose error (m, rad) and velocity mismatch (m/s, rad/s) at a state.
 
-        Its Pinocchio pass is kept for the solves at the same state that follow.
+        Its terms (:meth:`_terms`) are kept for the solves at the same state that follow.
         """
         self._ensure_terms(q, qdot)
         return chain_closure(
@@ -141,7 +198,7 @@ class KktChain:
             self._constants,
             qdot,
             self._joint_jacobians,
-            self._joints.placements,
+            self._state_terms[3],  # the joints' placements
             self._grasp_to_load,
             self._grasps,
         )
@@ -156,9 +213,7 @@ class KktChain:
         """Raise what made the factorisation fail: non-finite terms or a singular robot."""
         jac6 = np.empty((6, self.system.nv))
         frame_jacobians(self._joint_jacobians, self._supports, self._starts, self._grasps, jac6)
-        joints = self._joints
-        terms = (jac6, self._mass_upper, self._bias, joints.velocities, joints.bias_accelerations,
-                 joints.placements)  # fmt: skip
+        terms = (jac6, *self._state_terms[:6])
         if not all(np.isfinite(a).all() for a in terms):
             raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
         raise singular_jacobian_error(self.system, jac6)
@@ -168,7 +223,7 @@ class KktChain:
 
         ``load_wrench``: an external wrench on the load (6,), world axes, about its origin,
         or None. ``fresh``: the state is known to be new (RK4's inner stages), so the check
-        for a shared Pinocchio pass is skipped and one call factors and solves. Solves at one
+        for shared terms is skipped and one call factors and solves. Solves at one
         state share its factors.
         """
         wrench = self._no_wrench if load_wrench is None else load_wrench

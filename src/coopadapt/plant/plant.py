@@ -209,7 +209,11 @@ class Plant:
             solve_into(q, qdot, joint_torque(tau, qdot), wrench, out, fresh)
 
         try:
-            end = rk4_step(accel_into, state.q, state.qdot, h, self._rk4)  # (2, n)
+            end = None
+            if self.backend == "kkt" and not self.faults.has_friction:  # the inner stages compiled
+                end = self._chain.rk4_step(state.q, state.qdot, tau, wrench, h, self._rk4)
+            if end is None:  # not covered, or a stage failed: the stages again, to say why
+                end = rk4_step(accel_into, state.q, state.qdot, h, self._rk4)  # (2, n)
         except NonFiniteError as err:
             raise DivergenceError(state.t + h, "the joint state became non-finite") from err
         if not math.isfinite(max_abs(end)):
@@ -222,7 +226,7 @@ class Plant:
     def _project(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The grasp projection, where a grasp error exceeds its tolerance.
 
-        With the KKT backend the check's Pinocchio pass serves the next solve at this state.
+        With the KKT backend the check's terms serve the next solve at this state.
         """
         if self.backend == "kkt":
             pose_error, mismatch = self._chain.closure(q, qdot)

@@ -1,0 +1,76 @@
+"""RK4's three inner stages of the closed chain as one compiled call, no Pinocchio between.
+
+A plant step (:func:`coopadapt.plant.integrate.rk4_step`) evaluates the closed-chain
+accelerations at four states. The first, the step's start, shares its terms and factors
+with the grasp check and the sensors; the other three are new states that nothing
+else reads. :func:`rk4_inner_stages` evaluates those three in one call: at each, the terms a
+Pinocchio pass would leave (:func:`coopadapt.kernels.rigid_body.pass_terms`), then the KKT
+solve (:func:`coopadapt.kernels.kkt_factors.chain_solve`), and at the end RK4's update, the
+same arithmetic as :func:`~coopadapt.kernels.integrate.rk4_point` and
+:func:`~coopadapt.kernels.integrate.rk4_combine`.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from coopadapt.kernels.integrate import rk4_combine_into, rk4_point
+from coopadapt.kernels.kkt_factors import chain_solve
+from coopadapt.kernels.rigid_body import pass_terms
+
+__all__ = ["rk4_inner_stages"]
+
+
+@njit(cache=True)
+def rk4_inner_stages(
+    terms_index,
+    terms_constants,
+    gravity6,
+    chain_index,
+    chain_constants,
+    q,
+    qdot,
+    h,
+    tau,
+    load_wrench6,
+    points,
+    rates,
+    mass_upper,
+    bias,
+    joint_jacobians,
+    joint_placements,
+    joint_velocities,
+    joint_bias_accelerations,
+    grasps,
+    chain_work,
+    terms_work,
+    end,
+):
+    """Stages 2-4 of an RK4 step of ``h`` seconds under ``tau`` held, then the update.
+
+    ``rates[0]``: the first stage's row (qdd first), already solved; ``points`` (3, 2, n)
+    and ``rates[1:]`` receive the inner stages' states and rows, ``end`` (2, n) the step's
+    ``[q; qdot]``. The arrays from ``mass_upper`` to ``chain_work`` are the solve's own (as
+    :func:`~coopadapt.kernels.kkt_factors.chain_solve` reads them), ``terms_work`` the
+    recursions' scratch. Returns 0 when all three stages solved, else the failing stage's
+    :func:`~coopadapt.kernels.kkt_factors.chain_solve` status (1: the factorisation failed,
+    2: qdd not finite), with ``end`` unwritten.
+    """
+    n = q.size
+    for stage in range(3):
+        scale = h if stage == 2 else 0.5 * h
+        rate_q = qdot if stage == 0 else points[stage - 1, 1]
+        q_s, qdot_s = points[stage, 0], points[stage, 1]
+        rk4_point(q, qdot, rate_q, rates[stage, :n], scale, q_s, qdot_s)
+        pass_terms(terms_index, terms_constants, gravity6, q_s, qdot_s, mass_upper, bias,
+                   joint_jacobians, joint_placements, joint_velocities,
+                   joint_bias_accelerations, terms_work)  # fmt: skip
+        status = chain_solve(chain_index, chain_constants, qdot_s, mass_upper, bias,
+                             joint_jacobians, joint_placements, joint_velocities,
+                             joint_bias_accelerations, grasps, chain_work, tau, load_wrench6,
+                             rates[stage + 1])  # fmt: skip
+        if status != 0:
+            return status
+    rk4_combine_into(q, qdot, points[0, 1], points[1, 1], points[2, 1], rates[0, :n],
+                     rates[1, :n], rates[2, :n], rates[3, :n], h, end)  # fmt: skip
+    return 0

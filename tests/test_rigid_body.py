@@ -1,0 +1,137 @@
+"""The plant's compiled recursions against Pinocchio's passes, and its compiled RK4 stages.
+
+:func:`coopadapt.kernels.rigid_body.pass_terms` writes what ``pin.crba(..., WORLD)`` and
+``pin.nonLinearEffects`` leave in ``data`` (D's upper triangle, C qdot + G, ``data.J``,
+``data.oMi``, ``data.v``, ``data.a_gf``); here Pinocchio's passes (independent code) give
+them, and every array agrees to round-off: the largest difference seen was 2.0e-15 of the
+array's largest entry (the tree; 9.6e-16 on the three systems), against a tolerance of 1e-12
+of it. A wrong sign, frame or sum in any term moves an array by a share of order one. The
+plant's step with the inner stages compiled is then checked against the same plant stepping
+through Pinocchio's passes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from coopadapt.kernels.rigid_body import pass_terms, terms_constants, terms_index, terms_work
+from coopadapt.model.placements import JointKinematics
+from coopadapt.plant import Plant
+from coopadapt.plant import kkt as kkt_module
+from systems import SYSTEMS, box_load, branching_tree, two_pandas
+
+RELATIVE = 1e-12  # of each array's largest entry; measured 2.0e-15 at most
+
+#: a tree in depth-first order (Pinocchio's CRBA reads each subtree as a contiguous run of
+#: velocities): 3 and 4 branch off 2, 5 off 1, 6 is a second root with two branches
+DEPTH_FIRST = (0, 1, 2, 2, 1, 0, 6, 7, 7)
+
+
+def _recursion_terms(model, q, qdot):
+    """The six arrays by :func:`pass_terms`, each filled with NaN first where it writes."""
+    index = terms_index(model)
+    assert index is not None
+    n, count = model.nv, model.njoints
+    arrays = (np.zeros((n, n)), np.full(n, np.nan), np.full((6, n), np.nan),
+              np.full((count, 12), np.nan), np.full((count, 6), np.nan),
+              np.full((count, 6), np.nan))  # fmt: skip
+    gravity6 = np.concatenate([model.gravity.linear, model.gravity.angular])
+    pass_terms(index, terms_constants(model, index), gravity6, q, qdot, *arrays, terms_work(index))
+    return arrays
+
+
+def _pinocchio_terms(model, q, qdot):
+    data = model.createData()
+    pin.crba(model, data, q, pin.Convention.WORLD)
+    pin.nonLinearEffects(model, data, q, qdot)
+    joints = JointKinematics(model, data)
+    joints.refresh()
+    return (np.triu(data.M), data.nle.copy(), data.J.copy(), joints.placements.copy(),
+            joints.velocities.copy(), joints.bias_accelerations.copy())  # fmt: skip
+
+
+def _assert_terms_equal(got, want):
+    names = ("D (upper triangle)", "C qdot + G", "data.J", "data.oMi", "data.v", "data.a_gf")
+    got = (np.triu(got[0]), *got[1:])  # D: the upper triangle, as CRBA fills it
+    for name, a, b in zip(names, got, want, strict=True):
+        scale = np.abs(b).max()
+        assert scale > 0.0, name
+        np.testing.assert_allclose(a, b, rtol=0, atol=RELATIVE * scale, err_msg=name)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_recursions_leave_what_pinocchios_crba_and_nonlinear_effects_leave(make, seed):
+    system, q, _ = make()
+    model = system.stacked_model().model
+    rng = np.random.default_rng(seed)
+    q = q + 0.3 * rng.normal(size=q.size)
+    qdot = rng.normal(size=q.size)
+    _assert_terms_equal(_recursion_terms(model, q, qdot), _pinocchio_terms(model, q, qdot))
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_recursions_cover_every_joint_kind_on_a_tree_with_armature(seed):
+    model = branching_tree(DEPTH_FIRST)
+    rng = np.random.default_rng(seed)
+    model.armature = rng.uniform(0.01, 0.1, model.nv)  # CRBA adds it to D's diagonal
+    bound = np.ones(model.nq)
+    q, qdot = pin.randomConfiguration(model, -bound, bound), rng.normal(size=model.nv)
+    _assert_terms_equal(_recursion_terms(model, q, qdot), _pinocchio_terms(model, q, qdot))
+
+
+def test_joint_space_inertia_equals_rnea_columns_on_a_tree_out_of_depth_first_order():
+    """D by the recursion on a tree whose subtrees are not contiguous, against RNEA.
+
+    Pinocchio's CRBA assumes each subtree's velocities contiguous, so on this tree it is not
+    the reference; ``D e_i = rnea(q, 0, e_i) - rnea(q, 0, 0)`` is, column by column.
+    """
+    model = branching_tree()
+    rng = np.random.default_rng(5)
+    bound = np.ones(model.nq)
+    q = pin.randomConfiguration(model, -bound, bound)
+    got = _recursion_terms(model, q, rng.normal(size=model.nv))[0]
+    data, zero = model.createData(), np.zeros(model.nv)
+    columns = [pin.rnea(model, data, q, zero, e) - pin.rnea(model, data, q, zero, zero)
+               for e in np.eye(model.nv)]  # fmt: skip
+    want = np.triu(np.column_stack(columns))
+    np.testing.assert_allclose(np.triu(got), want, rtol=0, atol=RELATIVE * np.abs(want).max())
+
+
+def test_recursions_refuse_joints_they_do_not_cover():
+    model = branching_tree(DEPTH_FIRST)
+    assert terms_index(model) is not None
+    for other in (pin.JointModelSpherical(), pin.JointModelComposite(pin.JointModelRX())):
+        extended = pin.Model(model)
+        joint = extended.addJoint(0, other, pin.SE3.Identity(), "other")
+        extended.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
+        assert terms_index(extended) is None
+
+
+def test_plant_steps_with_compiled_stages_equal_those_through_pinocchios_passes(monkeypatch):
+    """Fifty plant steps under changing torques, compiled stages against Pinocchio's passes.
+
+    The second plant's chain is built with the recursions refused, so it takes Pinocchio's
+    CRBA and nonlinear effects at every stage and RK4 stage by stage in Python. The two
+    runs agree to 1e-12 rad and rad/s (measured: 2.8e-16 rad and 4.1e-15 rad/s); a
+    second-order update in place of RK4's moves q by 4e-10 rad and qdot by 5e-7 rad/s in
+    one step.
+    """
+    system, q, load_pose = two_pandas()
+    compiled = Plant(system, box_load(), step=2e-3)
+    assert compiled._chain.compiled_terms
+    monkeypatch.setattr(kkt_module, "terms_index", lambda model: None)
+    through_pinocchio = Plant(system, box_load(), step=2e-3)
+    assert not through_pinocchio._chain.compiled_terms
+    state = compiled.initial_state(load_pose, q)
+    other = state
+    rng = np.random.default_rng(6)
+    hold = compiled.holding_torques(state, np.zeros(12))
+    for _ in range(50):
+        tau = hold + rng.normal(scale=2.0, size=hold.size)  # N m
+        state, other = compiled.step(state, tau, 2e-3), through_pinocchio.step(other, tau, 2e-3)
+    assert np.abs(state.q - q).max() > 1e-3  # it moved
+    np.testing.assert_allclose(state.q, other.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(state.qdot, other.qdot, rtol=0, atol=1e-12)
