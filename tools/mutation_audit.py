@@ -154,6 +154,23 @@ MUTANTS = [
            "_add_coefficients(body, 30, v, -sign, y_s, o)",
            "_add_coefficients(body, 30, v, sign, y_s, o)",
            "the sign of the velocity term in Y_r^T s_r"),
+    # the plant's recursions and its compiled RK4 stages (kernels/rigid_body.py, inner_stages.py)
+    Mutant("rigid-body-no-joint-rate", KERNELS + "rigid_body.py",
+           "_cross_into(row, _V, _S, _A, u)", "_cross_into(row, _V, _S, _A, 0.0)",
+           "the joint axes' rate V x S qdot dropped from the plant's bias accelerations"),
+    Mutant("rigid-body-composite-unsummed", KERNELS + "rigid_body.py",
+           "up[_IC + t] += row[_IC + t]", "up[_IC + t] += 0.0 * row[_IC + t]",
+           "CRBA's composite inertias not summed over the subtrees"),
+    Mutant("rigid-body-parallel-axis-sign", KERNELS + "rigid_body.py",
+           "s += -m * p[r] * p[c] - p[r] * h[c] - h[r] * p[c]",
+           "s += m * p[r] * p[c] - p[r] * h[c] - h[r] * p[c]",
+           "the sign of m p p^T in a body's inertia about the world origin"),
+    Mutant("rigid-body-armature-dropped", KERNELS + "rigid_body.py",
+           "mass_upper[c, c] += constants[j, _ARMATURE]", "mass_upper[c, c] += 0.0",
+           "the joints' armature left off D's diagonal"),
+    Mutant("inner-stages-full-step-midpoint", KERNELS + "inner_stages.py",
+           "scale = h if stage == 2 else 0.5 * h", "scale = h if stage >= 1 else 0.5 * h",
+           "RK4's third stage taken at the full step instead of the midpoint"),
     Mutant("regressor-gravity-twice", "src/coopadapt/model/robot.py",
            "pin.computeJointTorqueRegressor(weightless, data, q, half_difference, zero)",
            "pin.computeJointTorqueRegressor(model, data, q, half_difference, zero)",
@@ -259,6 +276,7 @@ FIRST = [
     "tests/test_plant_oracle.py",
     "tests/test_kernels.py",
     "tests/test_newton_euler.py",
+    "tests/test_rigid_body.py",
     "tests/test_load.py",
     "tests/test_faults.py",
     "tests/test_redundancy.py",
@@ -266,6 +284,7 @@ FIRST = [
     "tests/test_baselines.py",
     "tests/test_gain_limits.py",
 ]  # then the rest of the suite, if none of these failed
+SELF_CHECK = "tests/test_mutation_audit.py"
 IGNORE = shutil.ignore_patterns(".git", ".venv", "runs", ".pytest_cache", "*.h5")
 
 
@@ -294,7 +313,10 @@ def run_one(mutant: Mutant | None, timeout: float) -> dict:
         env.pop("NUMBA_CACHE_DIR", None)
         start = time.perf_counter()
         output, code = "", 0
-        for args in (FIRST, ["tests", *(f"--ignore={f}" for f in FIRST)]):
+        # the audit's own check (each mutant's line occurs once) fails in every mutated
+        # copy: it would report any mutant as caught, so it is left out
+        rest = ["tests", *(f"--ignore={f}" for f in (*FIRST, SELF_CHECK))]
+        for args in (FIRST, rest):
             try:
                 proc = subprocess.run(
                     [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *args],
