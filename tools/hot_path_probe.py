@@ -1,9 +1,10 @@
 """Where a control period of the default scenario goes: the figures of docs/hot_path.md.
 
 Not run by pytest. Times, on the default scenario's initial state (medians of 9 rounds,
-microseconds per call): the Pinocchio calls the plant and the controller need (the floor),
-the compiled closed-chain solve alone and as the plant calls it, one plant step and the
-compiled calls it is made of, one controller step, the regressor's products by the
+microseconds per call): a state's terms by Pinocchio's passes and by the plant's compiled
+recursions, the controller's Pinocchio calls (the floor), the compiled closed-chain solve
+alone and as the plant calls it, an RK4 step with its inner stages compiled, one plant step
+and the compiled calls it is made of, one controller step, the regressor's products by the
 controller's recursion and by Pinocchio's regressor; then the controller inside the loop
 (its first call in each period) against the same call repeated at once (warm caches). Run
 it alone on the machine:
@@ -18,7 +19,6 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.kernels.integrate import rk4_combine, rk4_point
 from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
 from coopadapt.kernels.regressor_products import recursive_torques_and_rates, torques_and_rates
 from coopadapt.model.robot import polarised_regressor_terms
@@ -47,7 +47,7 @@ def main() -> None:
     tau = plant.holding_torques(state, np.zeros(12))
     model, data = chain._model, chain._data
 
-    def plant_pass():  # what each RK4 stage asks of Pinocchio
+    def plant_pass():  # what Pinocchio would do at each state, were the recursions not there
         pin.crba(model, data, q, pin.Convention.WORLD)
         pin.nonLinearEffects(model, data, q, v)
 
@@ -60,7 +60,10 @@ def main() -> None:
             pin.updateFramePlacement(stacked.model, cdata, frame)
 
     floor_plant, floor_controller = _us(plant_pass), _us(controller_calls)
-    print(f"Pinocchio floor: plant 4 x {floor_plant:.1f} us, controller {floor_controller:.1f} us")
+    terms = _us(lambda: chain._terms(q, v))
+    print(f"a state's terms: Pinocchio's crba and nonLinearEffects {floor_plant:.1f} us, the "
+          f"plant's compiled recursions {terms:.1f} us; the controller's Pinocchio calls "
+          f"{floor_controller:.1f} us")  # fmt: skip
     chain._terms(q, v)
     args = (chain._index, chain._constants, v, *chain._state_terms)
     out = np.empty(chain.out_size)
@@ -75,28 +78,24 @@ def main() -> None:
         chain._factored = False
         chain.solve(q, v, tau, None, False, False)
 
-    print(f"closed-chain solve at a state whose Pinocchio pass is shared: {_us(unfactored):.1f} us")
+    print(f"closed-chain solve at a state whose terms are shared: {_us(unfactored):.1f} us")
     chain._terms(q, v)
     fresh = _us(lambda: chain_solve(*args, tau, chain._no_wrench, out))
-    joints = chain._joints
     check = _us(
         lambda: chain_closure(chain._index, chain._constants, v, chain._joint_jacobians,
-                              joints.placements, chain._grasp_to_load, chain._grasps)
+                              chain._state_terms[3], chain._grasp_to_load, chain._grasps)
     )  # fmt: skip
-    q_out, v_out = np.empty_like(q), np.empty_like(v)
-    point = _us(lambda: rk4_point(q, v, v, v, 1e-3, q_out, v_out))
-    combine = _us(lambda: rk4_combine(q, v, v, v, v, v, v, v, v, 2e-3))
-    print(f"one call for a fresh stage (chain_solve) {fresh:.1f} us, the grasp check's kernel "
-          f"(chain_closure) {check:.1f} us, RK4's arithmetic 3 x {point:.2f} + "
-          f"{combine:.2f} us")  # fmt: skip
+    scratch = plant._rk4
+    chain.solve_into(q, v, tau, None, scratch.rows[0])  # factors the state: stage 1 shares them
+    inner = _us(lambda: chain.rk4_step(q, v, tau, None, 2e-3, scratch))
+    print(f"one solve at a new state (chain_solve) {fresh:.1f} us, the grasp check's kernel "
+          f"(chain_closure) {check:.1f} us; an RK4 step with its first stage's factors shared, "
+          f"the inner three stages in one compiled call: {inner:.1f} us")  # fmt: skip
     step = _us(lambda: plant.step(state, tau, 2e-3), 500)
-    print(f"plant step (5 Pinocchio passes here, 4 in a run): {step:.1f} us")
-    # a step in a run: stage 1 shares the last check's pass (factors and substitutions),
-    # stages 2-4 a pass and one call each, the check a pass and its kernel
-    compiled = factor + resolve + 3 * (floor_plant + fresh) + floor_plant + check
-    compiled += 3 * point + combine
-    print(f"  its compiled calls in a run: {compiled:.1f} us; the step less its fifth pass: "
-          f"{step - floor_plant:.1f} us")  # fmt: skip
+    # a step in a run: the check's terms and kernel at the step's end, then the next step's
+    # first stage factors that state (the sensors' sample shares it) and substitutes
+    compiled = inner + terms + check + factor
+    print(f"plant step: {step:.1f} us; its compiled calls in a run: {compiled:.1f} us")
     meas = built.sensors.measure(state, tau)
     isolated = _us(lambda: controller.compute(meas, built.estimates), 1000)
     print(f"controller step, the same sample repeated: {isolated:.1f} us")
