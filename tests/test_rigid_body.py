@@ -16,16 +16,18 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from coopadapt.errors import DivergenceError
 from coopadapt.kernels.rigid_body import pass_terms, terms_constants, terms_index, terms_work
 from coopadapt.model.placements import JointKinematics
 from coopadapt.plant import Plant
 from coopadapt.plant import kkt as kkt_module
+from coopadapt.plant.faults import PlantFaults
 from systems import SYSTEMS, box_load, branching_tree, two_pandas
 
 RELATIVE = 1e-12  # of each array's largest entry; measured 2.0e-15 at most
 
 #: a tree in depth-first order (Pinocchio's CRBA reads each subtree as a contiguous run of
-#: velocities): 3 and 4 branch off 2, 5 off 1, 6 is a second root with two branches
+#: velocities): 3 and 4 branch off 2, 5 off 1, 6 is a second root, 8 and 9 branch off 7
 DEPTH_FIRST = (0, 1, 2, 2, 1, 0, 6, 7, 7)
 
 
@@ -54,7 +56,8 @@ def _pinocchio_terms(model, q, qdot):
 
 def _assert_terms_equal(got, want):
     names = ("D (upper triangle)", "C qdot + G", "data.J", "data.oMi", "data.v", "data.a_gf")
-    got = (np.triu(got[0]), *got[1:])  # D: the upper triangle, as CRBA fills it
+    np.testing.assert_array_equal(got[0], got[0].T, err_msg="D whole, as pin.crba returns it")
+    got = (np.triu(got[0]), *got[1:])  # D: the upper triangle, as CRBA fills data.M
     for name, a, b in zip(names, got, want, strict=True):
         scale = np.abs(b).max()
         assert scale > 0.0, name
@@ -82,56 +85,106 @@ def test_recursions_cover_every_joint_kind_on_a_tree_with_armature(seed):
     _assert_terms_equal(_recursion_terms(model, q, qdot), _pinocchio_terms(model, q, qdot))
 
 
-def test_joint_space_inertia_equals_rnea_columns_on_a_tree_out_of_depth_first_order():
-    """D by the recursion on a tree whose subtrees are not contiguous, against RNEA.
+def test_recursions_on_a_tree_out_of_depth_first_order_against_rnea_and_pinocchios_passes():
+    """A tree whose subtrees are not contiguous runs of velocities.
 
-    Pinocchio's CRBA assumes each subtree's velocities contiguous, so on this tree it is not
-    the reference; ``D e_i = rnea(q, 0, e_i) - rnea(q, 0, 0)`` is, column by column.
+    Pinocchio's CRBA assumes they are, so on this tree it is not D's reference (its D is
+    entries up to 2.4 kg m^2 off); ``D e_i = rnea(q, 0, e_i) - rnea(q, 0, 0)`` is, column by
+    column. The other five arrays do not depend on the joints' order, and Pinocchio's
+    passes are their reference here too.
     """
     model = branching_tree()
     rng = np.random.default_rng(5)
     bound = np.ones(model.nq)
-    q = pin.randomConfiguration(model, -bound, bound)
-    got = _recursion_terms(model, q, rng.normal(size=model.nv))[0]
+    q, qdot = pin.randomConfiguration(model, -bound, bound), rng.normal(size=model.nv)
+    got = _recursion_terms(model, q, qdot)
     data, zero = model.createData(), np.zeros(model.nv)
     columns = [pin.rnea(model, data, q, zero, e) - pin.rnea(model, data, q, zero, zero)
                for e in np.eye(model.nv)]  # fmt: skip
-    want = np.triu(np.column_stack(columns))
-    np.testing.assert_allclose(np.triu(got), want, rtol=0, atol=RELATIVE * np.abs(want).max())
+    want = np.column_stack(columns)
+    np.testing.assert_allclose(got[0], want, rtol=0, atol=RELATIVE * np.abs(want).max())
+    names = ("C qdot + G", "data.J", "data.oMi", "data.v", "data.a_gf")
+    for name, a, b in zip(names, got[1:], _pinocchio_terms(model, q, qdot)[1:], strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=RELATIVE * np.abs(b).max(), err_msg=name)
 
 
 def test_recursions_refuse_joints_they_do_not_cover():
+    """A ball joint, a one-velocity composite, and axes of other than unit length.
+
+    Pinocchio keeps an unaligned axis as given (``[2, 0, 0]`` stays so), where the
+    recursions assume a unit one; such models keep Pinocchio's passes.
+    """
     model = branching_tree(DEPTH_FIRST)
     assert terms_index(model) is not None
-    for other in (pin.JointModelSpherical(), pin.JointModelComposite(pin.JointModelRX())):
+    axis = np.array([2.0, 0.0, 0.0])
+    others = (pin.JointModelSpherical(), pin.JointModelComposite(pin.JointModelRX()),
+              pin.JointModelRevoluteUnaligned(axis), pin.JointModelPrismaticUnaligned(axis),
+              pin.JointModelHelicalUnaligned(axis, 0.1))  # fmt: skip
+    for other in others:
         extended = pin.Model(model)
         joint = extended.addJoint(0, other, pin.SE3.Identity(), "other")
         extended.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
-        assert terms_index(extended) is None
+        assert terms_index(extended) is None, other.shortname()
 
 
-def test_plant_steps_with_compiled_stages_equal_those_through_pinocchios_passes(monkeypatch):
+def _plant_pair(monkeypatch, system, faults=None):
+    """The plant with the compiled stages, and one whose chain refuses the recursions."""
+    compiled = Plant(system, box_load(), step=2e-3, faults=faults)
+    assert compiled._chain.compiled_terms
+    with monkeypatch.context() as patch:
+        patch.setattr(kkt_module, "terms_index", lambda model: None)
+        through_pinocchio = Plant(system, box_load(), step=2e-3, faults=faults)
+    assert not through_pinocchio._chain.compiled_terms
+    return compiled, through_pinocchio
+
+
+FAULTS = PlantFaults(external_wrench=np.array([1.0, -2.0, 0.5, 0.1, 0.2, -0.1]))  # N, N m
+
+
+@pytest.mark.parametrize("faults", [None, FAULTS], ids=["no-faults", "external-wrench"])
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_plant_steps_with_compiled_stages_equal_those_through_pinocchios_passes(
+    monkeypatch, make, faults
+):
     """Fifty plant steps under changing torques, compiled stages against Pinocchio's passes.
 
     The second plant's chain is built with the recursions refused, so it takes Pinocchio's
     CRBA and nonlinear effects at every stage and RK4 stage by stage in Python. The two
-    runs agree to 1e-12 rad and rad/s (measured: 2.8e-16 rad and 4.1e-15 rad/s); a
-    second-order update in place of RK4's moves q by 4e-10 rad and qdot by 5e-7 rad/s in
-    one step.
+    runs agree to 1e-12 rad and rad/s (m and m/s for the PPP robots; measured over the six
+    cases at most 4.4e-16 and 4.8e-15); a second-order update in place of RK4's moves q by
+    4e-10 rad and qdot by 5e-7 rad/s in one step (two Pandas).
     """
-    system, q, load_pose = two_pandas()
-    compiled = Plant(system, box_load(), step=2e-3)
-    assert compiled._chain.compiled_terms
-    monkeypatch.setattr(kkt_module, "terms_index", lambda model: None)
-    through_pinocchio = Plant(system, box_load(), step=2e-3)
-    assert not through_pinocchio._chain.compiled_terms
+    system, q, load_pose = make()
+    if faults is not None and not system.task.is_full:
+        faults = PlantFaults(external_wrench=np.array([1.0, -2.0, 0.0, 0.0, 0.0, 0.1]))
+    compiled, through_pinocchio = _plant_pair(monkeypatch, system, faults)
     state = compiled.initial_state(load_pose, q)
     other = state
     rng = np.random.default_rng(6)
-    hold = compiled.holding_torques(state, np.zeros(12))
+    hold = compiled.holding_torques(state, np.zeros(system.task.dim * system.n_robots))
     for _ in range(50):
-        tau = hold + rng.normal(scale=2.0, size=hold.size)  # N m
+        tau = hold + rng.normal(scale=2.0, size=hold.size)  # N m (N for the PPP robots)
         state, other = compiled.step(state, tau, 2e-3), through_pinocchio.step(other, tau, 2e-3)
-    assert np.abs(state.q - q).max() > 1e-3  # it moved
+    assert np.abs(state.q - q).max() > 1e-4  # it moved (rad, or m for the PPP robots)
     np.testing.assert_allclose(state.q, other.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(state.qdot, other.qdot, rtol=0, atol=1e-12)
+
+
+def test_a_stage_failing_inside_the_compiled_call_raises_what_the_stage_by_stage_path_raises(
+    monkeypatch,
+):
+    """A torque of 1e300 N m: the first stage solves, an inner one meets non-finite numbers.
+
+    The compiled call returns None, the plant then runs the stages one by one, and the
+    error is the one the plant through Pinocchio's passes raises, word for word.
+    """
+    system, q, load_pose = two_pandas()
+    compiled, through_pinocchio = _plant_pair(monkeypatch, system)
+    state = compiled.initial_state(load_pose, q)
+    tau = np.full(system.nv, 1e300)
+    assert compiled._chain.rk4_step(state.q, state.qdot, tau, None, 2e-3, compiled._rk4) is None
+    with pytest.raises(DivergenceError) as got:
+        compiled.step(state, tau, 2e-3)
+    with pytest.raises(DivergenceError) as want:
+        through_pinocchio.step(state, tau, 2e-3)
+    assert str(got.value) == str(want.value)

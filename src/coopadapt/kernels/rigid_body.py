@@ -2,11 +2,11 @@
 
 The plant's closed-chain solve (:func:`coopadapt.kernels.kkt_factors.chain_solve`) reads, at
 a state (q, qdot), what ``pin.crba(model, data, q, WORLD)`` and ``pin.nonLinearEffects(model,
-data, q, qdot)`` leave: the joint-space inertia D (its upper triangle, ``data.M``), ``C qdot
-+ G`` (``data.nle``), the joints' Jacobian columns in world axes (``data.J``), their world
-placements (``data.oMi``), spatial velocities (``data.v``) and bias accelerations
-(``data.a_gf``) in their own axes. :func:`pass_terms` computes them in the same layouts
-with no call out of compiled code, so that
+data, q, qdot)`` leave: the joint-space inertia D (``data.M``, whole, as the Python call
+leaves it), ``C qdot + G`` (``data.nle``), the joints' Jacobian columns in world axes
+(``data.J``), their world placements (``data.oMi``), spatial velocities (``data.v``) and
+bias accelerations (``data.a_gf``) in their own axes. :func:`pass_terms` computes them in
+the same layouts with no call out of compiled code, so that
 :func:`coopadapt.kernels.inner_stages.rk4_inner_stages` runs a step's three inner stages as
 one call (:class:`coopadapt.plant.kkt.KktChain` uses it for every state, Pinocchio's passes
 for models it does not cover); ``tests/test_rigid_body.py`` checks it against Pinocchio's
@@ -63,11 +63,27 @@ _V, _A, _F, _IC, _S, _BODY = 0, 6, 12, 18, 28, 34
 _WORK_WIDTH = 46
 
 
+def _local_subspaces(model: pin.Model) -> list[pin.Motion]:
+    """Each joint's motion subspace in its own axes, ``S_j^local`` (joint 0's is zero).
+
+    Read off Pinocchio's own Jacobian at the neutral configuration, so that every covered
+    joint model gives its axis and pitch the same way.
+    """
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+    return [pin.Motion.Zero()] + [
+        data.oMi[j].actInv(pin.Motion(data.J[:, int(model.idx_vs[j])]))
+        for j in range(1, model.njoints)
+    ]
+
+
 def terms_index(model: pin.Model) -> np.ndarray | None:
     """``[njoints, parents, q index, v index, nq, kind]`` (each njoints) of ``model``, or None.
 
     None where a joint is not one of :data:`~coopadapt.kernels.newton_euler.RECURSIVE_JOINTS`
-    (the caller then keeps Pinocchio's passes). ``kind``: 0 revolute, 1 prismatic, 2 helical.
+    or its axis is not of unit length (Pinocchio keeps such an axis as given, and the
+    recursions assume a unit one): the caller then keeps Pinocchio's passes. ``kind``: 0
+    revolute, 1 prismatic, 2 helical.
     """
     count = model.njoints
     if model.nv != count - 1:
@@ -79,6 +95,10 @@ def terms_index(model: pin.Model) -> np.ndarray | None:
             return None
         letter = name[len("JointModel")]  # R, P or H: RX, RUBX, PrismaticUnaligned, HX, ...
         kinds.append(_HELICAL if letter == "H" else _PRISMATIC if letter == "P" else _REVOLUTE)
+    for j, local in enumerate(_local_subspaces(model)[1:], start=1):
+        axis = local.linear if kinds[j] == _PRISMATIC else local.angular
+        if abs(float(axis @ axis) - 1.0) > 1e-12:
+            return None
     parents = [int(model.parents[j]) for j in range(count)]
     q_index = [-1] + [int(model.idx_qs[j]) for j in range(1, count)]
     v_index = [-1] + [int(model.idx_vs[j]) for j in range(1, count)]
@@ -89,18 +109,13 @@ def terms_index(model: pin.Model) -> np.ndarray | None:
 def terms_constants(model: pin.Model, index: np.ndarray) -> np.ndarray:
     """Each joint's axis, pitch, placement, body parameters and armature: (njoints, 27).
 
-    The axis and the pitch are read off Pinocchio's own Jacobian at the neutral
-    configuration (``S^local`` of each joint), so every covered joint model gives them the
-    same way.
+    The axis and the pitch come from ``S_j^local`` as Pinocchio's Jacobian gives it.
     """
     count = int(index[0])
     kinds = index[1 + 4 * count : 1 + 5 * count]
-    data = model.createData()
-    pin.computeJointJacobians(model, data, pin.neutral(model))
     out = np.zeros((count, _CONSTANTS_WIDTH))
-    for j in range(1, count):
+    for j, local in enumerate(_local_subspaces(model)[1:], start=1):
         c = int(model.idx_vs[j])
-        local = data.oMi[j].actInv(pin.Motion(data.J[:, c]))  # S_j^local
         if kinds[j] == _PRISMATIC:
             out[j, _AXIS : _AXIS + 3] = local.linear
         else:
@@ -178,7 +193,8 @@ def pass_terms(
 ):
     """Write what ``crba(WORLD)`` and ``nonLinearEffects`` would leave at (q, qdot).
 
-    ``mass_upper`` (n, n): D, upper triangle (the strict lower one untouched); ``bias``
+    ``mass_upper`` (n, n): D (entries between joints of which neither is an ancestor of the
+    other are left as they are: zero in a fresh array); ``bias``
     (n,): ``C qdot + G``; ``joint_jacobians`` (6, n): ``data.J``; ``joint_placements``
     (njoints, 12), ``joint_velocities`` and ``joint_bias_accelerations`` (njoints, 6):
     ``data.oMi``, ``data.v``, ``data.a_gf`` (:class:`coopadapt.model.placements.JointKinematics`'s
@@ -297,6 +313,7 @@ def pass_terms(
             for t in range(6):
                 total += s[_S + t] * force[t]
             mass_upper[v_index[i], c] = total
+            mass_upper[c, v_index[i]] = total  # the mirror: D whole, as pin.crba returns it
             i = parents[i]
         mass_upper[c, c] += constants[j, _ARMATURE]
         p = parents[j]

@@ -102,13 +102,14 @@ class KktChain:
             pass_terms_ = self._pass_arrays()
             # RK4's inner stages (:meth:`rk4_step`) solve in arrays apart from the state's,
             # so that the step's start keeps its terms and factors (the grasp check, the
-            # sensors and the first stage share them)
-            self._stage_args = (
+            # sensors and the first stage share them); their update adds q and qdot entry
+            # by entry, so only where the two have one size (no unbounded joints)
+            self._stage_args = None if model.nq != model.nv else (
                 *self._recursion, self._index, self._constants, *self._pass_arrays(),
                 np.empty_like(self._grasps), np.zeros_like(self._work), terms_work(index),
             )  # fmt: skip
             self._terms_work = terms_work(index)
-        # the state's arguments after qdot: D (upper triangle), C qdot + G, the joints'
+        # the state's arguments after qdot: D (whole), C qdot + G, the joints'
         # Jacobian columns (world axes), placements, velocities and bias accelerations, then
         # the grasp placements and the factors
         self._state_terms = (*pass_terms_, self._grasps, self._work)
@@ -132,8 +133,9 @@ class KktChain:
         at that state; the three inner ones are one compiled call
         (:func:`coopadapt.kernels.inner_stages.rk4_inner_stages`), in ``scratch``
         (:class:`coopadapt.plant.integrate.Rk4Scratch`). None where that call did not solve
-        (a singular or non-finite stage) or the joints are not covered: the caller then runs
-        the stages through Pinocchio, which raises what failed.
+        (a singular or non-finite stage) or the model is not covered: the caller then runs
+        the stages one by one (:func:`coopadapt.plant.integrate.rk4_step` over
+        :meth:`solve_into`, the same terms and solves), which raises what failed.
         """
         if self._stage_args is None:
             return None
@@ -147,10 +149,11 @@ class KktChain:
         return end if status == 0 else None
 
     def __reduce__(self):
-        """Copies and pickles rebuild the chain over data of their own.
+        """Copies and pickles rebuild the chain over data and arrays of their own.
 
-        Its arrays are views into its Pinocchio data (``data.J``, ``data.M``, ``data.nle``,
-        the joints' terms), which a copy would turn into frozen arrays that no pass fills.
+        Without the recursions its arrays are views into its Pinocchio data (``data.J``,
+        ``data.M``, ``data.nle``, the joints' terms), which a copy would turn into frozen
+        arrays that no pass fills; with them, a copy rebuilds its constants and scratch.
         """
         return (KktChain, (self.system, self.load))
 
