@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 
 from coopadapt.errors import DivergenceError
-from coopadapt.kernels.rigid_body import pass_terms, terms_constants, terms_index, terms_work
+from coopadapt.kernels.rigid_body import pass_terms, terms_layout, terms_work
 from coopadapt.model.placements import JointKinematics
 from coopadapt.plant import Plant
 from coopadapt.plant import kkt as kkt_module
@@ -33,14 +33,13 @@ DEPTH_FIRST = (0, 1, 2, 2, 1, 0, 6, 7, 7)
 
 def _recursion_terms(model, q, qdot):
     """The six arrays by :func:`pass_terms`, each filled with NaN first where it writes."""
-    index = terms_index(model)
-    assert index is not None
+    layout = terms_layout(model)
+    assert layout is not None
     n, count = model.nv, model.njoints
     arrays = (np.zeros((n, n)), np.full(n, np.nan), np.full((6, n), np.nan),
               np.full((count, 12), np.nan), np.full((count, 6), np.nan),
               np.full((count, 6), np.nan))  # fmt: skip
-    gravity6 = np.concatenate([model.gravity.linear, model.gravity.angular])
-    pass_terms(index, terms_constants(model, index), gravity6, q, qdot, *arrays, terms_work(index))
+    pass_terms(*layout, q, qdot, *arrays, terms_work(layout[0]))
     return arrays
 
 
@@ -115,7 +114,7 @@ def test_recursions_refuse_joints_they_do_not_cover():
     recursions assume a unit one; such models keep Pinocchio's passes.
     """
     model = branching_tree(DEPTH_FIRST)
-    assert terms_index(model) is not None
+    assert terms_layout(model) is not None
     axis = np.array([2.0, 0.0, 0.0])
     others = (pin.JointModelSpherical(), pin.JointModelComposite(pin.JointModelRX()),
               pin.JointModelRevoluteUnaligned(axis), pin.JointModelPrismaticUnaligned(axis),
@@ -124,7 +123,7 @@ def test_recursions_refuse_joints_they_do_not_cover():
         extended = pin.Model(model)
         joint = extended.addJoint(0, other, pin.SE3.Identity(), "other")
         extended.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
-        assert terms_index(extended) is None, other.shortname()
+        assert terms_layout(extended) is None, other.shortname()
 
 
 def _plant_pair(monkeypatch, system, faults=None):
@@ -132,7 +131,7 @@ def _plant_pair(monkeypatch, system, faults=None):
     compiled = Plant(system, box_load(), step=2e-3, faults=faults)
     assert compiled._chain.compiled_terms
     with monkeypatch.context() as patch:
-        patch.setattr(kkt_module, "terms_index", lambda model: None)
+        patch.setattr(kkt_module, "terms_layout", lambda model: None)
         through_pinocchio = Plant(system, box_load(), step=2e-3, faults=faults)
     assert not through_pinocchio._chain.compiled_terms
     return compiled, through_pinocchio

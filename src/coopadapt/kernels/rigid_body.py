@@ -30,7 +30,7 @@ armature on D's diagonal, as CRBA adds it. ``data.v`` and ``data.a_gf`` are ``V_
 ``A_j`` in joint j's axes.
 
 It covers the joints of :data:`coopadapt.kernels.newton_euler.RECURSIVE_JOINTS`;
-:func:`terms_index` is None for a model with any other, which keeps Pinocchio's passes.
+:func:`terms_layout` is None for a model with any other, which keeps Pinocchio's passes.
 """
 
 from __future__ import annotations
@@ -48,11 +48,11 @@ from coopadapt.kernels.newton_euler import (
     _wrench_to_world,
 )
 
-__all__ = ["terms_index", "terms_constants", "terms_work", "pass_terms"]
+__all__ = ["terms_layout", "terms_work", "pass_terms"]
 
 _REVOLUTE, _PRISMATIC, _HELICAL = 0, 1, 2
 
-# a row of terms_constants: the axis u, the pitch h, M_j (rotation column-major, then
+# a row of terms_layout's constants: the axis u, the pitch h, M_j (rotation column-major, then
 # translation), the body's ten parameters, the joint's armature
 _AXIS, _PITCH, _PLACEMENT, _PARAMETERS, _ARMATURE = 0, 3, 4, 16, 26
 _CONSTANTS_WIDTH = 27
@@ -77,13 +77,17 @@ def _local_subspaces(model: pin.Model) -> list[pin.Motion]:
     ]
 
 
-def terms_index(model: pin.Model) -> np.ndarray | None:
-    """``[njoints, parents, q index, v index, nq, kind]`` (each njoints) of ``model``, or None.
+def terms_layout(model: pin.Model) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """:func:`pass_terms`' fixed arguments for ``model``: ``(index, constants, gravity6)``, or None.
 
-    None where a joint is not one of :data:`~coopadapt.kernels.newton_euler.RECURSIVE_JOINTS`
-    or its axis is not of unit length (Pinocchio keeps such an axis as given, and the
-    recursions assume a unit one): the caller then keeps Pinocchio's passes. ``kind``: 0
-    revolute, 1 prismatic, 2 helical.
+    ``index``: ``[njoints, parents, q index, v index, nq, kind]`` (each njoints; ``kind`` 0
+    revolute, 1 prismatic, 2 helical); ``constants`` (njoints, 27): each joint's axis and
+    pitch (from ``S_j^local`` as Pinocchio's Jacobian gives it), placement in its parent,
+    body parameters and armature; ``gravity6``: the model's gravity ``[linear; angular]``.
+    None where a joint is not one of
+    :data:`~coopadapt.kernels.newton_euler.RECURSIVE_JOINTS` or its axis is not of unit
+    length (Pinocchio keeps such an axis as given, and the recursions assume a unit one):
+    the caller then keeps Pinocchio's passes.
     """
     count = model.njoints
     if model.nv != count - 1:
@@ -95,39 +99,27 @@ def terms_index(model: pin.Model) -> np.ndarray | None:
             return None
         letter = name[len("JointModel")]  # R, P or H: RX, RUBX, PrismaticUnaligned, HX, ...
         kinds.append(_HELICAL if letter == "H" else _PRISMATIC if letter == "P" else _REVOLUTE)
+    constants = np.zeros((count, _CONSTANTS_WIDTH))
     for j, local in enumerate(_local_subspaces(model)[1:], start=1):
         axis = local.linear if kinds[j] == _PRISMATIC else local.angular
         if abs(float(axis @ axis) - 1.0) > 1e-12:
             return None
+        row = constants[j]
+        row[_AXIS : _AXIS + 3] = axis
+        if kinds[j] != _PRISMATIC:
+            row[_PITCH] = float(local.linear @ axis)  # zero for a revolute joint
+        placement = model.jointPlacements[j]
+        row[_PLACEMENT : _PLACEMENT + 9] = placement.rotation.ravel(order="F")
+        row[_PLACEMENT + 9 : _PLACEMENT + 12] = placement.translation
+        row[_PARAMETERS : _PARAMETERS + 10] = model.inertias[j].toDynamicParameters()
+        row[_ARMATURE] = model.armature[int(model.idx_vs[j])]
     parents = [int(model.parents[j]) for j in range(count)]
     q_index = [-1] + [int(model.idx_qs[j]) for j in range(1, count)]
     v_index = [-1] + [int(model.idx_vs[j]) for j in range(1, count)]
     nq = [0] + [int(model.nqs[j]) for j in range(1, count)]
-    return np.array([count, *parents, *q_index, *v_index, *nq, *kinds], dtype=np.int64)
-
-
-def terms_constants(model: pin.Model, index: np.ndarray) -> np.ndarray:
-    """Each joint's axis, pitch, placement, body parameters and armature: (njoints, 27).
-
-    The axis and the pitch come from ``S_j^local`` as Pinocchio's Jacobian gives it.
-    """
-    count = int(index[0])
-    kinds = index[1 + 4 * count : 1 + 5 * count]
-    out = np.zeros((count, _CONSTANTS_WIDTH))
-    for j, local in enumerate(_local_subspaces(model)[1:], start=1):
-        c = int(model.idx_vs[j])
-        if kinds[j] == _PRISMATIC:
-            out[j, _AXIS : _AXIS + 3] = local.linear
-        else:
-            axis = local.angular
-            out[j, _AXIS : _AXIS + 3] = axis
-            out[j, _PITCH] = float(local.linear @ axis)  # zero for a revolute joint
-        placement = model.jointPlacements[j]
-        out[j, _PLACEMENT : _PLACEMENT + 9] = placement.rotation.ravel(order="F")
-        out[j, _PLACEMENT + 9 : _PLACEMENT + 12] = placement.translation
-        out[j, _PARAMETERS : _PARAMETERS + 10] = model.inertias[j].toDynamicParameters()
-        out[j, _ARMATURE] = model.armature[c]
-    return out
+    index = np.array([count, *parents, *q_index, *v_index, *nq, *kinds], dtype=np.int64)
+    gravity6 = np.concatenate([model.gravity.linear, model.gravity.angular])
+    return index, constants, gravity6
 
 
 def terms_work(index: np.ndarray) -> np.ndarray:
@@ -194,13 +186,12 @@ def pass_terms(
     """Write what ``crba(WORLD)`` and ``nonLinearEffects`` would leave at (q, qdot).
 
     ``mass_upper`` (n, n): D (entries between joints of which neither is an ancestor of the
-    other are left as they are: zero in a fresh array); ``bias``
-    (n,): ``C qdot + G``; ``joint_jacobians`` (6, n): ``data.J``; ``joint_placements``
-    (njoints, 12), ``joint_velocities`` and ``joint_bias_accelerations`` (njoints, 6):
-    ``data.oMi``, ``data.v``, ``data.a_gf`` (:class:`coopadapt.model.placements.JointKinematics`'s
-    layouts). ``index``, ``constants``, ``work``: of :func:`terms_index`,
-    :func:`terms_constants`, :func:`terms_work`; ``gravity6``: the model's gravity
-    ``[linear; angular]``. The recursions are in this module's docstring.
+    other are left as they are: zero in a fresh array); ``bias`` (n,): ``C qdot + G``;
+    ``joint_jacobians`` (6, n): ``data.J``; ``joint_placements`` (njoints, 12),
+    ``joint_velocities`` and ``joint_bias_accelerations`` (njoints, 6): ``data.oMi``,
+    ``data.v``, ``data.a_gf`` (:class:`coopadapt.model.placements.JointKinematics`'s
+    layouts). ``index``, ``constants``, ``gravity6``: of :func:`terms_layout`; ``work``: of
+    :func:`terms_work`. The recursions are in this module's docstring.
     """
     count = index[0]
     parents = index[1 : 1 + count]

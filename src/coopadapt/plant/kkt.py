@@ -30,7 +30,7 @@ from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.inner_stages import rk4_inner_stages
 from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
 from coopadapt.kernels.kkt_layout import pack_constants, pack_index, pose_row, work_shape
-from coopadapt.kernels.rigid_body import pass_terms, terms_constants, terms_index, terms_work
+from coopadapt.kernels.rigid_body import pass_terms, terms_layout, terms_work
 from coopadapt.model.load import RigidLoad
 from coopadapt.model.placements import JointKinematics
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
@@ -86,29 +86,27 @@ class KktChain:
             load.parameters,
             placements_in_joints,
         )
-        index = terms_index(self._model)
+        #: the recursions' fixed arguments (index, constants, gravity), or None where they
+        #: do not cover the joints
+        self._recursion = terms_layout(self._model)
         self._refresh = None
-        if index is None:  # Pinocchio's passes, read in place where the layout allows
+        self._stage_arrays = None  # RK4's inner stages' own arrays (:meth:`rk4_step`)
+        if self._recursion is None:  # Pinocchio's passes, read in place where the layout allows
             joints = JointKinematics(self._model, self._data)
             self._refresh = None if joints.in_place else joints.refresh
             pass_terms_ = (self._data.M, self._data.nle, self._data.J, joints.placements,
                            joints.velocities, joints.bias_accelerations)  # fmt: skip
-            self._recursion = None
-            self._stage_args = None
         else:  # the compiled recursions, into arrays of the chain's own
-            model = self._model
-            gravity6 = np.concatenate([model.gravity.linear, model.gravity.angular])
-            self._recursion = (index, terms_constants(model, index), gravity6)
+            index = self._recursion[0]
             pass_terms_ = self._pass_arrays()
-            # RK4's inner stages (:meth:`rk4_step`) solve in arrays apart from the state's,
-            # so that the step's start keeps its terms and factors (the grasp check, the
-            # sensors and the first stage share them); their update adds q and qdot entry
-            # by entry, so only where the two have one size (no unbounded joints)
-            self._stage_args = None if model.nq != model.nv else (
-                *self._recursion, self._index, self._constants, *self._pass_arrays(),
-                np.empty_like(self._grasps), np.zeros_like(self._work), terms_work(index),
-            )  # fmt: skip
             self._terms_work = terms_work(index)
+            # the inner stages solve in arrays apart from the state's, so that the step's
+            # start keeps its terms and factors (the grasp check, the sensors and the first
+            # stage share them); their update adds q and qdot entry by entry, so only where
+            # the two have one size (no unbounded joints)
+            if self._model.nq == self._model.nv:
+                self._stage_arrays = (*self._pass_arrays(), np.empty_like(self._grasps),
+                                      np.zeros_like(self._work), terms_work(index))  # fmt: skip
         # the state's arguments after qdot: D (whole), C qdot + G, the joints'
         # Jacobian columns (world axes), placements, velocities and bias accelerations, then
         # the grasp placements and the factors
@@ -137,15 +135,14 @@ class KktChain:
         the stages one by one (:func:`coopadapt.plant.integrate.rk4_step` over
         :meth:`solve_into`, the same terms and solves), which raises what failed.
         """
-        if self._stage_args is None:
+        if self._stage_arrays is None:
             return None
         wrench = self._no_wrench if load_wrench is None else load_wrench
         self.solve_into(q, qdot, tau, wrench, scratch.rows[0])
-        index, constants, gravity6, chain_index, chain_constants, *terms = self._stage_args
         end = np.empty((2, q.size))
-        status = rk4_inner_stages(index, constants, gravity6, chain_index, chain_constants, q,
-                                  qdot, h, tau, wrench, scratch.points, scratch.rates, *terms,
-                                  end)  # fmt: skip
+        status = rk4_inner_stages(*self._recursion, self._index, self._constants, q, qdot, h,
+                                  tau, wrench, scratch.points, scratch.rates,
+                                  *self._stage_arrays, end)  # fmt: skip
         return end if status == 0 else None
 
     def __reduce__(self):
