@@ -1,4 +1,4 @@
-"""RK4's three inner stages of the closed chain as one compiled call, no Pinocchio between.
+"""An RK4 step of the closed chain as one compiled call, no Pinocchio or Python between stages.
 
 A plant step (:func:`coopadapt.plant.integrate.rk4_step`) evaluates the closed-chain
 accelerations at four states. The first, the step's start, shares its terms and factors
@@ -7,7 +7,11 @@ else reads. :func:`rk4_inner_stages` evaluates those three in one call: at each,
 Pinocchio pass would leave (:func:`coopadapt.kernels.rigid_body.pass_terms`), then the KKT
 solve (:func:`coopadapt.kernels.kkt_factors.chain_solve`), and at the end RK4's update, the
 same arithmetic as :func:`~coopadapt.kernels.integrate.rk4_point` and
-:func:`~coopadapt.kernels.integrate.rk4_combine`.
+:func:`~coopadapt.kernels.integrate.rk4_combine`. :func:`rk4_step_checked` is the whole
+step: the first stage's solve at the start (its terms given, its factors shared when
+already made), the three inner stages, then the end state's terms in the start's arrays
+and the grasp check there (:func:`~coopadapt.kernels.kkt_factors.chain_closure`), which the
+next step, the sensors and the grasp projection's test read.
 """
 
 from __future__ import annotations
@@ -15,10 +19,10 @@ from __future__ import annotations
 from numba import njit
 
 from coopadapt.kernels.integrate import rk4_combine_into, rk4_point
-from coopadapt.kernels.kkt_factors import chain_solve
+from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
 from coopadapt.kernels.rigid_body import pass_terms
 
-__all__ = ["rk4_inner_stages"]
+__all__ = ["rk4_inner_stages", "rk4_step_checked"]
 
 
 @njit(cache=True)
@@ -73,4 +77,83 @@ def rk4_inner_stages(
             return status
     rk4_combine_into(q, qdot, points[0, 1], points[1, 1], points[2, 1], rates[0, :n],
                      rates[1, :n], rates[2, :n], rates[3, :n], h, end)  # fmt: skip
+    return 0
+
+
+@njit(cache=True)
+def rk4_step_checked(
+    terms_index,
+    terms_constants,
+    gravity6,
+    chain_index,
+    chain_constants,
+    q,
+    qdot,
+    h,
+    tau,
+    load_wrench6,
+    factored,
+    grasp_to_load,
+    state_mass_upper,
+    state_bias,
+    state_joint_jacobians,
+    state_joint_placements,
+    state_joint_velocities,
+    state_joint_bias_accelerations,
+    state_grasps,
+    state_work,
+    points,
+    rates,
+    mass_upper,
+    bias,
+    joint_jacobians,
+    joint_placements,
+    joint_velocities,
+    joint_bias_accelerations,
+    grasps,
+    chain_work,
+    terms_work,
+    end,
+    check,
+):
+    """A whole RK4 step of ``h`` seconds under ``tau`` held, and the grasp check at its end.
+
+    The ``state_`` arrays hold the terms at (q, qdot) (as
+    :func:`~coopadapt.kernels.rigid_body.pass_terms` leaves them) and ``state_work`` their
+    factors where ``factored``; the first stage factors there if not, and solves into
+    ``rates[0]``. Then :func:`rk4_inner_stages` in its own arrays (``points`` to
+    ``terms_work``, ``end``). Then the terms at the end state overwrite the ``state_``
+    arrays (its factors are not made) and ``check`` (2,) receives
+    :func:`~coopadapt.kernels.kkt_factors.chain_closure` there: the largest grasp pose error
+    (m, rad) and velocity mismatch (m/s, rad/s), with ``grasp_to_load`` (k, 4, 4).
+
+    Returns 0 when done; 1 or 2 when the first stage's factorisation failed or its qdd was
+    not finite, the ``state_`` arrays then unchanged but ``state_work``; else the failing
+    inner stage's status plus 10, the ``state_`` arrays unchanged but ``state_work`` (which
+    then holds the start's factors); ``end`` and ``check`` are written only on 0.
+    """
+    if not factored:
+        if not chain_factor(chain_index, chain_constants, qdot, state_mass_upper, state_bias,
+                            state_joint_jacobians, state_joint_placements,
+                            state_joint_velocities, state_joint_bias_accelerations,
+                            state_grasps, state_work):  # fmt: skip
+            return 1
+    if not chain_resolve(chain_index, state_work, tau, load_wrench6, rates[0]):
+        return 2
+    status = rk4_inner_stages(terms_index, terms_constants, gravity6, chain_index,
+                              chain_constants, q, qdot, h, tau, load_wrench6, points, rates,
+                              mass_upper, bias, joint_jacobians, joint_placements,
+                              joint_velocities, joint_bias_accelerations, grasps, chain_work,
+                              terms_work, end)  # fmt: skip
+    if status != 0:
+        return 10 + status
+    q_end, qdot_end = end[0], end[1]
+    pass_terms(terms_index, terms_constants, gravity6, q_end, qdot_end, state_mass_upper,
+               state_bias, state_joint_jacobians, state_joint_placements,
+               state_joint_velocities, state_joint_bias_accelerations, terms_work)  # fmt: skip
+    pose_error, mismatch = chain_closure(chain_index, chain_constants, qdot_end,
+                                         state_joint_jacobians, state_joint_placements,
+                                         grasp_to_load, state_grasps)  # fmt: skip
+    check[0] = pose_error
+    check[1] = mismatch
     return 0

@@ -15,8 +15,8 @@ pass, no frame calls) and the load's terms and factors of the KKT system of
 every task space and gives what ``forward_dynamics`` gives (tested to round-off), as does
 the ``constraintDynamics`` backend (:mod:`coopadapt.plant.constrained`) it is checked
 against. Consecutive calls at one state (the grasp check, the sensors, RK4's first stage)
-share one pass and the solves among them one factorisation; with the recursions, RK4's
-three inner stages, at states nothing else reads, run as one compiled call
+share one pass and the solves among them one factorisation; with the recursions, a whole RK4
+step, with the pass and the grasp check at its end state, runs as one compiled call
 (:meth:`KktChain.rk4_step`).
 """
 
@@ -27,8 +27,8 @@ import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError
 from coopadapt.kernels.geometry import frame_jacobians
-from coopadapt.kernels.inner_stages import rk4_inner_stages
-from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
+from coopadapt.kernels.inner_stages import rk4_step_checked
+from coopadapt.kernels.kkt_factors import chain_closure, chain_resolve, chain_solve
 from coopadapt.kernels.kkt_layout import pack_constants, pack_index, pose_row, work_shape
 from coopadapt.kernels.rigid_body import pass_terms, terms_layout, terms_work
 from coopadapt.model.load import RigidLoad
@@ -66,6 +66,8 @@ class KktChain:
         # the factors of the state in data (kernels/kkt_factors.py's layout)
         self._work = np.zeros(work_shape(n, m, k))
         self._factored = False
+        self._checked = None  # (pose error, mismatch) of the pass in data, once checked
+        self._check = np.zeros(2)  # where the compiled step writes its end state's check
         self._qdot = np.zeros(n)  # the qdot of the pass in data
         self._pose = self._work[pose_row(n, m, k), : 12 + m]
         # what the kernels need of the chain, packed once (few arguments a call)
@@ -100,10 +102,10 @@ class KktChain:
             index = self._recursion[0]
             pass_terms_ = self._pass_arrays()
             self._terms_work = terms_work(index)
-            # the inner stages solve in arrays apart from the state's, so that the step's
-            # start keeps its terms and factors (the grasp check, the sensors and the first
-            # stage share them); their update adds q and qdot entry by entry, so only where
-            # the two have one size (no unbounded joints)
+            # RK4's inner stages solve in arrays apart from the state's, which keep the
+            # start's terms and factors until the step has solved (the rerun stage by stage
+            # that says why a stage failed starts from them); the update adds q and qdot
+            # entry by entry, so only where the two have one size (no unbounded joints)
             if self._model.nq == self._model.nv:
                 self._stage_arrays = (*self._pass_arrays(), np.empty_like(self._grasps),
                                       np.zeros_like(self._work), terms_work(index))  # fmt: skip
@@ -127,10 +129,11 @@ class KktChain:
     def rk4_step(self, q, qdot, tau, load_wrench, h, scratch) -> np.ndarray | None:
         """One RK4 step of ``h`` seconds under ``tau`` held: ``[q; qdot]`` (2, n), a new array.
 
-        The first stage is :meth:`solve_into` at (q, qdot), sharing the pass and the factors
-        at that state; the three inner ones are one compiled call
-        (:func:`coopadapt.kernels.inner_stages.rk4_inner_stages`), in ``scratch``
-        (:class:`coopadapt.plant.integrate.Rk4Scratch`). None where that call did not solve
+        One compiled call (:func:`coopadapt.kernels.inner_stages.rk4_step_checked`): the
+        first stage at (q, qdot), sharing the pass and the factors at that state; the three
+        inner ones in ``scratch`` (:class:`coopadapt.plant.integrate.Rk4Scratch`); then the
+        pass at the end state and its grasp check, which :meth:`closure` there returns
+        without a pass of its own (the same numbers as one). None where a stage did not solve
         (a singular or non-finite stage) or the model is not covered: the caller then runs
         the stages one by one (:func:`coopadapt.plant.integrate.rk4_step` over
         :meth:`solve_into`, the same terms and solves), which raises what failed.
@@ -138,12 +141,22 @@ class KktChain:
         if self._stage_arrays is None:
             return None
         wrench = self._no_wrench if load_wrench is None else load_wrench
-        self.solve_into(q, qdot, tau, wrench, scratch.rows[0])
+        self._ensure_terms(q, qdot)
+        key, self._key = self._key, b""  # until the end state's pass has completed
         end = np.empty((2, q.size))
-        status = rk4_inner_stages(*self._recursion, self._index, self._constants, q, qdot, h,
-                                  tau, wrench, scratch.points, scratch.rates,
-                                  *self._stage_arrays, end)  # fmt: skip
-        return end if status == 0 else None
+        status = rk4_step_checked(*self._recursion, self._index, self._constants, q, qdot, h,
+                                  tau, wrench, self._factored, self._grasp_to_load,
+                                  *self._state_terms, scratch.points, scratch.rates,
+                                  *self._stage_arrays, end, self._check)  # fmt: skip
+        if status != 0:  # the start's terms stand, and its factors but where they failed
+            self._key = key
+            self._factored = status != 1
+            return None
+        self._qdot[:] = end[1]
+        self._factored = False
+        self._checked = (float(self._check[0]), float(self._check[1]))
+        self._key = end[0].tobytes() + end[1].tobytes()
+        return end
 
     def __reduce__(self):
         """Copies and pickles rebuild the chain over data and arrays of their own.
@@ -161,6 +174,7 @@ class KktChain:
         (WORLD convention) and nonlinear effects.
         """
         self._factored = False  # until a factorisation of this pass
+        self._checked = None  # until a grasp check of this pass
         if self._recursion is not None:
             pass_terms(*self._recursion, q, qdot, *self._state_terms[:6], self._terms_work)
             return
@@ -190,9 +204,12 @@ class KktChain:
     def closure(self, q: np.ndarray, qdot: np.ndarray) -> tuple[float, float]:
         """The largest grasp pose error (m, rad) and velocity mismatch (m/s, rad/s) at a state.
 
-        Its terms (:meth:`_terms`) are kept for the solves at the same state that follow.
+        Its terms (:meth:`_terms`) are kept for the solves at the same state that follow; at
+        the end state of :meth:`rk4_step` the step's own check is returned.
         """
         self._ensure_terms(q, qdot)
+        if self._checked is not None:
+            return self._checked
         return chain_closure(
             self._index,
             self._constants,
@@ -202,12 +219,6 @@ class KktChain:
             self._grasp_to_load,
             self._grasps,
         )
-
-    def _factor(self) -> None:
-        """The state's factors (:func:`chain_factor`) from the pass in data, into the work array."""
-        if not chain_factor(self._index, self._constants, self._qdot, *self._state_terms):
-            self._factor_failed()
-        self._factored = True
 
     def _factor_failed(self):
         """Raise what made the factorisation fail: non-finite terms or a singular robot."""
@@ -230,19 +241,20 @@ class KktChain:
         if fresh:
             self._key = b""
             self._terms(q, qdot)
-            status = chain_solve(
-                self._index, self._constants, qdot, *self._state_terms, tau, wrench, out
-            )
-            if status == 1:
-                self._factor_failed()
-            self._factored = True
-            if status == 2:
-                raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
-            return
-        self._ensure_terms(q, qdot)
-        if not self._factored:
-            self._factor()
-        if not chain_resolve(self._index, self._work, tau, wrench, out):
+            self._qdot[:] = qdot
+        else:
+            self._ensure_terms(q, qdot)
+            if self._factored:
+                if not chain_resolve(self._index, self._work, tau, wrench, out):
+                    raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
+                return
+        # the state's factors, then the solve, in one call
+        status = chain_solve(self._index, self._constants, self._qdot, *self._state_terms, tau,
+                             wrench, out)  # fmt: skip
+        if status == 1:
+            self._factor_failed()
+        self._factored = True
+        if status == 2:
             raise NonFiniteError("the closed-chain dynamics met non-finite numbers")
 
     def solve(
