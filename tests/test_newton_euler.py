@@ -75,8 +75,17 @@ def test_recursion_refuses_joints_it_does_not_cover_and_other_parameter_counts()
         assert recursion_index(extended, 10 * (extended.njoints - 1)) is None
 
 
+def _through_pinocchio(monkeypatch, system, load_pose) -> AdaptiveController:
+    """A controller whose kinematics come from Pinocchio's pass (the compiled ones refused)."""
+    with monkeypatch.context() as patch:
+        patch.setattr("coopadapt.control.adaptive.terms_layout", lambda model: None)
+        controller = AdaptiveController(system, Hold(load_pose))
+    assert controller._step_args is None
+    return controller
+
+
 @pytest.mark.parametrize("make", SYSTEMS)
-def test_controller_torques_and_rates_equal_those_from_pinocchios_regressor(make):
+def test_controller_torques_and_rates_equal_those_from_pinocchios_regressor(monkeypatch, make):
     """The controller's default path (the recursion) against its regressor path."""
     system, q, load_pose = make()
     rng = np.random.default_rng(5)
@@ -88,7 +97,7 @@ def test_controller_torques_and_rates_equal_those_from_pinocchios_regressor(make
     estimates = ControllerState(robots * rng.uniform(0.5, 1.5, robots.size), box_load().parameters)
     by_recursion = AdaptiveController(system, Hold(load_pose))
     assert not by_recursion.regressor_passes
-    by_regressor = AdaptiveController(system, Hold(load_pose))
+    by_regressor = _through_pinocchio(monkeypatch, system, load_pose)
     object.__setattr__(by_regressor, "_recursion_args", None)  # the fallback's path
     assert by_regressor.regressor_passes
     got, want = by_recursion.compute(meas, estimates), by_regressor.compute(meas, estimates)
@@ -98,16 +107,19 @@ def test_controller_torques_and_rates_equal_those_from_pinocchios_regressor(make
 
 
 def test_controller_with_copied_joint_placements_computes_as_with_views(monkeypatch):
-    """Where Pinocchio's data cannot be viewed in place, the refreshed copies give the same."""
+    """Where Pinocchio's data cannot be viewed in place, the refreshed copies give the same.
+
+    Both controllers take their kinematics from Pinocchio's pass, which the copies follow.
+    """
     system, q, load_pose = two_pandas()
     plant = Plant(system, box_load(), step=2e-3)
     state = plant.initial_state(load_pose, q)
     meas = Sensors(plant).measure(state, np.zeros(system.nv))
     estimates = ControllerState(np.concatenate([r.parameters for r in system.robots]),
                                 box_load().parameters)  # fmt: skip
-    with_views = AdaptiveController(system, Hold(load_pose))
+    with_views = _through_pinocchio(monkeypatch, system, load_pose)
     monkeypatch.setattr("coopadapt.model.placements._vector_view", lambda *args: None)
-    with_copies = AdaptiveController(system, Hold(load_pose))
+    with_copies = _through_pinocchio(monkeypatch, system, load_pose)
     assert with_copies._refresh_joints is not None and with_views._refresh_joints is None
     got, want = with_copies.compute(meas, estimates), with_views.compute(meas, estimates)
     np.testing.assert_array_equal(got.tau, want.tau)

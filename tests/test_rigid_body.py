@@ -7,7 +7,9 @@ them, and every array agrees to round-off: the largest difference seen was 2.0e-
 array's largest entry (the tree; 9.6e-16 on the three systems), against a tolerance of 1e-12
 of it. A wrong sign, frame or sum in any term moves an array by a share of order one. The
 plant's step with the inner stages compiled is then checked against the same plant stepping
-through Pinocchio's passes.
+through Pinocchio's passes. :func:`pass_kinematics` (the controller's kinematics) is checked
+against ``computeJointJacobiansTimeVariation`` the same way (largest difference measured:
+1.8e-15 of ``data.dJ``'s largest entry).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import pinocchio as pin
 import pytest
 
 from coopadapt.errors import DivergenceError
-from coopadapt.kernels.rigid_body import pass_terms, terms_layout, terms_work
+from coopadapt.kernels.rigid_body import pass_kinematics, pass_terms, terms_layout, terms_work
 from coopadapt.model.placements import JointKinematics
 from coopadapt.plant import Plant
 from coopadapt.plant import kkt as kkt_module
@@ -107,6 +109,47 @@ def test_recursions_on_a_tree_out_of_depth_first_order_against_rnea_and_pinocchi
         np.testing.assert_allclose(a, b, rtol=0, atol=RELATIVE * np.abs(b).max(), err_msg=name)
 
 
+def _kinematics_against_pinocchio(model, q, qdot):
+    """pass_kinematics' J, dJ and joint placements against Pinocchio's Jacobians' pass."""
+    layout = terms_layout(model)
+    assert layout is not None
+    n, count = model.nv, model.njoints
+    got = (np.full((6, n), np.nan), np.full((6, n), np.nan), np.full((count, 12), np.nan))
+    pass_kinematics(layout[0], layout[1], q, qdot, *got, terms_work(layout[0]))
+    data = model.createData()
+    pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
+    joints = JointKinematics(model, data)
+    joints.refresh()
+    for name, a, b in zip(("data.J", "data.dJ", "data.oMi"), got,
+                          (data.J, data.dJ, joints.placements), strict=True):  # fmt: skip
+        scale = np.abs(b).max()
+        if scale == 0.0:  # dJ of prismatic joints only: zero, exactly
+            np.testing.assert_array_equal(a, b, err_msg=name)
+        else:
+            np.testing.assert_allclose(a, b, rtol=0, atol=RELATIVE * scale, err_msg=name)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("make", SYSTEMS)
+def test_kinematics_leave_what_pinocchios_jacobians_time_variation_leaves(make, seed):
+    """J, dJ = V x S (WORLD) and oMi, as the controller reads them, on the three systems."""
+    system, q, _ = make()
+    model = system.stacked_model().model
+    rng = np.random.default_rng(seed)
+    _kinematics_against_pinocchio(model, q + 0.3 * rng.normal(size=q.size),
+                                  rng.normal(size=q.size))  # fmt: skip
+
+
+@pytest.mark.parametrize("order", [DEPTH_FIRST, None], ids=["depth-first", "out-of-order"])
+def test_kinematics_on_trees_of_every_covered_joint_kind(order):
+    """Revolute, prismatic and helical joints, aligned or not, bounded or not, on two trees."""
+    model = branching_tree() if order is None else branching_tree(order)
+    rng = np.random.default_rng(7)
+    bound = np.ones(model.nq)
+    q, qdot = pin.randomConfiguration(model, -bound, bound), rng.normal(size=model.nv)
+    _kinematics_against_pinocchio(model, q, qdot)
+
+
 def test_recursions_refuse_joints_they_do_not_cover():
     """A ball joint, a one-velocity composite, and axes of other than unit length.
 
@@ -187,3 +230,32 @@ def test_a_stage_failing_inside_the_compiled_call_raises_what_the_stage_by_stage
     with pytest.raises(DivergenceError) as want:
         through_pinocchio.step(state, tau, 2e-3)
     assert str(got.value) == str(want.value)
+
+
+def test_the_compiled_steps_grasp_check_is_the_check_a_fresh_pass_gives():
+    """The step's end-state pass and grasp check, inside its compiled call, bit for bit.
+
+    After a plant step the chain holds the end state's terms and their grasp check; the
+    same check after a fresh pass at that state (the key cleared) gives the same numbers,
+    and so does the next solve there (its factors made from those terms).
+    """
+    system, q, load_pose = two_pandas()
+    plant = Plant(system, box_load(), step=2e-3)
+    chain = plant._chain
+    state = plant.initial_state(load_pose, q)
+    hold = plant.holding_torques(state, np.zeros(system.task.dim * system.n_robots))
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        state = plant.step(state, hold + rng.normal(scale=2.0, size=hold.size), 2e-3)
+    tau = hold + 1.0
+    end = chain.rk4_step(state.q, state.qdot, tau, None, 2e-3, plant._rk4)
+    q_end, qdot_end = end
+    check = chain.closure(q_end, qdot_end)
+    assert chain._checked is not None and check[0] > 0.0
+    shared = np.empty(chain.out_size)
+    chain.solve_into(q_end, qdot_end, tau, None, shared)
+    chain._key = b""  # a fresh pass at the same state
+    assert chain.closure(q_end, qdot_end) == check
+    fresh = np.empty(chain.out_size)
+    chain.solve_into(q_end, qdot_end, tau, None, fresh)
+    np.testing.assert_array_equal(shared, fresh)

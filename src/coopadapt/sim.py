@@ -22,6 +22,7 @@ import numpy as np
 from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
 from coopadapt.control.base import Controller, check_controller
 from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
+from coopadapt.kernels.integrate import euler_steps
 from coopadapt.kernels.linalg import max_abs
 from coopadapt.kernels.lyapunov import lyapunov_value
 from coopadapt.kernels.so3 import poses_xyzquat
@@ -43,13 +44,11 @@ def advance_estimates(
     fixed-rate loop (:mod:`coopadapt.realtime.runner`).
     """
     internal = estimates.internal if out.next_internal is None else out.next_internal
-    return controller.project(
-        ControllerState(
-            estimates.robot_parameters + period * out.robot_parameter_rate,
-            estimates.load_parameters + period * out.load_parameter_rate,
-            internal,
-        )
-    )
+    robot, load = euler_steps(
+        estimates.robot_parameters, out.robot_parameter_rate,
+        estimates.load_parameters, out.load_parameter_rate, period,
+    )  # fmt: skip
+    return controller.project(ControllerState(robot, load, internal))
 
 
 DIVERGENCE_ERROR_LIMIT = 10.0  # m or rad: a task error beyond this is a divergence

@@ -80,11 +80,14 @@ def step_case(system, q, pose, load) -> StepCase:
 
 
 def floor_calls(controller, q) -> Callable[[int], None]:
-    """The Pinocchio calls of one step of ``controller`` at q, to be timed alone.
+    """The kinematics one step of ``controller`` needs at q, as Pinocchio's calls, timed alone.
 
     One pass on the robots' stacked model: joint Jacobians and their rates, then the grasp
     placements; and the two regressors of the polarised Y_r where the controller forms them
-    (:attr:`~coopadapt.control.AdaptiveController.regressor_passes`).
+    (:attr:`~coopadapt.control.AdaptiveController.regressor_passes`). Where the compiled
+    recursions cover the joints the controller computes the kinematics in its own compiled
+    call (:mod:`coopadapt.kernels.control_step`) and calls none of these: the floor stays
+    Pinocchio's cost of them, the reference the bench's ratio has always had.
     """
     stacked = controller.system.stacked_model()
     model, data = stacked.model, stacked.model.createData()

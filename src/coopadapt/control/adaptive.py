@@ -40,10 +40,12 @@ from coopadapt.control.weighting import Weighting
 from coopadapt.errors import NonFiniteError, ParameterError, ShapeError
 from coopadapt.kernels.control import control_signals, torques_and_rates
 from coopadapt.kernels.control_layout import control_constants, control_layout, torque_constants
+from coopadapt.kernels.control_step import control_step
 from coopadapt.kernels.geometry import frame_jacobians
 from coopadapt.kernels.newton_euler import recursion_index, recursion_work
 from coopadapt.kernels.paths import PACKED
 from coopadapt.kernels.regressor_products import recursive_torques_and_rates
+from coopadapt.kernels.rigid_body import terms_layout, terms_work
 from coopadapt.model.placements import FramePlacements, JointKinematics
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
@@ -188,6 +190,10 @@ class AdaptiveController:
 
     VARIANTS = VARIANTS  # the variants this class runs (the family registry reads it)
 
+    #: whether compute may take the kinematics from the compiled recursion instead of
+    #: Pinocchio's pass (False where a subclass reads Pinocchio's data after it)
+    COMPILED_KINEMATICS: ClassVar[bool] = True
+
     def __post_init__(self):
         system = self.system
         if self.variant not in self.LAW_VARIANTS:
@@ -310,8 +316,32 @@ class AdaptiveController:
                 joints.placements,
                 recursion_work(recursion),
             )
+        # the kinematics by the compiled recursion where it covers the joints too: the whole
+        # sample is then one compiled call (kernels/control_step.py), in arrays of the
+        # controller's own, and Pinocchio's data is not read
+        step_args = None
+        kinematics = None if recursion is None else terms_layout(stacked.model)
+        if kinematics is not None and self.COMPILED_KINEMATICS:
+            index, kinematics_constants, _ = kinematics
+            frames = [stacked.model.frames[f] for f in stacked.grasp_frame_ids]
+            grasp_joints = np.array([f.parentJoint for f in frames], dtype=np.int64)
+            grasps_in_joints = np.array(
+                [np.concatenate([f.placement.rotation.ravel(), f.placement.translation])
+                 for f in frames]
+            )  # fmt: skip  # (k, 12)
+            arrays = (np.zeros((6, n)), np.zeros((6, n)), np.zeros((stacked.model.njoints, 12)))
+            jacobians, jacobian_rates, joint_placements = arrays  # (6, n), (6, n), (njoints, 12)
+            object.__setattr__(self, "_joint_jacobians", jacobians)
+            object.__setattr__(self, "_joint_jacobian_rates", jacobian_rates)
+            recursion_args = (*recursion_args[:2], jacobians, joint_placements, recursion_args[4])
+            step_args = (
+                (index, kinematics_constants, grasp_joints, grasps_in_joints, terms_work(index)),
+                arrays,
+                (recursion, recursion_args[1], recursion_args[4]),
+            )
         object.__setattr__(self, "_recursion_args", recursion_args)
         object.__setattr__(self, "_refresh_joints", refresh)
+        object.__setattr__(self, "_step_args", step_args)
         layout = control_layout(m, n, k, n_params)
         object.__setattr__(self, "_layout", layout)
         # the signals' views in compute's order, made in one call
@@ -470,47 +500,31 @@ class AdaptiveController:
         else:
             path = self._path_input(t)  # sampled in the kernel
         q, qdot = meas.q, meas.qdot
-        model, data = self._stacked.model, self._data
-        pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
-        if self._refresh_joints is not None:  # the joints' placements are copies
-            self._refresh_joints()
-        self._placements.update(self._grasps)
         if not self._costs_in_kernel:  # costs other than quadratic ones (or none)
-            grads, hess_v = self._gradients, self._hessian_qdot
-            costs = np.zeros(len(self.system.robots))
-            for i, (sl, cost) in enumerate(zip(self.system.slices, self.costs, strict=True)):
-                if cost is not None:
-                    costs[i] = cost.evaluate_into(
-                        q[sl], qdot[sl] if self._k_h[i] != 0.0 else None, grads[sl], hess_v[sl]
-                    )
+            costs = self._costs_at(q, qdot)
         integral = self._force_integral(state)
         rotation = meas.load_rotation
-        signals = control_signals(
-            *self._constants, w, lam, meas.load_position, rotation, meas.load_twist, t, path,
-            q, qdot, self._joint_jacobians, self._joint_jacobian_rates, self._work,
-            state.load_parameters, meas.wrenches, integral,
-        )  # fmt: skip
-        status = signals[self._status]
-        if status >= 0:
-            self._raise_singular(meas, state)
+        if self._step_args is not None:  # the whole sample in one compiled call
+            kinematics, kinematics_arrays, recursion = self._step_args
+            signals, largest = control_step(
+                *kinematics, *self._constants, w, lam, meas.load_position, rotation,
+                meas.load_twist, t, path, q, qdot, *kinematics_arrays, self._work,
+                state.load_parameters, meas.wrenches, integral, *recursion,
+                state.robot_parameters, *self._torque_constants,
+            )  # fmt: skip
+            status = signals[self._status]
+            if status >= 0:
+                self._raise_singular(meas, state)
+        else:
+            signals, largest, status = self._signals_through_pinocchio(
+                meas, state, w, lam, path, integral
+            )
         (
             e, e_rate, v_o, vdot_o, s_r, s_o, a_r, v_r, vdot_r, null_gradient, half_sum,
             half_diff, rate_o, f_i, f_id, kernel_costs, tau, rate_r, desired,
         ) = self._views(signals)  # fmt: skip
         if self._costs_in_kernel:
             costs = kernel_costs
-        if self._recursion_args is not None:  # writes tau and rate_r into signals
-            largest = recursive_torques_and_rates(
-                *self._recursion_args, state.robot_parameters, w, signals, *self._torque_constants
-            )
-        else:
-            y_plus, y_minus = polarised_regressor_terms(
-                model, self._stacked.weightless, data, q, half_sum, half_diff, a_r,
-                self._no_acceleration,
-            )  # fmt: skip  # Y_r = y_plus - y_minus, block-diagonal (n, p)
-            largest = torques_and_rates(
-                y_plus, y_minus, state.robot_parameters, w, signals, *self._torque_constants
-            )
         if status != -1 or not math.isfinite(largest):  # status -2: G G^T singular
             raise self._non_finite(meas, state)  # or the load's terms non-finite
         if self.robust.active:
@@ -527,6 +541,53 @@ class AdaptiveController:
                 None,
             )
         )  # fmt: skip
+
+    def _costs_at(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """The costs H_i (k,), their gradients and Hess H qdot into the kernel's scratch."""
+        grads, hess_v = self._gradients, self._hessian_qdot
+        costs = np.zeros(len(self.system.robots))
+        for i, (sl, cost) in enumerate(zip(self.system.slices, self.costs, strict=True)):
+            if cost is not None:
+                costs[i] = cost.evaluate_into(
+                    q[sl], qdot[sl] if self._k_h[i] != 0.0 else None, grads[sl], hess_v[sl]
+                )
+        return costs
+
+    def _signals_through_pinocchio(self, meas, state, w, lam, path, integral):
+        """``(signals, largest, status)`` with Pinocchio's Jacobians' pass and frame placements.
+
+        For models the compiled kinematics do not cover, or subclasses that read more of
+        Pinocchio's data; the regressor's products by the recursion where it covers the
+        joints, else from Pinocchio's polarised regressor.
+        """
+        q, qdot = meas.q, meas.qdot
+        model, data = self._stacked.model, self._data
+        pin.computeJointJacobiansTimeVariation(model, data, q, qdot)
+        if self._refresh_joints is not None:  # the joints' placements are copies
+            self._refresh_joints()
+        self._placements.update(self._grasps)
+        signals = control_signals(
+            *self._constants, w, lam, meas.load_position, meas.load_rotation, meas.load_twist,
+            meas.t, path, q, qdot, self._joint_jacobians, self._joint_jacobian_rates,
+            self._work, state.load_parameters, meas.wrenches, integral,
+        )  # fmt: skip
+        status = signals[self._status]
+        if status >= 0:
+            self._raise_singular(meas, state)
+        if self._recursion_args is not None:  # writes tau and rate_r into signals
+            largest = recursive_torques_and_rates(
+                *self._recursion_args, state.robot_parameters, w, signals, *self._torque_constants
+            )
+        else:
+            layout = self._layout
+            y_plus, y_minus = polarised_regressor_terms(
+                model, self._stacked.weightless, data, q, signals[layout["half_sum"]],
+                signals[layout["half_difference"]], signals[layout["a_r"]], self._no_acceleration,
+            )  # fmt: skip  # Y_r = y_plus - y_minus, block-diagonal (n, p)
+            largest = torques_and_rates(
+                y_plus, y_minus, state.robot_parameters, w, signals, *self._torque_constants
+            )
+        return signals, largest, status
 
     def _raise_singular(self, meas: Measurement, state: ControllerState) -> None:
         """Raise the error of a sample where a grasp Jacobian is singular (or q not finite)."""

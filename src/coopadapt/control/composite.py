@@ -111,6 +111,9 @@ class CompositeController(AdaptiveController):
 
     LAW_VARIANTS: ClassVar[tuple[str, ...]] = ("composite",)
 
+    #: the prediction terms read the joints' placements in Pinocchio's data (``data.oMi``)
+    COMPILED_KINEMATICS: ClassVar[bool] = False
+
     def __post_init__(self):
         super().__post_init__()
         if self.control_period is None or not self.control_period > 0.0:

@@ -1,11 +1,11 @@
-"""The vector arithmetic of a classical Runge-Kutta step, compiled (one call per stage)."""
+"""The vector arithmetic of the loop's integrators, compiled: RK4's stages, the estimates' step."""
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-__all__ = ["rk4_point", "rk4_combine", "rk4_combine_into"]
+__all__ = ["rk4_point", "rk4_combine", "rk4_combine_into", "euler_steps"]
 
 
 @njit(cache=True)
@@ -31,3 +31,22 @@ def rk4_combine_into(q, qdot, k2q, k3q, k4q, k1v, k2v, k3v, k4v, h, out):
     for i in range(q.size):
         out[0, i] = q[i] + h6 * (qdot[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
         out[1, i] = qdot[i] + h6 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
+
+
+@njit(cache=True)
+def euler_steps(robot, robot_rate, load, load_rate, period):
+    """``(robot + period robot_rate, load + period load_rate)``: new arrays, one explicit step.
+
+    The estimates' update over one control period (Eqs. (45)-(46) integrated), the same
+    arithmetic as NumPy's ``a + period * b`` entry by entry. Raises ValueError where a rate's
+    size is not its estimate's (NumPy's broadcasting would refuse it too).
+    """
+    if robot_rate.size != robot.size or load_rate.size != load.size:
+        raise ValueError("an estimate rate's size is not its estimate's")
+    robot_out = np.empty_like(robot)
+    for i in range(robot.size):
+        robot_out[i] = robot[i] + period * robot_rate[i]
+    load_out = np.empty_like(load)
+    for i in range(load.size):
+        load_out[i] = load[i] + period * load_rate[i]
+    return robot_out, load_out

@@ -10,7 +10,9 @@ the same layouts with no call out of compiled code, so that
 :func:`coopadapt.kernels.inner_stages.rk4_inner_stages` runs a step's three inner stages as
 one call (:class:`coopadapt.plant.kkt.KktChain` uses it for every state, Pinocchio's passes
 for models it does not cover); ``tests/test_rigid_body.py`` checks it against Pinocchio's
-passes, and the plant's oracle tests against MuJoCo as before.
+passes, and the plant's oracle tests against MuJoCo as before. :func:`pass_kinematics` is its
+forward recursion alone with the Jacobians' rates: what
+``computeJointJacobiansTimeVariation`` leaves, which the adaptive controller reads.
 
 The recursions, in world axes about the world origin (Featherstone's notation; ``[linear;
 angular]``, as Pinocchio lays motions out). Joint j, of parent ``lambda(j)``, placed at
@@ -48,7 +50,7 @@ from coopadapt.kernels.newton_euler import (
     _wrench_to_world,
 )
 
-__all__ = ["terms_layout", "terms_work", "pass_terms"]
+__all__ = ["terms_layout", "terms_work", "pass_terms", "pass_kinematics"]
 
 _REVOLUTE, _PRISMATIC, _HELICAL = 0, 1, 2
 
@@ -168,6 +170,81 @@ def _world_inertia(parameters, o, placement, out, at):
         t += 1
 
 
+@njit(cache=True, inline="always")
+def _index_views(index):
+    """:func:`terms_layout`'s index as ``(njoints, parents, q index, v index, nq, kind)``."""
+    count = index[0]
+    return (count, index[1 : 1 + count], index[1 + count : 1 + 2 * count],
+            index[1 + 2 * count : 1 + 3 * count], index[1 + 3 * count : 1 + 4 * count],
+            index[1 + 4 * count : 1 + 5 * count])  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _place_joint(cst, kind, nq, q, iq, up, out, row, rj, rl):
+    """Joint j's world placement into ``out`` (12,) and ``S_j`` (world axes) into ``row[_S:]``.
+
+    ``cst``: the joint's row of :func:`terms_layout`'s constants; ``kind`` and ``nq``: its
+    kind and number of configuration entries, from ``q[iq]``; ``up``: its parent's world
+    placement (12,); ``rj`` and ``rl`` (9,): scratch. ``oMi_j = oMi_lambda(j) M_j X_j(q_j)``,
+    ``S_j = oMi_j . S_j^local``.
+    """
+    ux, uy, uz = cst[_AXIS], cst[_AXIS + 1], cst[_AXIS + 2]
+    # X_j(q_j): rotation rj and translation (tx, ty, tz)
+    tx = ty = tz = 0.0
+    if kind == _PRISMATIC:
+        rj[:] = 0.0
+        rj[0] = rj[4] = rj[8] = 1.0
+        tx, ty, tz = ux * q[iq], uy * q[iq], uz * q[iq]
+    else:
+        if nq == 2:  # unbounded: (cos, sin) as Pinocchio keeps them
+            ca, sa = q[iq], q[iq + 1]
+            theta = np.arctan2(sa, ca)
+        else:
+            theta = q[iq]
+            ca, sa = np.cos(theta), np.sin(theta)
+        va = 1.0 - ca
+        rj[0] = ca + va * ux * ux
+        rj[1] = va * ux * uy + sa * uz
+        rj[2] = va * ux * uz - sa * uy
+        rj[3] = va * ux * uy - sa * uz
+        rj[4] = ca + va * uy * uy
+        rj[5] = va * uy * uz + sa * ux
+        rj[6] = va * ux * uz + sa * uy
+        rj[7] = va * uy * uz - sa * ux
+        rj[8] = ca + va * uz * uz
+        if kind == _HELICAL:
+            d = cst[_PITCH] * theta
+            tx, ty, tz = ux * d, uy * d, uz * d
+    pl = cst[_PLACEMENT : _PLACEMENT + 12]
+    for a in range(3):  # rl = R_M rj, column by column
+        for r in range(3):
+            rl[r + 3 * a] = (pl[r] * rj[3 * a] + pl[r + 3] * rj[3 * a + 1]
+                             + pl[r + 6] * rj[3 * a + 2])  # fmt: skip
+    lx = pl[9] + pl[0] * tx + pl[3] * ty + pl[6] * tz  # M_j's translation plus R_M t
+    ly = pl[10] + pl[1] * tx + pl[4] * ty + pl[7] * tz
+    lz = pl[11] + pl[2] * tx + pl[5] * ty + pl[8] * tz
+    for a in range(3):  # oMi_j = oMi_parent (rl, l)
+        for r in range(3):
+            out[r + 3 * a] = up[r] * rl[3 * a] + up[r + 3] * rl[3 * a + 1] + \
+                up[r + 6] * rl[3 * a + 2]  # fmt: skip
+    for r in range(3):
+        out[9 + r] = up[9 + r] + up[r] * lx + up[r + 3] * ly + up[r + 6] * lz
+    # S_j in world axes about the origin: w = R s_w, v = R s_v + p x w
+    if kind == _PRISMATIC:
+        sv0, sv1, sv2, sw0, sw1, sw2 = ux, uy, uz, 0.0, 0.0, 0.0
+    else:
+        h = cst[_PITCH]
+        sv0, sv1, sv2, sw0, sw1, sw2 = h * ux, h * uy, h * uz, ux, uy, uz
+    wx = out[0] * sw0 + out[3] * sw1 + out[6] * sw2
+    wy = out[1] * sw0 + out[4] * sw1 + out[7] * sw2
+    wz = out[2] * sw0 + out[5] * sw1 + out[8] * sw2
+    px, py, pz = out[9], out[10], out[11]
+    row[_S] = out[0] * sv0 + out[3] * sv1 + out[6] * sv2 + py * wz - pz * wy
+    row[_S + 1] = out[1] * sv0 + out[4] * sv1 + out[7] * sv2 + pz * wx - px * wz
+    row[_S + 2] = out[2] * sv0 + out[5] * sv1 + out[8] * sv2 + px * wy - py * wx
+    row[_S + 3], row[_S + 4], row[_S + 5] = wx, wy, wz
+
+
 @njit(cache=True)
 def pass_terms(
     index,
@@ -193,12 +270,7 @@ def pass_terms(
     layouts). ``index``, ``constants``, ``gravity6``: of :func:`terms_layout`; ``work``: of
     :func:`terms_work`. The recursions are in this module's docstring.
     """
-    count = index[0]
-    parents = index[1 : 1 + count]
-    q_index = index[1 + count : 1 + 2 * count]
-    v_index = index[1 + 2 * count : 1 + 3 * count]
-    nqs = index[1 + 3 * count : 1 + 4 * count]
-    kinds = index[1 + 4 * count : 1 + 5 * count]
+    count, parents, q_index, v_index, nqs, kinds = _index_views(index)
     root = work[0]
     root[:] = 0.0
     for t in range(6):
@@ -214,63 +286,10 @@ def pass_terms(
     for j in range(1, count):
         row, parent = work[j], work[parents[j]]
         cst = constants[j]
-        ux, uy, uz = cst[_AXIS], cst[_AXIS + 1], cst[_AXIS + 2]
-        kind, iq, c = kinds[j], q_index[j], v_index[j]
-        # X_j(q_j): rotation rj and translation (tx, ty, tz)
-        tx = ty = tz = 0.0
-        if kind == _PRISMATIC:
-            rj[:] = 0.0
-            rj[0] = rj[4] = rj[8] = 1.0
-            tx, ty, tz = ux * q[iq], uy * q[iq], uz * q[iq]
-        else:
-            if nqs[j] == 2:  # unbounded: (cos, sin) as Pinocchio keeps them
-                ca, sa = q[iq], q[iq + 1]
-                theta = np.arctan2(sa, ca)
-            else:
-                theta = q[iq]
-                ca, sa = np.cos(theta), np.sin(theta)
-            va = 1.0 - ca
-            rj[0] = ca + va * ux * ux
-            rj[1] = va * ux * uy + sa * uz
-            rj[2] = va * ux * uz - sa * uy
-            rj[3] = va * ux * uy - sa * uz
-            rj[4] = ca + va * uy * uy
-            rj[5] = va * uy * uz + sa * ux
-            rj[6] = va * ux * uz + sa * uy
-            rj[7] = va * uy * uz - sa * ux
-            rj[8] = ca + va * uz * uz
-            if kind == _HELICAL:
-                d = cst[_PITCH] * theta
-                tx, ty, tz = ux * d, uy * d, uz * d
-        pl = cst[_PLACEMENT : _PLACEMENT + 12]
-        for a in range(3):  # rl = R_M rj, column by column
-            for r in range(3):
-                rl[r + 3 * a] = (pl[r] * rj[3 * a] + pl[r + 3] * rj[3 * a + 1]
-                                 + pl[r + 6] * rj[3 * a + 2])  # fmt: skip
-        lx = pl[9] + pl[0] * tx + pl[3] * ty + pl[6] * tz  # M_j's translation plus R_M t
-        ly = pl[10] + pl[1] * tx + pl[4] * ty + pl[7] * tz
-        lz = pl[11] + pl[2] * tx + pl[5] * ty + pl[8] * tz
-        up, out = joint_placements[parents[j]], joint_placements[j]
-        for a in range(3):  # oMi_j = oMi_parent (rl, l)
-            for r in range(3):
-                out[r + 3 * a] = up[r] * rl[3 * a] + up[r + 3] * rl[3 * a + 1] + \
-                    up[r + 6] * rl[3 * a + 2]  # fmt: skip
-        for r in range(3):
-            out[9 + r] = up[9 + r] + up[r] * lx + up[r + 3] * ly + up[r + 6] * lz
-        # S_j in world axes about the origin: w = R s_w, v = R s_v + p x w
-        if kind == _PRISMATIC:
-            sv0, sv1, sv2, sw0, sw1, sw2 = ux, uy, uz, 0.0, 0.0, 0.0
-        else:
-            h = cst[_PITCH]
-            sv0, sv1, sv2, sw0, sw1, sw2 = h * ux, h * uy, h * uz, ux, uy, uz
-        wx = out[0] * sw0 + out[3] * sw1 + out[6] * sw2
-        wy = out[1] * sw0 + out[4] * sw1 + out[7] * sw2
-        wz = out[2] * sw0 + out[5] * sw1 + out[8] * sw2
-        px, py, pz = out[9], out[10], out[11]
-        row[_S] = out[0] * sv0 + out[3] * sv1 + out[6] * sv2 + py * wz - pz * wy
-        row[_S + 1] = out[1] * sv0 + out[4] * sv1 + out[7] * sv2 + pz * wx - px * wz
-        row[_S + 2] = out[2] * sv0 + out[5] * sv1 + out[8] * sv2 + px * wy - py * wx
-        row[_S + 3], row[_S + 4], row[_S + 5] = wx, wy, wz
+        c = v_index[j]
+        _place_joint(cst, kinds[j], nqs[j], q, q_index[j], joint_placements[parents[j]],
+                     joint_placements[j], row, rj, rl)  # fmt: skip
+        out = joint_placements[j]
         u = qdot[c]
         for t in range(6):
             joint_jacobians[t, c] = row[_S + t]
@@ -314,3 +333,37 @@ def pass_terms(
                 up[_F + t] += row[_F + t]
             for t in range(10):
                 up[_IC + t] += row[_IC + t]
+
+
+@njit(cache=True)
+def pass_kinematics(
+    index, constants, q, qdot, joint_jacobians, joint_jacobian_rates, joint_placements, work
+):
+    """Write what ``computeJointJacobiansTimeVariation`` leaves at (q, qdot).
+
+    ``joint_jacobians`` and ``joint_jacobian_rates`` (6, n): ``data.J`` and ``data.dJ``
+    (WORLD: ``dJ_j = V_j x S_j``, with ``V_j`` the body's spatial velocity in world axes
+    about the origin); ``joint_placements`` (njoints, 12): ``data.oMi``. The same forward
+    recursion as :func:`pass_terms` (its placements and Jacobian columns are the same
+    numbers), without the dynamics; ``index`` and ``constants`` of :func:`terms_layout`,
+    ``work`` of :func:`terms_work`.
+    """
+    count, parents, q_index, v_index, nqs, kinds = _index_views(index)
+    work[0, _V : _V + 6] = 0.0
+    identity = joint_placements[0]
+    identity[:] = 0.0
+    identity[0] = identity[4] = identity[8] = 1.0
+    rj = np.empty(9)  # X_j's rotation, column-major
+    rl = np.empty(9)  # M_j X_j's rotation
+    for j in range(1, count):
+        row, parent = work[j], work[parents[j]]
+        c = v_index[j]
+        _place_joint(constants[j], kinds[j], nqs[j], q, q_index[j],
+                     joint_placements[parents[j]], joint_placements[j], row, rj, rl)  # fmt: skip
+        u = qdot[c]
+        for t in range(6):
+            joint_jacobians[t, c] = row[_S + t]
+            row[_V + t] = parent[_V + t] + row[_S + t] * u
+        _cross_into(row, _V, _S, _BODY, 1.0)  # V_j x S_j
+        for t in range(6):
+            joint_jacobian_rates[t, c] = row[_BODY + t]
