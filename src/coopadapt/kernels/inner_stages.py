@@ -16,10 +16,12 @@ next step, the sensors and the grasp projection's test read.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from coopadapt.kernels.integrate import rk4_combine_into, rk4_point
 from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
+from coopadapt.kernels.linalg import max_abs
 from coopadapt.kernels.rigid_body import pass_terms
 
 __all__ = ["rk4_inner_stages", "rk4_step_checked"]
@@ -128,9 +130,10 @@ def rk4_step_checked(
     (m, rad) and velocity mismatch (m/s, rad/s), with ``grasp_to_load`` (k, 4, 4).
 
     Returns 0 when done; 1 or 2 when the first stage's factorisation failed or its qdd was
-    not finite, the ``state_`` arrays then unchanged but ``state_work``; else the failing
-    inner stage's status plus 10, the ``state_`` arrays unchanged but ``state_work`` (which
-    then holds the start's factors); ``end`` and ``check`` are written only on 0.
+    not finite, the ``state_`` arrays then unchanged but ``state_work``; the failing inner
+    stage's status plus 10, or 3 where the stages solved but ``end`` is not finite, the
+    ``state_`` arrays then unchanged and ``state_work`` holding the start's factors;
+    ``check`` is written only on 0.
     """
     if not factored:
         if not chain_factor(chain_index, chain_constants, qdot, state_mass_upper, state_bias,
@@ -147,6 +150,8 @@ def rk4_step_checked(
                               terms_work, end)  # fmt: skip
     if status != 0:
         return 10 + status
+    if not max_abs(end) < np.inf:  # NaN fails the comparison too
+        return 3
     q_end, qdot_end = end[0], end[1]
     pass_terms(terms_index, terms_constants, gravity6, q_end, qdot_end, state_mass_upper,
                state_bias, state_joint_jacobians, state_joint_placements,

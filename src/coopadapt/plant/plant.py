@@ -201,7 +201,10 @@ class Plant:
 
     def step(self, state: PlantState, tau: np.ndarray, h: float) -> PlantState:
         """One RK4 step of ``h`` seconds with ``tau`` held, then the grasp projection."""
-        tau = self._applied_torque(tau)
+        return self._step(state, self._applied_torque(tau), h)
+
+    def _step(self, state: PlantState, tau: np.ndarray, h: float) -> PlantState:
+        """:meth:`step` under the torque the actuators deliver (``_applied_torque``'s)."""
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
         solve_into, joint_torque = self._chain.solve_into, self._joint_torque
 
@@ -214,10 +217,10 @@ class Plant:
                 end = self._chain.rk4_step(state.q, state.qdot, tau, wrench, h, self._rk4)
             if end is None:  # not covered, or a stage failed: the stages again, to say why
                 end = rk4_step(accel_into, state.q, state.qdot, h, self._rk4)  # (2, n)
+                if not math.isfinite(max_abs(end)):  # the compiled step checks its own
+                    raise DivergenceError(state.t + h, "the joint state became non-finite")
         except NonFiniteError as err:
             raise DivergenceError(state.t + h, "the joint state became non-finite") from err
-        if not math.isfinite(max_abs(end)):
-            raise DivergenceError(state.t + h, "the joint state became non-finite")
         q, qdot = end
         if self.project:
             q, qdot = self._project(q, qdot)
@@ -247,10 +250,11 @@ class Plant:
         tau = np.asarray(tau, dtype=float)
         if not math.isfinite(max_abs(tau)):
             raise DivergenceError(state.t, "the commanded torques are non-finite")
+        tau = self._applied_torque(tau)  # once: the limits do not change within the steps
         n_steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
         h = duration / n_steps
         for _ in range(n_steps):
-            state = self.step(state, tau, h)
+            state = self._step(state, tau, h)
         return state
 
     # -- observables ----------------------------------------------------------------------
