@@ -2,10 +2,10 @@
 
 Not run by pytest. Times, on the default scenario's initial state (medians of 9 rounds,
 microseconds per call): a state's terms by Pinocchio's passes and by the plant's compiled
-recursions, the controller's Pinocchio calls (the floor), the compiled closed-chain solve
-alone and as the plant calls it, an RK4 step with its inner stages compiled, one plant step
-and the compiled calls it is made of, one controller step, the regressor's products by the
-controller's recursion and by Pinocchio's regressor; then the controller inside the loop
+recursions, the controller's kinematics as Pinocchio's calls (the bench's floor) and by the
+compiled recursion, the compiled closed-chain solve alone and as the plant calls it, an RK4
+step as one compiled call, one plant step, one controller step, the regressor's products by
+the controller's recursion and by Pinocchio's regressor; then the controller inside the loop
 (its first call in each period) against the same call repeated at once (warm caches). Run
 it alone on the machine:
 
@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
 from coopadapt.kernels.regressor_products import recursive_torques_and_rates, torques_and_rates
+from coopadapt.kernels.rigid_body import pass_kinematics
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.scenario import DEFAULT_SCENARIO, build, load_scenario
 
@@ -54,16 +55,20 @@ def main() -> None:
     stacked, cdata = controller._stacked, controller._data
     half = np.full(q.size, 0.1)
 
-    def controller_calls():  # the controller's Pinocchio calls
+    def controller_calls():  # the controller's kinematics, as Pinocchio's calls
         pin.computeJointJacobiansTimeVariation(stacked.model, cdata, q, v)
         for frame in stacked.grasp_frame_ids:
             pin.updateFramePlacement(stacked.model, cdata, frame)
 
+    kinematics, arrays, _ = controller._step_args  # the compiled call's (kernels/control_step)
+    kinematics_args = (kinematics[0], kinematics[1], q, v, *arrays, kinematics[4])
     floor_plant, floor_controller = _us(plant_pass), _us(controller_calls)
     terms = _us(lambda: chain._terms(q, v))
+    compiled_kinematics = _us(lambda: pass_kinematics(*kinematics_args))
     print(f"a state's terms: Pinocchio's crba and nonLinearEffects {floor_plant:.1f} us, the "
-          f"plant's compiled recursions {terms:.1f} us; the controller's Pinocchio calls "
-          f"{floor_controller:.1f} us")  # fmt: skip
+          f"plant's compiled recursions {terms:.1f} us; the controller's kinematics: "
+          f"Pinocchio's calls {floor_controller:.1f} us, the compiled recursion "
+          f"{compiled_kinematics:.1f} us")  # fmt: skip
     chain._terms(q, v)
     args = (chain._index, chain._constants, v, *chain._state_terms)
     out = np.empty(chain.out_size)
@@ -86,16 +91,14 @@ def main() -> None:
                               chain._state_terms[3], chain._grasp_to_load, chain._grasps)
     )  # fmt: skip
     scratch = plant._rk4
-    chain.solve_into(q, v, tau, None, scratch.rows[0])  # factors the state: stage 1 shares them
-    inner = _us(lambda: chain.rk4_step(q, v, tau, None, 2e-3, scratch))
+    # each call leaves the end state's terms, so the next one makes the pass and the factors
+    # at its start again: in a run the step before and the sensors' sample make those
+    whole = _us(lambda: chain.rk4_step(q, v, tau, None, 2e-3, scratch))
     print(f"one solve at a new state (chain_solve) {fresh:.1f} us, the grasp check's kernel "
-          f"(chain_closure) {check:.1f} us; an RK4 step with its first stage's factors shared, "
-          f"the inner three stages in one compiled call: {inner:.1f} us")  # fmt: skip
+          f"(chain_closure) {check:.1f} us; an RK4 step, the terms and factors at its start, "
+          f"its stages, the end state's terms and grasp check: {whole:.1f} us")  # fmt: skip
     step = _us(lambda: plant.step(state, tau, 2e-3), 500)
-    # a step in a run: the check's terms and kernel at the step's end, then the next step's
-    # first stage factors that state (the sensors' sample shares it) and substitutes
-    compiled = inner + terms + check + factor
-    print(f"plant step: {step:.1f} us; its compiled calls in a run: {compiled:.1f} us")
+    print(f"plant step: {step:.1f} us")
     meas = built.sensors.measure(state, tau)
     isolated = _us(lambda: controller.compute(meas, built.estimates), 1000)
     print(f"controller step, the same sample repeated: {isolated:.1f} us")
