@@ -7,9 +7,9 @@ leaves it), ``C qdot + G`` (``data.nle``), the joints' Jacobian columns in world
 (``data.J``), their world placements (``data.oMi``), spatial velocities (``data.v``) and
 bias accelerations (``data.a_gf``) in their own axes. :func:`pass_terms` computes them in
 the same layouts with no call out of compiled code, so that
-:func:`coopadapt.kernels.inner_stages.rk4_inner_stages` runs a step's three inner stages as
-one call (:class:`coopadapt.plant.kkt.KktChain` uses it for every state, Pinocchio's passes
-for models it does not cover); ``tests/test_rigid_body.py`` checks it against Pinocchio's
+:func:`coopadapt.kernels.inner_stages.rk4_step_checked` runs a whole RK4 step as one call
+(:class:`coopadapt.plant.kkt.KktChain` uses it for every state, Pinocchio's passes for
+models it does not cover); ``tests/test_rigid_body.py`` checks it against Pinocchio's
 passes, and the plant's oracle tests against MuJoCo as before. :func:`pass_kinematics` is its
 forward recursion alone with the Jacobians' rates: what
 ``computeJointJacobiansTimeVariation`` leaves, which the adaptive controller reads.
