@@ -353,8 +353,9 @@ class AdaptiveController:
         """Copies and pickles rebuild the controller from its fields (``__post_init__`` again).
 
         Its scratch holds views into its Pinocchio data (``data.J``, ``data.dJ``, the joints'
-        placements), which a copy would turn into frozen arrays that no pass fills: the
-        torques would come from the Jacobians of the state at the copy.
+        placements) where Pinocchio's pass gives the kinematics, which a copy would turn
+        into frozen arrays that no pass fills: the torques would come from the Jacobians of
+        the state at the copy. Rebuilt, a copy has data and scratch of its own either way.
         """
         given = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
         return (partial(type(self), **given), ())
@@ -474,11 +475,15 @@ class AdaptiveController:
     def compute(self, meas: Measurement, state: ControllerState) -> ControlOutput:
         """The torque and the estimate rates for one sample (pure in its arguments).
 
-        Pinocchio gives the grasp Jacobians, their rates and the joints' placements; the
-        arithmetic of Eqs. (29)-(46) runs in the compiled kernels of
-        :mod:`coopadapt.kernels.control`, the regressor's products Y_r Phat_r and Y_r^T s_r
-        in one recursion over the joints (:mod:`coopadapt.kernels.newton_euler`), or, for
-        a model with joints it does not cover, from Pinocchio's polarised regressor.
+        The joints' Jacobians, their rates and placements come from the compiled recursion
+        of :func:`coopadapt.kernels.rigid_body.pass_kinematics` where it covers the joints,
+        and the whole sample is then one compiled call
+        (:func:`coopadapt.kernels.control_step.control_step`); else (and for subclasses
+        with ``COMPILED_KINEMATICS`` False) from Pinocchio's pass. The arithmetic of Eqs.
+        (29)-(46) runs in the compiled kernels of :mod:`coopadapt.kernels.control`, the
+        regressor's products Y_r Phat_r and Y_r^T s_r in one recursion over the joints
+        (:mod:`coopadapt.kernels.newton_euler`), or, for a model with joints it does not
+        cover, from Pinocchio's polarised regressor.
         The result depends only on the arguments, but the controller computes in its own
         scratch arrays: one controller must not be shared by threads running at once.
 
