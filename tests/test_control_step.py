@@ -8,18 +8,23 @@ Pinocchio's pass and frame placements, then the same kernels in separate calls. 
 agrees to round-off: at most 1.3e-15 of a field's largest entry over the cases here
 (measured), against a tolerance of 1e-12 of it; a Jacobian rate's sign flipped moves the
 reference acceleration by a share of order one. The estimates' Euler step
-(:func:`coopadapt.kernels.integrate.euler_steps`) is NumPy's arithmetic, bit for bit.
+(:func:`coopadapt.kernels.integrate.euler_steps`) is NumPy's arithmetic, bit for bit, and a
+rate of the wrong size is refused before it.
 """
 
 from __future__ import annotations
+
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from coopadapt.control import AdaptiveController, ControllerState
 from coopadapt.control.composite import CompositeController
+from coopadapt.errors import ShapeError
 from coopadapt.kernels.integrate import euler_steps
 from coopadapt.plant import Plant, Sensors
+from coopadapt.sim import advance_estimates
 from coopadapt.trajectory import Hold
 from systems import SYSTEMS, box_load, two_pandas
 
@@ -107,5 +112,9 @@ def test_the_estimates_euler_step_is_numpys_arithmetic_bit_for_bit():
     got = euler_steps(robot, robot_rate, load, load_rate, 2e-3)
     np.testing.assert_array_equal(got[0], robot + 2e-3 * robot_rate)
     np.testing.assert_array_equal(got[1], load + 2e-3 * load_rate)
-    with pytest.raises(ValueError, match="size"):
-        euler_steps(robot, robot_rate[:-1], load, load_rate, 2e-3)
+    controller = SimpleNamespace(project=lambda state: state)
+    estimates = ControllerState(robot, load)
+    out = SimpleNamespace(robot_parameter_rate=robot_rate[:-1], load_parameter_rate=load_rate,
+                          next_internal=None)  # fmt: skip
+    with pytest.raises(ShapeError, match="robot parameter rate"):  # refused before the kernel
+        advance_estimates(controller, estimates, out, 2e-3)

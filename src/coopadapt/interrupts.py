@@ -22,7 +22,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["orderly_interrupts", "shielded", "interrupted", "handled"]
+__all__ = ["orderly_interrupts", "shielded", "interrupted", "handled", "caused_by_interrupt"]
 
 
 class _State:
@@ -122,3 +122,20 @@ def handled() -> None:
     The next SIGINT raises ``KeyboardInterrupt`` again.
     """
     _State.count, _State.raised, _State.held = 0, False, False
+
+
+def caused_by_interrupt(err: BaseException) -> bool:
+    """Whether ``err`` was caused, directly or through other errors, by a ``KeyboardInterrupt``.
+
+    A Ctrl-C that arrives while a compiled kernel's call runs Python code (Numba's
+    ``_numba_unpickle``, which some kernels call on every call) surfaces as a
+    ``SystemError`` caused by a ``SystemError`` caused by the ``KeyboardInterrupt``: the
+    chain of causes is walked to its root.
+    """
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        seen.add(id(err))
+        err = err.__cause__
+    return False

@@ -21,7 +21,14 @@ import numpy as np
 
 from coopadapt.control.adaptive import AdaptiveController, ControllerState, ControlOutput
 from coopadapt.control.base import Controller, check_controller
-from coopadapt.errors import CoopAdaptError, DivergenceError, NonFiniteError, ParameterError
+from coopadapt.errors import (
+    CoopAdaptError,
+    DivergenceError,
+    NonFiniteError,
+    ParameterError,
+    ShapeError,
+)
+from coopadapt.interrupts import caused_by_interrupt
 from coopadapt.kernels.integrate import euler_steps
 from coopadapt.kernels.linalg import max_abs
 from coopadapt.kernels.lyapunov import lyapunov_value
@@ -44,6 +51,12 @@ def advance_estimates(
     fixed-rate loop (:mod:`coopadapt.realtime.runner`).
     """
     internal = estimates.internal if out.next_internal is None else out.next_internal
+    for name, value, rate in (
+        ("robot parameter rate", estimates.robot_parameters, out.robot_parameter_rate),
+        ("load parameter rate", estimates.load_parameters, out.load_parameter_rate),
+    ):
+        if np.shape(rate) != np.shape(value):  # the compiled step reads them entry by entry
+            raise ShapeError(name, np.shape(value), np.shape(rate))
     robot, load = euler_steps(
         estimates.robot_parameters, out.robot_parameter_rate,
         estimates.load_parameters, out.load_parameter_rate, period,
@@ -292,7 +305,7 @@ def run_closed_loop(
             if progress is not None:
                 progress(state.t)
     except SystemError as err:  # Ctrl-C inside a compiled kernel's call surfaces as this
-        if isinstance(err.__cause__, KeyboardInterrupt):
+        if caused_by_interrupt(err):
             raise KeyboardInterrupt from err
         raise
     except DivergenceError as err:  # the diagnosis names the gain limits that were crossed

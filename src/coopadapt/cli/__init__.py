@@ -31,7 +31,7 @@ from coopadapt.cli.sweep import sweep
 from coopadapt.cli.verify import verify
 from coopadapt.cli.view import view
 from coopadapt.errors import CoopAdaptError
-from coopadapt.interrupts import interrupted, orderly_interrupts
+from coopadapt.interrupts import caused_by_interrupt, interrupted, orderly_interrupts
 
 __all__ = ["cli", "main"]
 
@@ -97,7 +97,7 @@ def _main() -> None:
     except click.exceptions.Exit as err:
         sys.exit(err.exit_code)
     except SystemError as err:  # Ctrl-C inside a compiled kernel's call surfaces as this
-        if not isinstance(err.__cause__, KeyboardInterrupt):
+        if not caused_by_interrupt(err):
             raise
         click.echo("interrupted", err=True)
         sys.exit(EXIT_INTERRUPTED)

@@ -38,11 +38,9 @@ def euler_steps(robot, robot_rate, load, load_rate, period):
     """``(robot + period robot_rate, load + period load_rate)``: new arrays, one explicit step.
 
     The estimates' update over one control period (Eqs. (45)-(46) integrated), the same
-    arithmetic as NumPy's ``a + period * b`` entry by entry. Raises ValueError where a rate's
-    size is not its estimate's (NumPy's broadcasting would refuse it too).
+    arithmetic as NumPy's ``a + period * b`` entry by entry. Each rate must have its
+    estimate's size (the caller checks: :func:`coopadapt.sim.advance_estimates`).
     """
-    if robot_rate.size != robot.size or load_rate.size != load.size:
-        raise ValueError("an estimate rate's size is not its estimate's")
     robot_out = np.empty_like(robot)
     for i in range(robot.size):
         robot_out[i] = robot[i] + period * robot_rate[i]
