@@ -51,16 +51,23 @@ def advance_estimates(
     fixed-rate loop (:mod:`coopadapt.realtime.runner`).
     """
     internal = estimates.internal if out.next_internal is None else out.next_internal
-    for name, value, rate in (
-        ("robot parameter rate", estimates.robot_parameters, out.robot_parameter_rate),
-        ("load parameter rate", estimates.load_parameters, out.load_parameter_rate),
-    ):
-        if np.shape(rate) != np.shape(value):  # the compiled step reads them entry by entry
-            raise ShapeError(name, np.shape(value), np.shape(rate))
-    robot, load = euler_steps(
-        estimates.robot_parameters, out.robot_parameter_rate,
-        estimates.load_parameters, out.load_parameter_rate, period,
-    )  # fmt: skip
+    robot, robot_rate = estimates.robot_parameters, out.robot_parameter_rate
+    load, load_rate = estimates.load_parameters, out.load_parameter_rate
+    try:  # the fast path: arrays of matching shapes (the compiled step reads them by entry)
+        fits = robot_rate.shape == robot.shape and load_rate.shape == load.shape
+    except AttributeError:  # not arrays: the check below says which
+        fits = False
+    if not fits:
+        for name, value, rate in (
+            ("robot parameter rate", robot, robot_rate),
+            ("load parameter rate", load, load_rate),
+        ):
+            if np.shape(rate) != np.shape(value):
+                raise ShapeError(name, np.shape(value), np.shape(rate))
+        robot, robot_rate, load, load_rate = (
+            np.asarray(a, dtype=float) for a in (robot, robot_rate, load, load_rate)
+        )
+    robot, load = euler_steps(robot, robot_rate, load, load_rate, period)
     return controller.project(ControllerState(robot, load, internal))
 
 
@@ -258,6 +265,7 @@ def run_closed_loop(
     state = initial_state
     tau_prev = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
     true_load = _TrueLoad(plant)
+    embed = plant.system.task.embed
     terms = _Lyapunov(plant, controller, true_load) if record_lyapunov and lyapunov else None
     dissipated = 0.0
     last_rate = None
@@ -280,7 +288,7 @@ def run_closed_loop(
             err = max_abs(out.error)
             if err > DIVERGENCE_ERROR_LIMIT:
                 raise DivergenceError(state.t, f"the load error reached {err:.3g} m or rad")
-            row = _sample_row(plant, state, meas, out, estimates, tau_prev, true_load()[0])
+            row = _sample_row(plant, embed, state, meas, out, estimates, tau_prev, true_load()[0])
             if terms is not None:
                 v, rate = terms(state, out, estimates, row)
                 if last_rate is not None:
@@ -323,23 +331,29 @@ def run_closed_loop(
     return log
 
 
-def _sample_row(plant, state, meas, out, estimates, tau_prev, load_truth) -> dict[str, object]:
-    """One sample's signals by dataset name; ``load_truth``: the plant's true P_o (10,)."""
-    task = plant.system.task
+def _sample_row(
+    plant, embed, state, meas, out, estimates, tau_prev, load_truth
+) -> dict[str, object]:
+    """One sample's signals by dataset name; ``load_truth``: the plant's true P_o (10,).
+
+    ``embed``: the task space's :meth:`~coopadapt.model.task.TaskSpace.embed`. The row holds
+    the sample's arrays, not copies: the plant's states, the measurements and the
+    controller's outputs are new arrays each period, which nothing writes into afterwards.
+    """
     desired = out.desired
     poses = poses_xyzquat(
         meas.load_position, meas.load_rotation, desired.position, desired.rotation
     )
     return {
         "t": state.t,
-        "q": meas.q.copy(),
-        "qd": meas.qdot.copy(),
+        "q": meas.q,
+        "qd": meas.qdot,
         "tau": out.tau,
         "tau_applied": plant.faults.applied_torque(out.tau),
         "x": poses[0],
         "x_des": poses[1],
-        "xd": task.embed(meas.load_twist),
-        "xd_des": desired.twist.copy(),
+        "xd": embed(meas.load_twist),
+        "xd_des": desired.twist,
         "e": out.error,
         "e_rate": out.error_rate,
         "s_r": out.joint_velocity_error,

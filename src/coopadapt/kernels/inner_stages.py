@@ -117,6 +117,7 @@ def rk4_step_checked(
     terms_work,
     end,
     check,
+    state_qdot,
 ):
     """A whole RK4 step of ``h`` seconds under ``tau`` held, and the grasp check at its end.
 
@@ -127,13 +128,14 @@ def rk4_step_checked(
     ``terms_work``, ``end``). Then the terms at the end state overwrite the ``state_``
     arrays (its factors are not made) and ``check`` (2,) receives
     :func:`~coopadapt.kernels.kkt_factors.chain_closure` there: the largest grasp pose error
-    (m, rad) and velocity mismatch (m/s, rad/s), with ``grasp_to_load`` (k, 4, 4).
+    (m, rad) and velocity mismatch (m/s, rad/s), with ``grasp_to_load`` (k, 4, 4);
+    ``state_qdot`` (n,) the end state's qdot, which the ``state_`` terms are now of.
 
     Returns 0 when done; 1 or 2 when the first stage's factorisation failed or its qdd was
     not finite, the ``state_`` arrays then unchanged but ``state_work``; the failing inner
     stage's status plus 10, or 3 where the stages solved but ``end`` is not finite, the
     ``state_`` arrays then unchanged and ``state_work`` holding the start's factors;
-    ``check`` is written only on 0.
+    ``check`` and ``state_qdot`` are written only on 0.
     """
     if not factored:
         if not chain_factor(chain_index, chain_constants, qdot, state_mass_upper, state_bias,
@@ -161,4 +163,5 @@ def rk4_step_checked(
                                          grasp_to_load, state_grasps)  # fmt: skip
     check[0] = pose_error
     check[1] = mismatch
+    state_qdot[:] = qdot_end
     return 0

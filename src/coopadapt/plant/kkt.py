@@ -147,15 +147,14 @@ class KktChain:
         status = rk4_step_checked(*self._recursion, self._index, self._constants, q, qdot, h,
                                   tau, wrench, self._factored, self._grasp_to_load,
                                   *self._state_terms, scratch.points, scratch.rates,
-                                  *self._stage_arrays, end, self._check)  # fmt: skip
+                                  *self._stage_arrays, end, self._check, self._qdot)  # fmt: skip
         if status != 0:  # the start's terms stand, and its factors but where they failed
             self._key = key
             self._factored = status != 1
             return None
-        self._qdot[:] = end[1]
         self._factored = False
-        self._checked = (float(self._check[0]), float(self._check[1]))
-        self._key = end[0].tobytes() + end[1].tobytes()
+        self._checked = tuple(self._check.tolist())  # (pose error, mismatch), floats
+        self._key = end.tobytes()  # q's bytes then qdot's, as _ensure_terms joins them
         return end
 
     def __reduce__(self):

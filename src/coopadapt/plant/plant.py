@@ -206,25 +206,30 @@ class Plant:
     def _step(self, state: PlantState, tau: np.ndarray, h: float) -> PlantState:
         """:meth:`step` under the torque the actuators deliver (``_applied_torque``'s)."""
         wrench = self.faults.wrench(state.t + 0.5 * h)  # held over the step
-        solve_into, joint_torque = self._chain.solve_into, self._joint_torque
-
-        def accel_into(q, qdot, out, fresh):  # the first stage may share the check's pass
-            solve_into(q, qdot, joint_torque(tau, qdot), wrench, out, fresh)
-
         try:
             end = None
             if self.backend == "kkt" and not self.faults.has_friction:  # the inner stages compiled
                 end = self._chain.rk4_step(state.q, state.qdot, tau, wrench, h, self._rk4)
             if end is None:  # not covered, or a stage failed: the stages again, to say why
-                end = rk4_step(accel_into, state.q, state.qdot, h, self._rk4)  # (2, n)
-                if not math.isfinite(max_abs(end)):  # the compiled step checks its own
-                    raise DivergenceError(state.t + h, "the joint state became non-finite")
+                end = self._stage_by_stage(state, tau, wrench, h)
         except NonFiniteError as err:
             raise DivergenceError(state.t + h, "the joint state became non-finite") from err
-        q, qdot = end
+        q, qdot = end[0], end[1]  # views; unpacking an array costs 1 us more
         if self.project:
             q, qdot = self._project(q, qdot)
         return PlantState(state.t + h, q, qdot)
+
+    def _stage_by_stage(self, state: PlantState, tau: np.ndarray, wrench, h: float) -> np.ndarray:
+        """:func:`rk4_step` over the backend's solves, one Python call a stage: ``[q; qdot]``."""
+        solve_into, joint_torque = self._chain.solve_into, self._joint_torque
+
+        def accel_into(q, qdot, out, fresh):  # the first stage may share the check's pass
+            solve_into(q, qdot, joint_torque(tau, qdot), wrench, out, fresh)
+
+        end = rk4_step(accel_into, state.q, state.qdot, h, self._rk4)  # (2, n)
+        if not math.isfinite(max_abs(end)):  # the compiled step checks its own
+            raise DivergenceError(state.t + h, "the joint state became non-finite")
+        return end
 
     def _project(self, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The grasp projection, where a grasp error exceeds its tolerance.
@@ -248,10 +253,10 @@ class Plant:
         The steps check the torque's shape; a non-finite torque is a divergence here.
         """
         tau = np.asarray(tau, dtype=float)
-        if not math.isfinite(max_abs(tau)):
+        if not math.isfinite(max_abs(tau)):  # before the limits, which would clip an inf
             raise DivergenceError(state.t, "the commanded torques are non-finite")
         tau = self._applied_torque(tau)  # once: the limits do not change within the steps
-        n_steps = max(1, int(np.ceil(duration / self.step_size - 1e-9)))
+        n_steps = max(1, math.ceil(duration / self.step_size - 1e-9))
         h = duration / n_steps
         for _ in range(n_steps):
             state = self._step(state, tau, h)
