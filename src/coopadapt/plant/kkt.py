@@ -70,6 +70,8 @@ class KktChain:
         self._check = np.zeros(2)  # where the compiled step writes its end state's check
         self._qdot = np.zeros(n)  # the qdot of the pass in data
         self._pose = self._work[pose_row(n, m, k), : 12 + m]
+        # the pose's and the twist's views of it, made once: observe copies them
+        self._pose_views = (self._pose[:3], self._pose[3:12].reshape(3, 3), self._pose[12:])
         # what the kernels need of the chain, packed once (few arguments a call)
         frames = [self._model.frames[f] for f in self._frames]
         self._index = pack_index(
@@ -284,5 +286,5 @@ class KktChain:
         """
         out = np.empty(self.out_size)
         self.solve_into(q, qdot, tau, load_wrench, out)
-        pose = self._pose.copy()
-        return pose[:3], pose[3:12].reshape(3, 3), pose[12:], out[self._cuts[2]]
+        position, rotation, twist = self._pose_views
+        return position.copy(), rotation.copy(), twist.copy(), out[self._cuts[2]]

@@ -78,6 +78,7 @@ class Plant:
         self.system = system
         self.load = load
         self.step_size = float(step)
+        self._torque_shape = (system.nv,)
         self.project = project
         self._datas = system.create_data()
         if backend == "auto":
@@ -172,8 +173,8 @@ class Plant:
     def _applied_torque(self, tau: np.ndarray) -> np.ndarray:
         """The command checked (shape, finiteness) and clipped to the torque limits."""
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != (self.system.nv,):
-            raise ShapeError("joint torques", (self.system.nv,), tau.shape)
+        if tau.shape != self._torque_shape:
+            raise ShapeError("joint torques", self._torque_shape, tau.shape)
         return self.faults.applied_torque(tau)
 
     def _joint_torque(self, applied: np.ndarray, qdot: np.ndarray) -> np.ndarray:
