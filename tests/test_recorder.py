@@ -19,7 +19,7 @@ from coopadapt.api import simulate
 from coopadapt.control import ControllerState
 from coopadapt.plant.sensors import Measurement
 from coopadapt.results import read_trajectory
-from coopadapt.scenario import build, load_scenario
+from coopadapt.scenario import DEFAULT_SCENARIO, build, load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -99,3 +99,27 @@ def test_the_plants_wrenches_and_the_dissipation_integral_are_recorded_as_they_a
     k = built.system.n_robots
     outside = [c for c in range(6) if c not in rows]
     assert not np.any(data["F_e"].reshape(-1, k, 6)[:, :, outside])
+
+
+def test_the_rows_in_memory_hold_each_samples_own_state_which_a_replay_gives():
+    """The loop's rows hold the sample's arrays, not copies: each its own state, bit for bit.
+
+    The plant steps again from the run's initial state under the logged torques; every row's
+    q and qdot must equal a copy of the replayed state at its sample, bit for bit (the
+    replay factors at each state inside the step, the run in the sensors' solve: the same
+    numbers). A plant that reused one array for its end states (tried: ``KktChain`` keeping
+    one ``end``) leaves every row holding the last state, up to 0.022 rad off over these
+    0.2 s; so would anything writing into a state after its sample.
+    """
+    scenario = load_scenario(DEFAULT_SCENARIO).with_updates({"simulation.duration": 0.2})
+    built = build(scenario)
+    log = built.run()
+    state, period = built.initial_state, built.control_period
+    replayed = []  # copies, taken as the replay reaches each sample
+    for row in log.rows:
+        replayed.append((state.q.copy(), state.qdot.copy()))
+        state = built.plant.advance(state, row["tau"], period)
+    assert len(replayed) == 101
+    for row, (q, qdot) in zip(log.rows, replayed, strict=True):
+        assert np.array_equal(row["q"], q) and np.array_equal(row["qd"], qdot)
+    assert np.abs(replayed[-1][0] - replayed[0][0]).max() > 1e-4  # it moved (rad)
