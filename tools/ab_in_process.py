@@ -10,7 +10,8 @@ kernels and their caches are apart. It builds the default scenario with each, sh
 ``DURATION`` seconds (0.4 s: 201 periods), warms both, then runs them in turn, ``ROUNDS``
 times (30), the order swapped every round, and prints each one's median period and the
 median and quartiles of the per-round ratio (this tree over the commit). Two copies of one
-version read 1.010 (quartiles 0.987-1.056) in a trial on 2026-12-24.
+version read 1.010 (quartiles 0.987-1.056) and 1.002 (0.973-1.033) in two trials on
+2026-12-24.
 
     .venv/bin/python tools/ab_in_process.py <commit> [ROUNDS] [DURATION]
 

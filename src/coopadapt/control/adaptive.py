@@ -66,8 +66,7 @@ VARIANTS = ("adaptive", "no_adaptation", "no_null_space", "computed_torque")
 # the fields of the kernels' flat array that the controller reads, in compute's order
 _OUTPUT_FIELDS = (
     "e", "e_rate", "v_o", "vdot_o", "s_r", "s_o", "a_r", "v_r", "vdot_r", "null_gradient",
-    "half_sum", "half_difference", "rate_o", "f_i", "f_id", "cost", "tau", "rate_r",
-    "desired",
+    "rate_o", "f_i", "f_id", "cost", "tau", "rate_r", "desired",
 )  # fmt: skip
 
 
@@ -525,8 +524,8 @@ class AdaptiveController:
                 meas, state, w, lam, path, integral
             )
         (
-            e, e_rate, v_o, vdot_o, s_r, s_o, a_r, v_r, vdot_r, null_gradient, half_sum,
-            half_diff, rate_o, f_i, f_id, kernel_costs, tau, rate_r, desired,
+            e, e_rate, v_o, vdot_o, s_r, s_o, a_r, v_r, vdot_r, null_gradient, rate_o, f_i,
+            f_id, kernel_costs, tau, rate_r, desired,
         ) = self._views(signals)  # fmt: skip
         if self._costs_in_kernel:
             costs = kernel_costs
