@@ -329,11 +329,10 @@ class AdaptiveController:
                  for f in frames]
             )  # fmt: skip  # (k, 12)
             arrays = (np.zeros((6, n)), np.zeros((6, n)), np.zeros((stacked.model.njoints, 12)))
-            jacobians, jacobian_rates, joint_placements = arrays  # (6, n), (6, n), (njoints, 12)
-            object.__setattr__(self, "_joint_jacobians", jacobians)
+            jacobians, jacobian_rates, _ = arrays  # (6, n), (6, n); the placements (njoints, 12)
+            object.__setattr__(self, "_joint_jacobians", jacobians)  # what _raise_singular reads
             object.__setattr__(self, "_joint_jacobian_rates", jacobian_rates)
-            recursion_args = (*recursion_args[:2], jacobians, joint_placements, recursion_args[4])
-            step_args = (
+            step_args = (  # the recursion reads the pass's own Jacobians and placements
                 (index, kinematics_constants, grasp_joints, grasps_in_joints, terms_work(index)),
                 arrays,
                 (recursion, recursion_args[1], recursion_args[4]),
@@ -517,12 +516,12 @@ class AdaptiveController:
                 state.robot_parameters, *self._torque_constants,
             )  # fmt: skip
             status = signals[self._status]
-            if status >= 0:
-                self._raise_singular(meas, state)
         else:
             signals, largest, status = self._signals_through_pinocchio(
                 meas, state, w, lam, path, integral
             )
+        if status >= 0:  # a singular robot: neither path made the torques
+            self._raise_singular(meas, state)
         (
             e, e_rate, v_o, vdot_o, s_r, s_o, a_r, v_r, vdot_r, null_gradient, rate_o, f_i,
             f_id, kernel_costs, tau, rate_r, desired,
@@ -562,7 +561,9 @@ class AdaptiveController:
 
         For models the compiled kinematics do not cover, or subclasses that read more of
         Pinocchio's data; the regressor's products by the recursion where it covers the
-        joints, else from Pinocchio's polarised regressor.
+        joints, else from Pinocchio's polarised regressor. As
+        :func:`~coopadapt.kernels.control_step.control_step`: where the status is a singular
+        robot (>= 0) the torques are not made and ``largest`` is NaN.
         """
         q, qdot = meas.q, meas.qdot
         model, data = self._stacked.model, self._data
@@ -577,7 +578,7 @@ class AdaptiveController:
         )  # fmt: skip
         status = signals[self._status]
         if status >= 0:
-            self._raise_singular(meas, state)
+            return signals, math.nan, status
         if self._recursion_args is not None:  # writes tau and rate_r into signals
             largest = recursive_torques_and_rates(
                 *self._recursion_args, state.robot_parameters, w, signals, *self._torque_constants
