@@ -72,11 +72,12 @@ def main() -> None:
     chain._terms(q, v)
     args = (chain._index, chain._constants, v, *chain._state_terms)
     out = np.empty(chain.out_size)
-    factor = _us(lambda: chain_factor(*args))
+    factor = _us(lambda: chain_factor(*args, True))
+    inner_factor = _us(lambda: chain_factor(*args, False))  # an inner stage's: no A4 test
     resolve = _us(lambda: chain_resolve(chain._index, chain._work, tau, chain._no_wrench, out))
     print(
-        f"closed-chain solve: the state's factors {factor:.1f} us, "
-        f"a torque's substitutions {resolve:.1f} us"
+        f"closed-chain solve: the state's factors {factor:.1f} us ({inner_factor:.1f} us "
+        f"without the A4 test, as RK4's inner stages), a torque's substitutions {resolve:.1f} us"
     )
 
     def unfactored():
@@ -85,7 +86,7 @@ def main() -> None:
 
     print(f"closed-chain solve at a state whose terms are shared: {_us(unfactored):.1f} us")
     chain._terms(q, v)
-    fresh = _us(lambda: chain_solve(*args, tau, chain._no_wrench, out))
+    fresh = _us(lambda: chain_solve(*args, tau, chain._no_wrench, out, True))
     check = _us(
         lambda: chain_closure(chain._index, chain._constants, v, chain._joint_jacobians,
                               chain._state_terms[3], chain._grasp_to_load, chain._grasps)

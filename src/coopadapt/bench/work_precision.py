@@ -7,11 +7,13 @@ simulators get exactly that torque sequence.
 
 * coopadapt: :class:`coopadapt.plant.Plant` (the rigid closed chain, RK4 with the grasp
   projection) at steps of the control period divided by 1, 2, 3 (steps must divide the
-  period: the torque jumps at its ends);
+  period: the torque jumps at its ends), the torque sequence replayed by
+  :meth:`~coopadapt.plant.Plant.replay` (the steps in one compiled call);
 * MuJoCo: the same robots and load (:func:`coopadapt.bench.mujoco_peer.welded_chain`, masses,
   inertias and geometry equal to the plant's) closed by soft welds, at several timesteps
   ``dt`` and weld time constants ``tc``, with its RK4 (the fair peer), Euler and
-  implicitfast integrators.
+  implicitfast integrators, the torque sequence replayed by ``mujoco.rollout`` (its steps in
+  one call too).
 
 The reference is coopadapt's plant at the period / 64 (the period / 16 in ``--quick``); its
 self-convergence (the same at twice that step) is recorded and sits far below every
@@ -20,8 +22,10 @@ and the reference's over the samples at the ends of the control periods (``error
 the largest angle between the two orientations (``error_rad``). MuJoCo's errors fall as
 ``tc**2`` toward that same reference (its timestep barely matters with RK4): an independent
 check that the reference is the physics both codes model. The cost is the wall time of the
-stepping alone (the replay's loop, no recording), per simulated second, the median of
-``rounds`` interleaved repeats.
+stepping alone (the one call of each replay, no recording), per simulated second, the
+median of ``rounds`` interleaved repeats. (Until 2026-12-24 both were stepped from a Python
+loop, one call a step: some 12 us a 2 ms step for coopadapt's plant, whose Python layers
+check and project each step, against under 1 us for ``mj_step``.)
 
 Section keys: ``work_precision`` (a list of points: ``simulator``, ``integrator``,
 ``label``, ``step_s``, ``weld_timeconst_s``, ``error_m``, ``error_rad``, ``us_per_sim_s``
@@ -139,16 +143,11 @@ def default_replay(horizon: float) -> ReplayCase:
 
 
 def plant_replay(case: ReplayCase, divisions: int) -> LoadPath:
-    """The coopadapt plant over the case at the period / ``divisions``."""
+    """The coopadapt plant over the case at the period / ``divisions``: :meth:`Plant.replay`."""
     source = case.plant
     plant = Plant(source.system, source.load, step=case.period / divisions)
-    h = case.period / divisions
-    state, states = case.initial_state, [case.initial_state]
     start = time.perf_counter()
-    for tau in case.torques:
-        for _ in range(divisions):
-            state = plant.step(state, tau, h)
-        states.append(state)
+    states = plant.replay(case.initial_state, case.torques, case.period)
     wall = time.perf_counter() - start
     poses = [plant.load_pose(s) for s in states]
     return LoadPath(
@@ -157,8 +156,14 @@ def plant_replay(case: ReplayCase, divisions: int) -> LoadPath:
 
 
 def mujoco_replay(case: ReplayCase, line: Line, divisions: int) -> LoadPath:
-    """MuJoCo over the case at dt = the period / ``divisions``, the line's weld."""
+    """MuJoCo over the case at dt = the period / ``divisions``, the line's weld.
+
+    Its steps in one call, ``mujoco.rollout`` with the torques as ``qfrc_applied``: the same
+    states, bit for bit, as ``mj_step`` called step by step (measured on the default case at
+    1 and 2 steps a period), with no Python between the steps, as :meth:`Plant.replay`.
+    """
     import mujoco
+    from mujoco import rollout
 
     dt = case.period / divisions
     source, s0 = case.plant, case.initial_state
@@ -174,16 +179,17 @@ def mujoco_replay(case: ReplayCase, line: Line, divisions: int) -> LoadPath:
     if not line.refsafe:  # let the weld be stiffer than MuJoCo's 2-timestep guard
         model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_REFSAFE)
     set_chain_state(chain, s0.q, s0.qdot, source.load_pose(s0), source.load_twist(s0))
-    qpos = np.empty((len(case.torques) + 1, model.nq))
-    qpos[0] = data.qpos
-    step = mujoco.mj_step
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS  # its first entry is the time, then qpos
+    initial = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, initial, spec)
+    control = np.zeros((len(case.torques) * divisions, model.nv))  # each step's qfrc_applied
+    control[:, :n] = np.repeat(case.torques, divisions, axis=0)
+    warmstart, first = data.qacc_warmstart.copy(), data.qpos.copy()  # rollout steps data
     start = time.perf_counter()
-    for j, tau in enumerate(case.torques):
-        data.qfrc_applied[:n] = tau
-        for _ in range(divisions):
-            step(model, data)
-        qpos[j + 1] = data.qpos
+    states, _ = rollout.rollout(model, data, initial, control, initial_warmstart=warmstart,
+                                control_spec=mujoco.mjtState.mjSTATE_QFRC_APPLIED)  # fmt: skip
     wall = time.perf_counter() - start
+    qpos = np.vstack([first, states[0, divisions - 1 :: divisions, 1 : 1 + model.nq]])
     rotations = np.array([pin.Quaternion(*q[n + 3 : n + 7]).matrix() for q in qpos])
     return LoadPath(qpos[:, n : n + 3], rotations, wall)
 

@@ -11,7 +11,9 @@ same arithmetic as :func:`~coopadapt.kernels.integrate.rk4_point` and
 step: the first stage's solve at the start (its terms given, its factors shared when
 already made), the three inner stages, then the end state's terms in the start's arrays
 and the grasp check there (:func:`~coopadapt.kernels.kkt_factors.chain_closure`), which the
-next step, the sensors and the grasp projection's test read.
+next step, the sensors and the grasp projection's test read. :func:`rk4_replay` runs such steps
+one after another under a torque sequence (:meth:`coopadapt.plant.Plant.replay`), stopping
+where the grasp projection or a failed step needs Python.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_res
 from coopadapt.kernels.linalg import max_abs
 from coopadapt.kernels.rigid_body import pass_terms
 
-__all__ = ["rk4_inner_stages", "rk4_step_checked"]
+__all__ = ["rk4_inner_stages", "rk4_step_checked", "rk4_replay"]
 
 
 @njit(cache=True)
@@ -74,7 +76,7 @@ def rk4_inner_stages(
         status = chain_solve(chain_index, chain_constants, qdot_s, mass_upper, bias,
                              joint_jacobians, joint_placements, joint_velocities,
                              joint_bias_accelerations, grasps, chain_work, tau, load_wrench6,
-                             rates[stage + 1])  # fmt: skip
+                             rates[stage + 1], False)  # fmt: skip
         if status != 0:
             return status
     rk4_combine_into(q, qdot, points[0, 1], points[1, 1], points[2, 1], rates[0, :n],
@@ -141,7 +143,7 @@ def rk4_step_checked(
         if not chain_factor(chain_index, chain_constants, qdot, state_mass_upper, state_bias,
                             state_joint_jacobians, state_joint_placements,
                             state_joint_velocities, state_joint_bias_accelerations,
-                            state_grasps, state_work):  # fmt: skip
+                            state_grasps, state_work, True):  # fmt: skip
             return 1
     if not chain_resolve(chain_index, state_work, tau, load_wrench6, rates[0]):
         return 2
@@ -165,3 +167,83 @@ def rk4_step_checked(
     check[1] = mismatch
     state_qdot[:] = qdot_end
     return 0
+
+
+@njit(cache=True)
+def rk4_replay(
+    terms_index,
+    terms_constants,
+    gravity6,
+    chain_index,
+    chain_constants,
+    torques,
+    divisions,
+    h,
+    load_wrench6,
+    tolerance,
+    first,
+    factored,
+    grasp_to_load,
+    state_mass_upper,
+    state_bias,
+    state_joint_jacobians,
+    state_joint_placements,
+    state_joint_velocities,
+    state_joint_bias_accelerations,
+    state_grasps,
+    state_work,
+    points,
+    rates,
+    mass_upper,
+    bias,
+    joint_jacobians,
+    joint_placements,
+    joint_velocities,
+    joint_bias_accelerations,
+    grasps,
+    chain_work,
+    terms_work,
+    current,
+    end,
+    check,
+    state_qdot,
+    ends,
+):
+    """:func:`rk4_step_checked` over steps ``first``, ``first + 1``, ... of a torque sequence.
+
+    Step s holds ``torques[s // divisions]`` (N, n) for ``h`` seconds: ``divisions`` steps a
+    period. ``current`` (2, n): ``[q; qdot]`` at the start of step ``first``, whose terms the
+    ``state_`` arrays hold (with their factors where ``factored``); each step's end becomes
+    ``current``, and the end of period j's last step ``ends[j + 1]`` (N + 1, 2, n).
+    ``points`` to ``terms_work``, ``end``, ``check`` and ``state_qdot``: as
+    :func:`rk4_step_checked` takes them; ``grasp_to_load`` too.
+
+    Returns ``(s, status)``: ``(N divisions, 0)`` when every step is done; ``(s, -1)`` when
+    the step before s ended with a grasp pose error or velocity mismatch above ``tolerance``
+    (or NaN), ``current`` then holding that end for the grasp projection; ``(s, status)``
+    when step s failed with :func:`rk4_step_checked`'s status, ``current`` then still its
+    start.
+    """
+    total = torques.shape[0] * divisions
+    s = first
+    while s < total:
+        j = s // divisions
+        status = rk4_step_checked(terms_index, terms_constants, gravity6, chain_index,
+                                  chain_constants, current[0], current[1], h, torques[j],
+                                  load_wrench6, factored, grasp_to_load, state_mass_upper,
+                                  state_bias, state_joint_jacobians, state_joint_placements,
+                                  state_joint_velocities, state_joint_bias_accelerations,
+                                  state_grasps, state_work, points, rates, mass_upper, bias,
+                                  joint_jacobians, joint_placements, joint_velocities,
+                                  joint_bias_accelerations, grasps, chain_work, terms_work, end,
+                                  check, state_qdot)  # fmt: skip
+        if status != 0:
+            return s, status
+        factored = False
+        current[:] = end
+        s += 1
+        if s % divisions == 0:
+            ends[j + 1] = end
+        if not (check[0] <= tolerance and check[1] <= tolerance):
+            return s, -1
+    return s, 0

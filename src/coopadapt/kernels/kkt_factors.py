@@ -115,6 +115,7 @@ def chain_factor(
     joint_bias_accelerations,
     grasps,
     work,
+    test_singular,
 ):
     """The state's part of the KKT solve, from Pinocchio's per-robot terms, into ``work``.
 
@@ -131,10 +132,15 @@ def chain_factor(
     inertia about its frame origin in its own axes gives ``M = X M_body X^T`` with ``X =
     diag(R, R)``; the load's bias ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18).
 
-    Returns False if a robot's ``J_i J_i^T`` has an eigenvalue at or below the A4 bound
-    (the controller's test) or a factorisation fails (a pivot below 1e-13 of its matrix's
-    largest diagonal entry, as :func:`~coopadapt.kernels.linalg.cholesky_solve` decides; NaN
-    fails it too).
+    Returns False if ``test_singular`` and a robot's ``J_i J_i^T`` has an eigenvalue at or
+    below the A4 bound (the controller's test), or if a factorisation fails (a pivot below
+    1e-13 of its matrix's largest diagonal entry, as
+    :func:`~coopadapt.kernels.linalg.cholesky_solve` decides; NaN fails it too). RK4's inner
+    stages skip the A4 test (0.85 us of a factorisation's 3.8 us on the development
+    machine): they are points inside a step, whose start is tested, as is the next one's;
+    and one robot singular alone leaves S positive definite (``F^T S F = sum |W_i F_i|^2 +
+    |B F|^2`` is zero only where every ``J_i^T F_i`` and ``G F`` are, and each grasp's block
+    of G is invertible), so its factorisation still guards the solve.
     """
     n = bias.size
     rows, task_columns, starts, supports, grasp_joints = index_views(index)
@@ -155,15 +161,16 @@ def chain_factor(
     wx, wy, wz = twist6[3], twist6[4], twist6[5]
     for i in range(k):
         a, e = starts[i], starts[i + 1]
-        for r in range(m):  # assumption A4 on J_i (m, n_i), task rows
-            for c in range(r, m):
-                s = 0.0
-                for j in range(a, e):
-                    s += jac6[rows[r], j] * jac6[rows[c], j]
-                gram_i[r, c] = s
-                gram_i[c, r] = s
-        if not cholesky_into(gram_i, gram_i, singular_bound, 0.0):
-            return False
+        if test_singular:
+            for r in range(m):  # assumption A4 on J_i (m, n_i), task rows
+                for c in range(r, m):
+                    s = 0.0
+                    for j in range(a, e):
+                        s += jac6[rows[r], j] * jac6[rows[c], j]
+                    gram_i[r, c] = s
+                    gram_i[c, r] = s
+            if not cholesky_into(gram_i, gram_i, singular_bound, 0.0):
+                return False
         block = low_d[a:e, a:e]
         scale = 0.0
         for j in range(a, e):
@@ -319,15 +326,16 @@ def chain_solve(
     tau,
     load_wrench6,
     out,
+    test_singular,
 ):
-    """:func:`chain_factor` then :func:`chain_resolve` in one call, the same numbers.
+    """:func:`chain_factor` (``test_singular`` as there) then :func:`chain_resolve` in one call.
 
-    Returns 0 when solved, 1 when the factorisation failed (``work`` then holds no factors),
-    2 when qdd is not finite.
+    The same numbers as the two. Returns 0 when solved, 1 when the factorisation failed
+    (``work`` then holds no factors), 2 when qdd is not finite.
     """
     if not chain_factor(index, constants, qdot, mass_upper, bias, joint_jacobians,
                         joint_placements, joint_velocities, joint_bias_accelerations, grasps,
-                        work):  # fmt: skip
+                        work, test_singular):  # fmt: skip
         return 1
     if not chain_resolve(index, work, tau, load_wrench6, out):
         return 2

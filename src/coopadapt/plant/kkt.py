@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from coopadapt.errors import NonFiniteError
 from coopadapt.kernels.geometry import frame_jacobians
-from coopadapt.kernels.inner_stages import rk4_step_checked
+from coopadapt.kernels.inner_stages import rk4_replay, rk4_step_checked
 from coopadapt.kernels.kkt_factors import chain_closure, chain_resolve, chain_solve
 from coopadapt.kernels.kkt_layout import pack_constants, pack_index, pose_row, work_shape
 from coopadapt.kernels.rigid_body import pass_terms, terms_layout, terms_work
@@ -95,6 +95,7 @@ class KktChain:
         self._recursion = terms_layout(self._model)
         self._refresh = None
         self._stage_arrays = None  # RK4's inner stages' own arrays (:meth:`rk4_step`)
+        self._replay_end = np.empty((2, n))  # :meth:`rk4_replay`'s step end
         if self._recursion is None:  # Pinocchio's passes, read in place where the layout allows
             joints = JointKinematics(self._model, self._data)
             self._refresh = None if joints.in_place else joints.refresh
@@ -158,6 +159,35 @@ class KktChain:
         self._checked = tuple(self._check.tolist())  # (pose error, mismatch), floats
         self._key = end.tobytes()  # q's bytes then qdot's, as _ensure_terms joins them
         return end
+
+    def rk4_replay(self, current, torques, divisions, h, load_wrench, tolerance, first, ends,
+                   scratch) -> tuple[int, int] | None:  # fmt: skip
+        """RK4 steps ``first``, ... of a torque sequence in one compiled call: ``(step, status)``.
+
+        :func:`coopadapt.kernels.inner_stages.rk4_replay`: step s holds ``torques[s //
+        divisions]`` for ``h`` seconds; ``current`` (2, n), the start of step ``first``,
+        becomes each step's end, and period j's last end goes to ``ends[j + 1]``. It stops
+        after an end whose grasp check exceeds ``tolerance`` (status -1, the end in
+        ``current``), or at a step that failed (its status, ``current`` its start), as
+        :meth:`rk4_step` would have returned None there. None where the model is not covered.
+        """
+        if self._stage_arrays is None:
+            return None
+        wrench = self._no_wrench if load_wrench is None else load_wrench
+        self._ensure_terms(current[0], current[1])
+        self._key = b""  # until the call has returned
+        step, status = rk4_replay(*self._recursion, self._index, self._constants, torques,
+                                  divisions, h, wrench, tolerance, first, self._factored,
+                                  self._grasp_to_load, *self._state_terms, scratch.points,
+                                  scratch.rates, *self._stage_arrays, current, self._replay_end,
+                                  self._check, self._qdot, ends)  # fmt: skip
+        if status > 0:  # the failed step's start: its terms, its factors but where they failed
+            self._factored = status != 1
+        else:
+            self._factored = False
+            self._checked = tuple(self._check.tolist())
+        self._key = current.tobytes()
+        return step, status
 
     def __reduce__(self):
         """Copies and pickles rebuild the chain over data and arrays of their own.
@@ -235,8 +265,9 @@ class KktChain:
 
         ``load_wrench``: an external wrench on the load (6,), world axes, about its origin,
         or None. ``fresh``: the state is known to be new (RK4's inner stages), so the check
-        for shared terms is skipped and one call factors and solves. Solves at one
-        state share its factors.
+        for shared terms is skipped, as is the A4 test (see
+        :func:`~coopadapt.kernels.kkt_factors.chain_factor`), and one call factors and
+        solves. Solves at one state share its factors.
         """
         wrench = self._no_wrench if load_wrench is None else load_wrench
         if fresh:
@@ -251,7 +282,7 @@ class KktChain:
                 return
         # the state's factors, then the solve, in one call
         status = chain_solve(self._index, self._constants, self._qdot, *self._state_terms, tau,
-                             wrench, out)  # fmt: skip
+                             wrench, out, not fresh)  # fmt: skip
         if status == 1:
             self._factor_failed()
         self._factored = True

@@ -263,6 +263,83 @@ class Plant:
             state = self._step(state, tau, h)
         return state
 
+    def replay(self, state: PlantState, torques: np.ndarray, period: float) -> list[PlantState]:
+        """The states at the ends of ``len(torques)`` periods of ``period`` s, ``state`` first.
+
+        ``torques`` (N, n): the command held over each period, as the loop sends them. The
+        same states, bit for bit, as :meth:`advance` period by period (its steps of at most the
+        plant step, its torque limits and grasp projections), with the steps run in one
+        compiled call (:meth:`KktChain.rk4_replay`) where the backend allows it: the KKT
+        backend over the compiled recursions, no friction, no varying external wrench. The
+        grasp projection and a failed step (rerun by :meth:`advance`'s path, which raises what
+        failed) return to Python; elsewhere every period goes through :meth:`advance`. This is
+        how a logged run is replayed open loop (the work-precision bench, as MuJoCo's
+        ``rollout`` replays its own). The states' arrays are views into one array: treat
+        them as read-only.
+        """
+        torques = np.asarray(torques, dtype=float)
+        n = self.system.nv
+        if torques.ndim != 2 or torques.shape[1] != n:
+            raise ShapeError("torque sequence", f"(N, {n})", torques.shape)
+        count = len(torques)
+        compiled = (
+            self.backend == "kkt"
+            and not self.faults.has_friction
+            and (not self.faults.has_wrench or self.faults.external_frequency == 0.0)
+            and count > 0
+            and math.isfinite(max_abs(torques))  # else advance says where it diverged
+        )
+        result = None
+        if compiled:
+            divisions = max(1, math.ceil(period / self.step_size - 1e-9))
+            h = period / divisions
+            applied = np.ascontiguousarray([self._applied_torque(tau) for tau in torques])
+            ends = np.empty((count + 1, 2, n))  # (N + 1, 2, n): [q; qdot] at the periods' ends
+            ends[0, 0], ends[0, 1] = state.q, state.qdot
+            current = ends[0].copy()
+            tolerance = self._projector.tolerance if self.project else math.inf
+            wrench = self.faults.wrench(state.t)  # None, or constant
+            result = self._chain.rk4_replay(current, applied, divisions, h, wrench, tolerance,
+                                            0, ends, self._rk4)  # fmt: skip
+        if result is None:  # not covered: period by period
+            states = [state]
+            for tau in torques:
+                states.append(self.advance(states[-1], tau, period))
+            return states
+        times = [state.t]  # accumulated step by step, as advance's steps do
+        t = state.t
+        for _ in range(count):
+            for _ in range(divisions):
+                t = t + h
+            times.append(t)
+        step, status = result
+        residual = None
+        while status != 0:
+            if status == -1:  # the end of the step before ``step`` needs the projection
+                q, qdot = self._projector.project(current[0], current[1])
+                residual = self._projector.last_residual
+            else:  # step ``step`` failed: its stages again, one by one, to say why
+                start = times[step // divisions]
+                for _ in range(step % divisions):
+                    start = start + h
+                end = self._step(PlantState(start, current[0].copy(), current[1].copy()),
+                                 applied[step // divisions], h)  # fmt: skip
+                q, qdot, step = end.q, end.qdot, step + 1
+                residual = self.grasp_residual(end)
+            current[0], current[1] = q, qdot
+            if step % divisions == 0:
+                ends[step // divisions] = current
+            if step == count * divisions:
+                break
+            step, status = self._chain.rk4_replay(current, applied, divisions, h, wrench,
+                                                  tolerance, step, ends, self._rk4)  # fmt: skip
+            residual = None
+        if residual is None and status == 0:
+            residual = self._chain.closure(current[0], current[1])[0]
+        final_q = ends[count, 0]
+        self._residual = None if residual is None else (final_q.tobytes(), residual)
+        return [state] + [PlantState(times[j], ends[j, 0], ends[j, 1]) for j in range(1, count + 1)]
+
     # -- observables ----------------------------------------------------------------------
     def load_pose(self, state: PlantState) -> pin.SE3:
         """World pose of the load frame (that of the last :meth:`observe` if at this state)."""
