@@ -116,8 +116,8 @@ def test_the_work_arrays_blocks_have_their_shapes_fit_and_never_overlap(n, m, k)
     """Each block of the work array written with its own number keeps it: no two overlap."""
     mk = m * k
     shapes = [(n, n), (n, m), (m, m), (m, mk), (mk, mk), (mk,), (n,), (m,), (12 + m,),
-              (6, n), (6,), (m, m), (m, m), (6,), (6, 6), (6, 10), (6,), (6,), (6, 6 * k),
-              (6,), (k, 3), (3, 3), (n,), (m,)]  # fmt: skip
+              (6, n), (6,), (m, m), (m, m), (6,), (6, 6), (6,), (6, 6 * k), (6,), (k, 3),
+              (3, 3), (n,), (m,)]  # fmt: skip
     work = np.full(work_shape(n, m, k), -1.0)
     views = work_views(work, n, m, k)
     assert [v.shape for v in views] == shapes
@@ -139,6 +139,7 @@ def test_the_packed_index_and_constants_read_back_as_given():
         np.testing.assert_array_equal(got, given)
     constants = (0.25, rng.standard_normal(3), rng.standard_normal((4, 4)),
                  rng.standard_normal((3, k)), rng.standard_normal((6, 6)),
-                 rng.standard_normal(10), rng.standard_normal((k, 12)))  # fmt: skip
+                 rng.standard_normal(10), rng.standard_normal((k, 12)),
+                 rng.standard_normal((6, 6)))  # fmt: skip
     for got, given in zip(constant_views(pack_constants(*constants), k), constants, strict=True):
         np.testing.assert_array_equal(got, given)

@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 import coopadapt as ca
+from coopadapt.kernels.geometry import load_bias6_into
 from coopadapt.model.load import load_regressor
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
@@ -73,6 +74,24 @@ def test_regressor_times_parameters_equals_dynamics(seed):
     other = _random_load(seed + 10)
     np.testing.assert_array_equal(y, load_regressor(rotation, twist, v_ref, accel, GRAVITY))
     assert not np.allclose(y @ other.parameters, expected)
+
+
+@pytest.mark.parametrize("gravity", [GRAVITY, np.zeros(3)], ids=["gravity", "no-gravity"])
+@pytest.mark.parametrize("seed", LOADS)
+def test_the_plants_closed_form_bias_is_coriolis_and_gravity(seed, gravity):
+    """``load_bias6_into`` (the plant's factorisation) equals ``N(xdot) xdot + G_l``.
+
+    Measured: 3e-17 of the largest entry over ten seeds with gravity; without it the
+    velocity terms alone are compared, so a wrong sign or factor in any of them moves it
+    O(1).
+    """
+    load = _random_load(seed)
+    rotation, twist, _ = _random_motion(seed)
+    got = np.empty(6)
+    load_bias6_into(rotation, twist, gravity, load.parameters, got)
+    coriolis = load.coriolis_matrix(rotation, twist) @ twist
+    expected = coriolis + load.gravity_wrench(rotation, gravity)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14 * np.abs(expected).max())
 
 
 @pytest.mark.parametrize("seed", LOADS)

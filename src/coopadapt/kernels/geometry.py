@@ -15,6 +15,7 @@ __all__ = [
     "inertia_action",
     "load_regressor6",
     "load_regressor6_into",
+    "load_bias6_into",
     "grasp_matrix6",
     "grasp_matrix6_into",
     "restrict_rows",
@@ -116,6 +117,47 @@ def load_regressor6_into(rotation, twist, velocity_ref, acceleration_ref, gravit
             for r in range(3):
                 acc += rotation[i, r] * lb[r, j] + sw_r[i, r] * lc[r, j]
             y[3 + i, 4 + j] = acc
+
+
+@njit(cache=True)
+def load_bias6_into(rotation, twist, gravity, parameters, out):
+    """The load's bias ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18) into ``out`` (6,).
+
+    :func:`load_regressor6_into`'s columns summed in closed form at ``velocity_ref = twist``
+    and zero acceleration: with ``h = R h_b`` (``h_b = m c``, ``parameters[1:4]``) and
+    ``I_p = R I_o R^T`` (``parameters[4:]``, Pinocchio's order about the load frame origin),
+
+        force = w (w . h) - |w|^2 h - m g,    moment = g x h + w x (I_p w),
+
+    world axes, about the load frame origin (the twist's angular part w; its linear part
+    drops out). Some 60 products against the regressor's 200 and its 60-entry matvec.
+    """
+    wx, wy, wz = twist[3], twist[4], twist[5]
+    gx, gy, gz = gravity[0], gravity[1], gravity[2]
+    m, bx, by, bz = parameters[0], parameters[1], parameters[2], parameters[3]
+    hx = rotation[0, 0] * bx + rotation[0, 1] * by + rotation[0, 2] * bz  # h = R h_b
+    hy = rotation[1, 0] * bx + rotation[1, 1] * by + rotation[1, 2] * bz
+    hz = rotation[2, 0] * bx + rotation[2, 1] * by + rotation[2, 2] * bz
+    wh = wx * hx + wy * hy + wz * hz
+    ww = wx * wx + wy * wy + wz * wz
+    out[0] = wx * wh - ww * hx - m * gx
+    out[1] = wy * wh - ww * hy - m * gy
+    out[2] = wz * wh - ww * hz - m * gz
+    # I_p w = R I_o (R^T w)
+    cx = rotation[0, 0] * wx + rotation[1, 0] * wy + rotation[2, 0] * wz
+    cy = rotation[0, 1] * wx + rotation[1, 1] * wy + rotation[2, 1] * wz
+    cz = rotation[0, 2] * wx + rotation[1, 2] * wy + rotation[2, 2] * wz
+    ixx, ixy, iyy = parameters[4], parameters[5], parameters[6]
+    ixz, iyz, izz = parameters[7], parameters[8], parameters[9]
+    ex = ixx * cx + ixy * cy + ixz * cz
+    ey = ixy * cx + iyy * cy + iyz * cz
+    ez = ixz * cx + iyz * cy + izz * cz
+    ux = rotation[0, 0] * ex + rotation[0, 1] * ey + rotation[0, 2] * ez
+    uy = rotation[1, 0] * ex + rotation[1, 1] * ey + rotation[1, 2] * ez
+    uz = rotation[2, 0] * ex + rotation[2, 1] * ey + rotation[2, 2] * ez
+    out[3] = gy * hz - gz * hy + wy * uz - wz * uy
+    out[4] = gz * hx - gx * hz + wz * ux - wx * uz
+    out[5] = gx * hy - gy * hx + wx * uy - wy * ux
 
 
 @njit(cache=True)

@@ -13,7 +13,17 @@ and ``M = L_M L_M^T`` kept: with ``W_i = L_i^-1 J_i^T`` (n_i, m) and ``B = L_M^-
     S F = W^T L^-1 r_r - B^T L_M^-1 r_o - r_c,
     qdd_i = L_i^-T (L_i^-1 r_i - W_i F_i),   xdd = L_M^-T (B F + L_M^-1 r_o),
 
-with ``r_r = tau - h``, ``r_o = w_ext - b_o``, ``r_c = c - Jdot qdot``. Everything but the
+with ``r_r = tau - h``, ``r_o = w_ext - b_o``, ``r_c = c - Jdot qdot``. For a spatial task
+(all six rows) the load needs no factorisation: ``M^-1 = X M_body^-1 X^T``, with ``X =
+diag(R, R)`` and ``M_body^-1`` a constant of the chain, so the work array keeps ``M^-1`` where
+``L_M`` would be and ``M^-1 G`` where B would be, and
+
+    S = blockdiag(W_i^T W_i) + G^T (M^-1 G),    S F = W^T L^-1 r_r - (M^-1 G)^T r_o - r_c,
+    xdd = M^-1 r_o + (M^-1 G) F,
+
+the same solution with some 0.9 us less a factorisation (:func:`_spatial_load_coupling`;
+a task on fewer rows restricts M to them, whose inverse is not the restriction of M^-1, and
+keeps ``L_M``). Everything but the
 torque and the external wrench is a function of the state (q, qdot), so
 :func:`chain_factor` computes it once per state into a work array and
 :func:`chain_resolve` solves for one torque with substitutions only: the sensors' sample
@@ -38,7 +48,7 @@ from coopadapt.kernels.geometry import (
     frame_jacobians,
     frame_placement,
     grasp_matrix6_into,
-    load_regressor6_into,
+    load_bias6_into,
 )
 from coopadapt.kernels.kkt_layout import constant_views, index_views, work_views
 from coopadapt.kernels.linalg import cholesky_into, forward_substitute, matvec_into
@@ -70,6 +80,65 @@ def _back1(low, x):
         for p in range(i + 1, x.size):
             s -= low[p, i] * x[p]
         x[i] = s / low[i, i]
+
+
+@njit(cache=True, inline="always")
+def _spatial_load_coupling(rotation, inverse_body, offsets, minv, minv_g, low_s):
+    """A spatial task's load terms: ``M^-1`` (6, 6) and ``M^-1 G`` (6, 6k), ``S += G^T M^-1 G``.
+
+    ``M^-1 = X M_body^-1 X^T`` (X = diag(R, R)) from ``inverse_body``, the constant inverse
+    in the load's axes, into ``minv``; with ``G_i = [[I, 0], [S(r_i), I]]`` (the ``offsets``
+    r_i), ``M^-1 G_i = [M^-1[:, :3] + M^-1[:, 3:] S(r_i), M^-1[:, 3:]]`` into ``minv_g``
+    (each row's ``x S(r) = x x r``), and ``G_i^T Y = [Y_top - r_i x Y_bottom; Y_bottom]``
+    column by column for S's upper triangle, mirrored.
+    """
+    for a in range(2):  # the blocks (0, 0), (0, 1), (1, 1): R A_ab R^T; (1, 0) mirrored
+        for bb in range(a, 2):
+            for r in range(3):
+                for c in range(3):
+                    s = 0.0
+                    for p in range(3):
+                        rp = rotation[r, p]
+                        for t in range(3):
+                            s += rp * inverse_body[3 * a + p, 3 * bb + t] * rotation[c, t]
+                    minv[3 * a + r, 3 * bb + c] = s
+    for r in range(3):
+        for c in range(3):
+            minv[3 + c, r] = minv[r, 3 + c]
+    for r in range(3):  # the diagonal blocks' lower triangles, mirrored
+        for c in range(r):
+            minv[r, c] = minv[c, r]
+            minv[3 + r, 3 + c] = minv[3 + c, 3 + r]
+    k = offsets.shape[0]
+    for i in range(k):
+        rx, ry, rz = offsets[i, 0], offsets[i, 1], offsets[i, 2]
+        o = 6 * i
+        for row in range(6):
+            x0, x1, x2 = minv[row, 3], minv[row, 4], minv[row, 5]
+            minv_g[row, o] = minv[row, 0] + x1 * rz - x2 * ry
+            minv_g[row, o + 1] = minv[row, 1] + x2 * rx - x0 * rz
+            minv_g[row, o + 2] = minv[row, 2] + x0 * ry - x1 * rx
+            minv_g[row, o + 3] = x0
+            minv_g[row, o + 4] = x1
+            minv_g[row, o + 5] = x2
+    mk = 6 * k
+    for big_r in range(mk):
+        i, r = big_r // 6, big_r % 6
+        rx, ry, rz = offsets[i, 0], offsets[i, 1], offsets[i, 2]
+        for big_c in range(big_r, mk):
+            top0, top1, top2 = minv_g[0, big_c], minv_g[1, big_c], minv_g[2, big_c]
+            y0, y1, y2 = minv_g[3, big_c], minv_g[4, big_c], minv_g[5, big_c]
+            if r == 0:  # (Y_top - r_i x Y_bottom)[r]
+                s = top0 - (ry * y2 - rz * y1)
+            elif r == 1:
+                s = top1 - (rz * y0 - rx * y2)
+            elif r == 2:
+                s = top2 - (rx * y1 - ry * y0)
+            else:
+                s = minv_g[r, big_c]
+            low_s[big_r, big_c] += s
+            if big_c != big_r:
+                low_s[big_c, big_r] = low_s[big_r, big_c]
 
 
 @njit(cache=True)
@@ -147,9 +216,9 @@ def chain_factor(
     m = rows.size
     k = starts.size - 1
     (singular_bound, gravity, load_to_grasp0, grasp_points, load_mass_body, load_parameters,
-     grasp_in_joint) = constant_views(constants, k)  # fmt: skip
+     grasp_in_joint, load_mass_inverse_body) = constant_views(constants, k)  # fmt: skip
     (low_d, w_t, low_m, b, low_s, r_c, bias_out, load_bias, pose, jac6, drift6, gram_i,
-     load_mass, grasp_twist0, load_mass6, regressor, load_bias6, zero6, full, twist6, offsets,
+     load_mass, grasp_twist0, load_mass6, load_bias6, full, twist6, offsets,
      rotation, _, _) = work_views(work, n, m, k)  # fmt: skip
     chain_grasps(index, constants, joint_placements, grasps)
     frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
@@ -207,42 +276,45 @@ def chain_factor(
                 for r in range(m):
                     for c in range(m):
                         low_s[i * m + r, j * m + c] = 0.0
-    # the load: M = X M_body X^T and its bias, task rows
-    for r in range(6):
-        for c in range(6):
-            s = 0.0
-            rr, cc = r // 3, c // 3  # X's block of the row and of the column
-            for p in range(3):
-                xp = rotation[r - 3 * rr, p]
-                for t in range(3):
-                    s += xp * load_mass_body[3 * rr + p, 3 * cc + t] * rotation[c - 3 * cc, t]
-            load_mass6[r, c] = s
-    zero6[:] = 0.0
-    load_regressor6_into(rotation, twist6, twist6, zero6, gravity, regressor)
-    matvec_into(regressor, load_parameters, load_bias6)
-    scale = 0.0
+    # the load's bias N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o, task rows
+    load_bias6_into(rotation, twist6, gravity, load_parameters, load_bias6)
     for r in range(m):
         load_bias[r] = load_bias6[rows[r]]
-        for c in range(m):
-            load_mass[r, c] = load_mass6[rows[r], rows[c]]
-        scale = max(scale, abs(load_mass[r, r]))
-    if not cholesky_into(load_mass, low_m, 0.0, 1e-13 * scale):
-        return False
-    grasp_matrix6_into(offsets, full)  # G, (6, 6k); B = L_M^-1 G on the task rows and columns
-    for r in range(m):
-        for c in range(m * k):
-            b[r, c] = full[rows[r], task_columns[c]]
-    forward_substitute(low_m, b)
     mk = m * k
+    if m == 6:  # M^-1 from the constant M_body^-1: no factorisation, S += G^T M^-1 G
+        _spatial_load_coupling(rotation, load_mass_inverse_body, offsets, low_m, b, low_s)
+    else:  # M = X M_body X^T on the task rows, L_M and B = L_M^-1 G, S += B^T B
+        for r in range(6):
+            for c in range(6):
+                s = 0.0
+                rr, cc = r // 3, c // 3  # X's block of the row and of the column
+                for p in range(3):
+                    xp = rotation[r - 3 * rr, p]
+                    for t in range(3):
+                        s += xp * load_mass_body[3 * rr + p, 3 * cc + t] * rotation[c - 3 * cc, t]
+                load_mass6[r, c] = s
+        scale = 0.0
+        for r in range(m):
+            for c in range(m):
+                load_mass[r, c] = load_mass6[rows[r], rows[c]]
+            scale = max(scale, abs(load_mass[r, r]))
+        if not cholesky_into(load_mass, low_m, 0.0, 1e-13 * scale):
+            return False
+        grasp_matrix6_into(offsets, full)  # G, (6, 6k), on the task rows and columns
+        for r in range(m):
+            for c in range(mk):
+                b[r, c] = full[rows[r], task_columns[c]]
+        forward_substitute(low_m, b)
+        for r in range(mk):
+            for c in range(r, mk):
+                s = 0.0
+                for t in range(m):
+                    s += b[t, r] * b[t, c]
+                low_s[r, c] += s
+                if c != r:
+                    low_s[c, r] = low_s[r, c]
     scale = 0.0
-    for r in range(mk):  # S += B^T B
-        for c in range(r, mk):
-            s = 0.0
-            for t in range(m):
-                s += b[t, r] * b[t, c]
-            low_s[r, c] += s
-            if c != r:
-                low_s[c, r] = low_s[r, c]
+    for r in range(mk):
         scale = max(scale, abs(low_s[r, r]))
     if not cholesky_into(low_s, low_s, 0.0, 1e-13 * scale):
         return False
@@ -274,7 +346,8 @@ def chain_resolve(index, work, tau, load_wrench6, out):
         y[j] = tau[j] - bias[j]
     for r in range(m):
         z[r] = load_wrench6[rows[r]] - load_bias[r]
-    _forward1(low_m, z)
+    if m != 6:  # z = L_M^-1 r_o; a spatial task's B is M^-1 G and z stays r_o
+        _forward1(low_m, z)
     wrenches = out[n + m : n + m + mk]
     for i in range(k):
         a, e = starts[i], starts[i + 1]
@@ -302,11 +375,17 @@ def chain_resolve(index, work, tau, load_wrench6, out):
         _back1(low_d[a:e, a:e], qdd[a:e])
     xdd = out[n : n + m]
     for r in range(m):
-        s = z[r]
+        s = 0.0
+        if m == 6:  # M^-1 (r_o + G F), low_m holding M^-1
+            for t in range(6):
+                s += low_m[r, t] * z[t]
+        else:  # L_M^-T (L_M^-1 r_o + B F)
+            s = z[r]
         for c in range(mk):
             s += b[r, c] * wrenches[c]
         xdd[r] = s
-    _back1(low_m, xdd)
+    if m != 6:
+        _back1(low_m, xdd)
     return np.isfinite(qdd.sum())
 
 

@@ -8,7 +8,7 @@ call passes few arguments (Numba's dispatch costs about 60 ns an argument):
   grasp frames' parent joints;
 * the float table (:func:`pack_constants`, :data:`CONSTANT_FIELDS`), 2-D: gravity, the A4
   bound, the load's frame, grasp points, inertia and parameters, the grasp frames'
-  placements in their joints;
+  placements in their joints, the inverse of the load's inertia;
 * the work array (:func:`work_shape`, :data:`WORK_FIELDS`), 2-D: the factors of a state,
   then the kernels' temporaries.
 
@@ -43,8 +43,9 @@ INDEX_FIELDS = ("rows", "task_columns", "starts", "supports", "grasp_joints")
 #: the float table's fields, each a block of rows from the first column: the A4 bound on
 #: lambda_min(J_i J_i^T) and gravity (one row: 1 + 3), the load frame in grasp 0's frame
 #: (4, 4), the grasp points in the load frame (3, k), the load's spatial inertia in its own
-#: axes (6, 6), its parameters P_o (one row: 10) and each grasp frame's placement in its
-#: parent joint (k, 12: rotation, row-major, then translation)
+#: axes (6, 6), its parameters P_o (one row: 10), each grasp frame's placement in its
+#: parent joint (k, 12: rotation, row-major, then translation) and the inverse of the load's
+#: spatial inertia in its own axes (6, 6)
 CONSTANT_FIELDS = (
     "singular_bound",
     "gravity",
@@ -53,6 +54,7 @@ CONSTANT_FIELDS = (
     "load_mass_body",
     "load_parameters",
     "grasp_in_joint",
+    "load_mass_inverse_body",
 )
 #: the work array's fields, in order (their shapes: :func:`work_views`), then the temporaries
 WORK_FIELDS = ("low_d", "w", "low_m", "b", "low_s", "r_c", "bias", "load_bias", "pose")
@@ -75,17 +77,19 @@ def pack_constants(
     load_mass_body,
     load_parameters,
     grasp_in_joint,
+    load_mass_inverse_body,
 ) -> np.ndarray:
-    """The float table of :data:`CONSTANT_FIELDS` (15 + k, max(12, k))."""
+    """The float table of :data:`CONSTANT_FIELDS` (21 + k, max(12, k))."""
     grasp_points = np.asarray(grasp_points, dtype=np.float64)
     k = grasp_points.shape[1]
-    table = np.zeros((15 + k, max(12, k)))
+    table = np.zeros((21 + k, max(12, k)))
     table[0, :4] = [singular_bound, *gravity]
     table[1:5, :4] = load_to_grasp0
     table[5:8, :k] = grasp_points
     table[8:14, :6] = load_mass_body
     table[14, :10] = load_parameters
     table[15 : 15 + k, :12] = grasp_in_joint
+    table[15 + k : 21 + k, :6] = load_mass_inverse_body
     return table
 
 
@@ -111,6 +115,7 @@ def constant_views(constants, k):
         constants[8:14, :6],
         constants[14, :10],
         constants[15 : 15 + k, :12],
+        constants[15 + k : 21 + k, :6],
     )
 
 
@@ -123,21 +128,20 @@ def row_starts(n, m, k):
     r3 = r2 + m  # low_m
     r4 = r3 + m  # b
     r5 = r4 + mk  # low_s
-    # r_c, bias, load_bias, pose, drift6, grasp_twist0, load_bias6, zero6, twist6, y, z: a row
-    r6 = r5 + 11
+    # r_c, bias, load_bias, pose, drift6, grasp_twist0, load_bias6, twist6, y, z: a row
+    r6 = r5 + 10
     r7 = r6 + 6  # jac6
     r8 = r7 + m  # gram
     r9 = r8 + m  # load_mass
     r10 = r9 + 6  # load_mass6
-    r11 = r10 + 6  # regressor
-    r12 = r11 + 6  # grasp6
-    r13 = r12 + k  # offsets
-    return (0, r1, r2, r3, r4, r5, r6, r7, r8, r9, r10, r11, r12, r13, r13 + 3)  # rotation
+    r11 = r10 + 6  # grasp6
+    r12 = r11 + k  # offsets
+    return (0, r1, r2, r3, r4, r5, r6, r7, r8, r9, r10, r11, r12, r12 + 3)  # rotation
 
 
 def work_shape(n: int, m: int, k: int) -> tuple[int, int]:
     """The work array's shape for n joints, m task rows and k robots."""
-    return row_starts(n, m, k)[-1], max(n, m * k, 12 + m, 6 * k, 10)
+    return row_starts(n, m, k)[-1], max(n, m * k, 12 + m, 6 * k)
 
 
 def pose_row(n: int, m: int, k: int) -> int:
@@ -150,8 +154,8 @@ def work_views(work, n, m, k):
     """The work array's blocks: :data:`WORK_FIELDS`, then the kernels' temporaries.
 
     The temporaries: ``jac6`` (6, n), ``drift6`` (6), ``gram`` (m, m), ``load_mass`` (m, m),
-    ``grasp_twist0`` (6), ``load_mass6`` (6, 6), ``regressor`` (6, 10), ``load_bias6`` (6),
-    ``zero6`` (6), ``grasp6`` (6, 6k), ``twist6`` (6), ``offsets`` (k, 3), ``rotation``
+    ``grasp_twist0`` (6), ``load_mass6`` (6, 6), ``load_bias6`` (6), ``grasp6`` (6, 6k),
+    ``twist6`` (6), ``offsets`` (k, 3), ``rotation``
     (3, 3), ``y`` (n), ``z`` (m).
     """
     at = row_starts(n, m, k)
@@ -173,13 +177,11 @@ def work_views(work, n, m, k):
         work[at[8] : at[9], :m],
         work[row + 5, :6],
         work[at[9] : at[10], :6],
-        work[at[10] : at[11], :10],
         work[row + 6, :6],
+        work[at[10] : at[11], : 6 * k],
         work[row + 7, :6],
-        work[at[11] : at[12], : 6 * k],
-        work[row + 8, :6],
+        work[at[11] : at[12], :3],
         work[at[12] : at[13], :3],
-        work[at[13] : at[14], :3],
-        work[row + 9, :n],
-        work[row + 10, :m],
+        work[row + 8, :n],
+        work[row + 9, :m],
     )

@@ -38,6 +38,12 @@ from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_j
 __all__ = ["KktChain"]
 
 
+def _symmetric_inverse(matrix: np.ndarray) -> np.ndarray:
+    """The inverse of a symmetric positive definite matrix, symmetric to the last bit."""
+    inverse = np.linalg.inv(matrix)
+    return 0.5 * (inverse + inverse.T)
+
+
 class KktChain:
     """The closed chain of a system holding a load, solved by the compiled KKT kernel."""
 
@@ -89,6 +95,7 @@ class KktChain:
             load.body_mass_matrix,
             load.parameters,
             placements_in_joints,
+            _symmetric_inverse(load.body_mass_matrix),  # a spatial task's M^-1 = X (this) X^T
         )
         #: the recursions' fixed arguments (index, constants, gravity), or None where they
         #: do not cover the joints

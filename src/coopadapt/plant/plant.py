@@ -293,7 +293,7 @@ class Plant:
         if compiled:
             divisions = max(1, math.ceil(period / self.step_size - 1e-9))
             h = period / divisions
-            applied = np.ascontiguousarray([self._applied_torque(tau) for tau in torques])
+            applied = np.ascontiguousarray(self.faults.applied_torque(torques))  # the limits
             ends = np.empty((count + 1, 2, n))  # (N + 1, 2, n): [q; qdot] at the periods' ends
             ends[0, 0], ends[0, 1] = state.q, state.qdot
             current = ends[0].copy()
