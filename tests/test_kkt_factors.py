@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coopadapt.bench.systems import pandas_around_load
 from coopadapt.kernels.kkt_layout import (
     WORK_FIELDS,
     constant_views,
@@ -24,7 +25,12 @@ from coopadapt.kernels.kkt_layout import (
 from coopadapt.plant.plant import Plant, PlantState
 from systems import box_load, two_pandas, two_planar_arms, two_ppp_robots
 
-SYSTEMS = {"two-pandas": two_pandas, "two-planar-3r": two_planar_arms, "two-ppp": two_ppp_robots}
+SYSTEMS = {
+    "two-pandas": two_pandas,
+    "three-pandas": lambda: pandas_around_load(3),  # the spatial load path over k = 3 grasps
+    "two-planar-3r": two_planar_arms,
+    "two-ppp": two_ppp_robots,
+}
 # measured: at most 1.4e-14 of the largest entry over 10 seeds per system (a dense LU
 # against the Schur complement with Cholesky factors); a wrong sign of any term moves it O(1)
 RTOL = 1e-12
@@ -54,7 +60,7 @@ def _dense_kkt(terms, tau, load_wrench):
 
 def _random_state(plant, q0, pose, rng):
     state = plant.initial_state(pose, q0, 0.3 * rng.standard_normal(plant.system.task.dim))
-    tau = plant.holding_torques(state, np.zeros(plant.system.task.dim * 2))
+    tau = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
     return state, tau + rng.standard_normal(tau.size)
 
 
