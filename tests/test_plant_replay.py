@@ -50,6 +50,7 @@ def _counting_projections(plant: Plant) -> list[int]:
                                               external_wrench=np.array([0, 0, -3.0, 0, 0.2, 0])),
                      id="torque-limits-and-a-constant-wrench"),  # fmt: skip
         pytest.param("pandas", 1, PlantFaults(viscous_friction=0.5), id="friction-by-advance"),
+        pytest.param("pandas", 1, None, id="no-projection"),
         pytest.param("pandas", 1, PlantFaults(external_wrench=np.array([0, 0, -3.0, 0, 0, 0]),
                                               external_frequency=4.0),
                      id="varying-wrench-by-advance"),  # fmt: skip
@@ -57,8 +58,10 @@ def _counting_projections(plant: Plant) -> list[int]:
 )  # fmt: skip
 def test_replay_gives_the_states_of_advance_bit_for_bit(arms, divisions, faults):
     system, start, torques = _case(arms.split("-")[0], 0.03 if arms == "pandas-mild" else 3.0)
-    replaying = Plant(system, box_load(), step=PERIOD / divisions, faults=faults)
-    advancing = Plant(system, box_load(), step=PERIOD / divisions, faults=faults)
+    project = faults is not None  # None: the plant without its grasp projection
+    faults = NONE if faults is None else faults
+    replaying = Plant(system, box_load(), step=PERIOD / divisions, faults=faults, project=project)
+    advancing = Plant(system, box_load(), step=PERIOD / divisions, faults=faults, project=project)
     projections = _counting_projections(replaying)
     states = replaying.replay(start, torques, PERIOD)
     expected = [start]
@@ -74,7 +77,7 @@ def test_replay_gives_the_states_of_advance_bit_for_bit(arms, divisions, faults)
     if arms == "pandas-mild":  # measured 10 of 100 steps: compiled runs between hand-offs
         assert 3 <= projections[0] <= 50
     elif arms == "pandas" and faults is NONE and divisions == 1:  # measured: every step
-        assert projections[0] == 100
+        assert projections[0] == (100 if project else 0)
 
 
 def test_replay_reports_a_divergence_as_advance_does():

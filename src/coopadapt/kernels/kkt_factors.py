@@ -199,7 +199,10 @@ def chain_factor(
     motions each robot's drift ``Jdot_e qdot``
     (:func:`~coopadapt.kernels.geometry.frame_bias_acceleration`); the load's spatial
     inertia about its frame origin in its own axes gives ``M = X M_body X^T`` with ``X =
-    diag(R, R)``; the load's bias ``N xdot + G_l = Y_o(R, xdot, xdot, 0) P_o`` (Eq. 18).
+    diag(R, R)`` (a spatial task: ``M^-1 = X M_body^-1 X^T`` from the constant inverse, no
+    factorisation, as the module's docstring says); the load's bias ``N xdot + G_l = Y_o(R,
+    xdot, xdot, 0) P_o`` (Eq. 18) in closed form
+    (:func:`~coopadapt.kernels.geometry.load_bias6_into`).
 
     Returns False if ``test_singular`` and a robot's ``J_i J_i^T`` has an eigenvalue at or
     below the A4 bound (the controller's test), or if a factorisation fails (a pivot below

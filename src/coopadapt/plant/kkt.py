@@ -190,6 +190,8 @@ class KktChain:
                                   self._check, self._qdot, ends)  # fmt: skip
         if status > 0:  # the failed step's start: its terms, its factors but where they failed
             self._factored = status != 1
+            if step > first:  # an end of this call's, whose check the step before wrote
+                self._checked = tuple(self._check.tolist())
         else:
             self._factored = False
             self._checked = tuple(self._check.tolist())

@@ -315,7 +315,9 @@ class Plant:
         step, status = result
         residual = None
         while status != 0:
-            if status == -1:  # the end of the step before ``step`` needs the projection
+            if status == -1 and not self.project:  # a NaN check, which advance leaves be
+                q, qdot = current[0].copy(), current[1].copy()
+            elif status == -1:  # the end of the step before ``step`` needs the projection
                 q, qdot = self._projector.project(current[0], current[1])
                 residual = self._projector.last_residual
             else:  # step ``step`` failed: its stages again, one by one, to say why
@@ -334,10 +336,11 @@ class Plant:
             step, status = self._chain.rk4_replay(current, applied, divisions, h, wrench,
                                                   tolerance, step, ends, self._rk4)  # fmt: skip
             residual = None
-        if residual is None and status == 0:
-            residual = self._chain.closure(current[0], current[1])[0]
-        final_q = ends[count, 0]
-        self._residual = None if residual is None else (final_q.tobytes(), residual)
+        if self.project:  # the last step's residual, as advance's projection test keeps it
+            if residual is None and status == 0:
+                residual = self._chain.closure(current[0], current[1])[0]
+            final_q = ends[count, 0]
+            self._residual = None if residual is None else (final_q.tobytes(), residual)
         return [state] + [PlantState(times[j], ends[j, 0], ends[j, 1]) for j in range(1, count + 1)]
 
     # -- observables ----------------------------------------------------------------------
