@@ -152,3 +152,22 @@ def test_cost_at_interpolates_between_the_points_that_bracket_the_accuracy():
     assert costs["b"] is None and costs["c"] == 50.0
     assert cost_at(points, 1e-6)["a"] == 10.0
     assert cost_at(points, 1e-9) == {"a": None, "b": None, "c": 50.0}
+
+
+@pytest.mark.parametrize("divisions", [1, 2], ids=["one-step-a-period", "two-steps-a-period"])
+def test_mujocos_rollout_replay_gives_the_states_of_mj_step_bit_for_bit(case, divisions):
+    """The bench's MuJoCo replay (one ``rollout`` call) is ``mj_step`` called step by step."""
+    line = next(x for x in LINES if x.label == "MuJoCo RK4, weld tc = 2 dt")
+    dt = case.period / divisions
+    plant, s0 = case.plant, case.initial_state
+    chain = welded_chain(plant.system, plant.load, timestep=dt, weld_timeconst=2.0 * dt,
+                         integrator="RK4", solimp=line.solimp)  # fmt: skip
+    set_chain_state(chain, s0.q, s0.qdot, plant.load_pose(s0), plant.load_twist(s0))
+    n, expected = chain.nv_robots, []
+    for tau in case.torques:
+        chain.data.qfrc_applied[:n] = tau
+        for _ in range(divisions):
+            mujoco.mj_step(chain.model, chain.data)
+        expected.append(chain.data.qpos[n : n + 3].copy())
+    got = mujoco_replay(case, line, divisions).positions[1:]
+    assert np.array_equal(got, np.array(expected))

@@ -24,8 +24,9 @@ the largest angle between the two orientations (``error_rad``). MuJoCo's errors 
 check that the reference is the physics both codes model. The cost is the wall time of the
 stepping alone (the one call of each replay, no recording), per simulated second, the
 median of ``rounds`` interleaved repeats. (Until 2026-12-24 both were stepped from a Python
-loop, one call a step: some 12 us a 2 ms step for coopadapt's plant, whose Python layers
-check and project each step, against under 1 us for ``mj_step``.)
+loop, one call a step: some 8-10 us a 2 ms step for coopadapt's plant, whose Python layers
+check and project each step, against under 1 us for ``mj_step``; ``rollout`` gives
+``mj_step``'s states bit for bit, as ``tests/test_bench_work_precision.py`` checks.)
 
 Section keys: ``work_precision`` (a list of points: ``simulator``, ``integrator``,
 ``label``, ``step_s``, ``weld_timeconst_s``, ``error_m``, ``error_rad``, ``us_per_sim_s``
@@ -159,7 +160,7 @@ def mujoco_replay(case: ReplayCase, line: Line, divisions: int) -> LoadPath:
     """MuJoCo over the case at dt = the period / ``divisions``, the line's weld.
 
     Its steps in one call, ``mujoco.rollout`` with the torques as ``qfrc_applied``: the same
-    states, bit for bit, as ``mj_step`` called step by step (measured on the default case at
+    states, bit for bit, as ``mj_step`` called step by step (tested on the default case at
     1 and 2 steps a period), with no Python between the steps, as :meth:`Plant.replay`.
     """
     import mujoco
