@@ -21,17 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from ab_in_process import extract  # tools/, beside this file
-from numba import njit
-
-
-def _loop(function, count: int):
-    """A compiled ``loop(N, *args)`` summing what ``function`` returns over N calls."""
-    names = [f"a{i}" for i in range(count)]
-    text = (f"def loop(N, {', '.join(names)}):\n    s = 0.0\n    for _ in range(N):\n"
-            f"        s += f({', '.join(names)})\n    return s\n")  # fmt: skip
-    namespace = {"f": function}
-    exec(text, namespace)  # noqa: S102 (our own text)
-    return njit(namespace["loop"])
+from kernel_parts import compiled_loop, step_arguments
 
 
 def timers(package: str):
@@ -46,16 +36,13 @@ def timers(package: str):
     chain = plant._chain
     tau = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
     chain._ensure_terms(state.q, state.qdot)
-    step_args = (*chain._recursion, chain._index, chain._constants, state.q.copy(),
-                 state.qdot.copy(), 2e-3, tau, np.zeros(6), False, chain._grasp_to_load,
-                 *chain._state_terms, plant._rk4.points, plant._rk4.rates, *chain._stage_arrays,
-                 np.empty((2, state.q.size)), chain._check, chain._qdot)  # fmt: skip
+    step_args = step_arguments(plant, state, tau)
     factor_args = (chain._index, chain._constants, state.qdot.copy(),
                    *[a.copy() for a in chain._state_terms])  # fmt: skip
     if len(inspect.signature(factors.chain_factor.py_func).parameters) > len(factor_args):
         factor_args = (*factor_args, True)  # since 2026-12-24: the A4 test is an argument
-    step = _loop(stages.rk4_step_checked, len(step_args))
-    factor = _loop(factors.chain_factor, len(factor_args))
+    step = compiled_loop(stages.rk4_step_checked, [f"a{i}" for i in range(len(step_args))])
+    factor = compiled_loop(factors.chain_factor, [f"a{i}" for i in range(len(factor_args))])
     step(2, *step_args)
     factor(2, *factor_args)
     return (lambda n: step(n, *step_args)), (lambda n: factor(n, *factor_args))

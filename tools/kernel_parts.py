@@ -51,8 +51,8 @@ CONTROL_CUTS = (
 )  # fmt: skip
 
 
-def _compiled_loop(function, names, returns):
-    """A compiled ``loop(N, *args)`` calling ``function`` N times (``returns``: it returns)."""
+def compiled_loop(function, names, returns=True):
+    """A compiled ``loop(N, *args)`` calling ``function`` N times (``returns``: a number)."""
     call = f"f({', '.join(names)})"
     body = f"    s = 0.0\n    for _ in range(N):\n        s += {call}\n    return s\n"
     if not returns:
@@ -60,6 +60,19 @@ def _compiled_loop(function, names, returns):
     namespace = {"f": function}
     exec(f"def loop(N, {', '.join(names)}):\n{body}", namespace)  # noqa: S102 (our own text)
     return njit(namespace["loop"])
+
+
+def step_arguments(plant, state, tau) -> tuple:
+    """``rk4_step_checked``'s arguments at ``state``, from a plant's chain.
+
+    Its first stage factors; ``tools/kernel_ab.py`` builds them for either version this way.
+    """
+    chain = plant._chain
+    chain._ensure_terms(state.q, state.qdot)
+    return (*chain._recursion, chain._index, chain._constants, state.q.copy(),
+            state.qdot.copy(), 2e-3, tau, np.zeros(6), False, chain._grasp_to_load,
+            *chain._state_terms, plant._rk4.points, plant._rk4.rates, *chain._stage_arrays,
+            np.empty((2, state.q.size)), chain._check, chain._qdot)  # fmt: skip
 
 
 def _us(loop, args, calls=20000) -> float:
@@ -84,7 +97,7 @@ def _truncated(function, module, cuts, args, calls):
         body = body.replace(f"def {function.__name__}(", "def truncated(")
         namespace = dict(vars(module))
         exec(body, namespace)  # noqa: S102 (the module's own source, cut)
-        loop = _compiled_loop(njit(namespace["truncated"]), names, returns=False)
+        loop = compiled_loop(njit(namespace["truncated"]), names, returns=False)
         cost = _us(loop, args, calls)
         print(f"  {label:52s} {cost:6.2f} us (+{cost - previous:.2f})")
         previous = cost
@@ -104,7 +117,7 @@ def main() -> None:
     built.run()
     adaptive.control_step = original
     plant, state = built.plant, built.initial_state
-    chain, scratch = plant._chain, plant._rk4
+    chain = plant._chain
     tau = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
     chain._ensure_terms(state.q, state.qdot)
     terms = chain._state_terms
@@ -124,13 +137,10 @@ def main() -> None:
     for label, function, args in parts:
         names = [f"a{i}" for i in range(len(args))]
         returns = function not in (pass_terms, chain_closure)  # None, a tuple
-        print(f"  {label:52s} {_us(_compiled_loop(function, names, returns), args):6.2f} us")
-    step_args = (*chain._recursion, chain._index, chain._constants, state.q.copy(),
-                 state.qdot.copy(), 2e-3, tau, np.zeros(6), False, chain._grasp_to_load, *terms,
-                 scratch.points, scratch.rates, *chain._stage_arrays, np.empty((2, state.q.size)),
-                 chain._check, chain._qdot)  # fmt: skip
+        print(f"  {label:52s} {_us(compiled_loop(function, names, returns), args):6.2f} us")
+    step_args = step_arguments(plant, state, tau)
     step_names = [f"a{i}" for i in range(len(step_args))]
-    step = _us(_compiled_loop(rk4_step_checked, step_names, True), step_args, 2000)
+    step = _us(compiled_loop(rk4_step_checked, step_names, True), step_args, 2000)
 
     def dispatched(calls, *args):
         for _ in range(calls):
