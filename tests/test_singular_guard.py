@@ -113,18 +113,25 @@ def test_the_controller_refuses_exactly_the_states_below_the_threshold(planar):
     assert refused > 50 and accepted > 50, (refused, accepted)
 
 
-def test_the_plant_refuses_the_same_states(planar):
-    plant = planar.plant
+@pytest.mark.parametrize(
+    "call",
+    [
+        pytest.param(lambda plant, state, tau: plant.accelerations(state, tau).qdd, id="a-solve"),
+        # the compiled RK4 step tests its start (robots_regular), as the one solve does
+        pytest.param(lambda plant, state, tau: plant.step(state, tau, 1e-3).q, id="an-rk4-step"),
+    ],
+)
+def test_the_plant_refuses_the_same_states(planar, call):
     refused = 0
     for q, qdot, sigmas in _states(planar, 150, seed=2):
         state = PlantState(0.0, q, qdot)
         tau = np.zeros(planar.system.nv)
         if min(sigmas) < THRESHOLD:
             with pytest.raises(SingularJacobianError):
-                plant.accelerations(state, tau)
+                call(planar.plant, state, tau)
             refused += 1
         else:
-            assert np.isfinite(plant.accelerations(state, tau).qdd).all()
+            assert np.isfinite(call(planar.plant, state, tau)).all()
     assert refused > 30
 
 

@@ -19,7 +19,13 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
+from coopadapt.kernels.kkt_factors import (
+    chain_closure,
+    chain_factor,
+    chain_resolve,
+    chain_solve,
+    robots_regular,
+)
 from coopadapt.kernels.regressor_products import recursive_torques_and_rates, torques_and_rates
 from coopadapt.kernels.rigid_body import pass_kinematics
 from coopadapt.model.robot import polarised_regressor_terms
@@ -72,8 +78,8 @@ def main() -> None:
     chain._terms(q, v)
     args = (chain._index, chain._constants, v, *chain._state_terms)
     out = np.empty(chain.out_size)
-    factor = _us(lambda: chain_factor(*args, True))
-    inner_factor = _us(lambda: chain_factor(*args, False))  # an inner stage's: no A4 test
+    factor = _us(lambda: chain_factor(*args) and robots_regular(*args[:2], chain._work))
+    inner_factor = _us(lambda: chain_factor(*args))  # an inner stage's: no A4 test
     resolve = _us(lambda: chain_resolve(chain._index, chain._work, tau, chain._no_wrench, out))
     print(
         f"closed-chain solve: the state's factors {factor:.1f} us ({inner_factor:.1f} us "

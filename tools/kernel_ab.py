@@ -3,8 +3,10 @@
 Not run by pytest. As ``tools/ab_in_process.py`` does for the whole loop: the commit's
 ``src/coopadapt`` is extracted and renamed ``coopadapt_ab``, both build the default scenario,
 and each version's ``rk4_step_checked`` (its first stage factoring) and ``chain_factor``
-(with the A4 test) run in a compiled loop at the initial state, alternated 15 times. Prints
-each one's median and the median ratio (this tree over the commit).
+with the A4 test (``kernel_parts.tested_factor``) run in a compiled loop at the initial
+state, alternated 15 times. Prints each one's median and the median ratio (this tree over
+the commit). Since 2026-12-24 (the fifth round) the step also factors its end state, which
+the sensors' solve had done: some 3 us more a step here, less in the loop.
 
     .venv/bin/python tools/kernel_ab.py <commit>
 """
@@ -12,7 +14,6 @@ each one's median and the median ratio (this tree over the commit).
 from __future__ import annotations
 
 import importlib
-import inspect
 import statistics
 import sys
 import tempfile
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 from ab_in_process import extract  # tools/, beside this file
-from kernel_parts import compiled_loop, step_arguments
+from kernel_parts import compiled_loop, step_arguments, tested_factor
 
 
 def timers(package: str):
@@ -39,10 +40,8 @@ def timers(package: str):
     step_args = step_arguments(plant, state, tau)
     factor_args = (chain._index, chain._constants, state.qdot.copy(),
                    *[a.copy() for a in chain._state_terms])  # fmt: skip
-    if len(inspect.signature(factors.chain_factor.py_func).parameters) > len(factor_args):
-        factor_args = (*factor_args, True)  # since 2026-12-24: the A4 test is an argument
     step = compiled_loop(stages.rk4_step_checked, [f"a{i}" for i in range(len(step_args))])
-    factor = compiled_loop(factors.chain_factor, [f"a{i}" for i in range(len(factor_args))])
+    factor = compiled_loop(tested_factor(factors), [f"a{i}" for i in range(len(factor_args))])
     step(2, *step_args)
     factor(2, *factor_args)
     return (lambda n: step(n, *step_args)), (lambda n: factor(n, *factor_args))

@@ -6,8 +6,8 @@ it is what the arithmetic costs with warm caches; ``tools/loop_calls.py`` gives 
 same calls cost inside the loop. Prints:
 
 * the plant: a state's terms (``pass_terms``), its factors (``chain_factor``, with and
-  without the A4 test), a torque's substitutions (``chain_resolve``), the grasp check
-  (``chain_closure``), and a whole RK4 step (``rk4_step_checked``, its first stage
+  without the A4 test of ``robots_regular``), a torque's substitutions (``chain_resolve``),
+  the grasp check (``chain_closure``), and a whole RK4 step (``rk4_step_checked``, its first stage
   factoring) in a compiled loop and through Numba's dispatcher;
 * the factorisation's parts, by truncated copies of ``chain_factor`` (each returns at a
   marked line; a part's cost is the difference from the copy before);
@@ -62,6 +62,22 @@ def compiled_loop(function, names, returns=True):
     return njit(namespace["loop"])
 
 
+def tested_factor(factors):
+    """The factors with the A4 test, compiled, from a version's ``kernels.kkt_factors``.
+
+    ``chain_factor`` then ``robots_regular`` (since 2026-12-24), or, in older versions,
+    ``chain_factor`` with its flag ``test_singular`` True; the arguments are
+    ``chain_factor``'s, without the flag.
+    """
+    if not hasattr(factors, "robots_regular"):
+        factor = factors.chain_factor
+        return njit(lambda i, c, v, d, h, j, p, s, a, g, w: factor(i, c, v, d, h, j, p, s, a, g,
+                                                                   w, True))  # fmt: skip
+    factor, regular = factors.chain_factor, factors.robots_regular
+    return njit(lambda i, c, v, d, h, j, p, s, a, g, w: factor(i, c, v, d, h, j, p, s, a, g, w)
+                and regular(i, c, w))  # fmt: skip
+
+
 def step_arguments(plant, state, tau) -> tuple:
     """``rk4_step_checked``'s arguments at ``state``, from a plant's chain.
 
@@ -103,8 +119,11 @@ def _truncated(function, module, cuts, args, calls):
         previous = cost
 
 
-def main() -> None:
-    """Print the three tables."""
+def default_run_and_sample():
+    """The default scenario built and run for 0.1 s, and its last ``control_step`` arguments.
+
+    The arguments are copies, taken as the controller made the call.
+    """
     captured = []
     original = adaptive.control_step
 
@@ -113,9 +132,17 @@ def main() -> None:
         return original(*args)
 
     adaptive.control_step = capture
-    built = build(load_scenario(DEFAULT_SCENARIO).with_updates({"simulation.duration": 0.1}))
-    built.run()
-    adaptive.control_step = original
+    try:
+        built = build(load_scenario(DEFAULT_SCENARIO).with_updates({"simulation.duration": 0.1}))
+        built.run()
+    finally:
+        adaptive.control_step = original
+    return built, captured[-1]
+
+
+def main() -> None:
+    """Print the three tables."""
+    built, sample_args = default_run_and_sample()
     plant, state = built.plant, built.initial_state
     chain = plant._chain
     tau = plant.holding_torques(state, np.zeros(plant.system.task.dim * plant.system.n_robots))
@@ -126,8 +153,9 @@ def main() -> None:
     parts = (
         ("a state's terms (pass_terms)", pass_terms,
          (*chain._recursion, state.q, state.qdot, *terms[:6], chain._terms_work)),
-        ("its factors (chain_factor, with the A4 test)", chain_factor, (*factor_args, True)),
-        ("its factors, without it (an inner stage's)", chain_factor, (*factor_args, False)),
+        ("its factors, with the A4 test (robots_regular)", tested_factor(kkt_factors),
+         factor_args),
+        ("its factors, without it (an inner stage's)", chain_factor, factor_args),
         ("a torque's substitutions (chain_resolve)", chain_resolve,
          (chain._index, chain._work, tau, np.zeros(6), np.empty(chain.out_size))),
         ("the grasp check (chain_closure)", chain_closure,
@@ -150,10 +178,10 @@ def main() -> None:
     print(f"  {'an RK4 step, its first stage factoring':52s} {step:6.2f} us in a compiled "
           f"loop, {by_dispatch:.2f} us through the dispatcher")  # fmt: skip
     print("the factorisation's parts (truncated copies of chain_factor, no A4 test):")
-    _truncated(chain_factor, kkt_factors, FACTOR_CUTS, (*factor_args, False), 20000)
+    _truncated(chain_factor, kkt_factors, FACTOR_CUTS, factor_args, 20000)
     print("the controller's sample's parts (truncated copies of control_step):")
     _truncated(control_step_module.control_step, control_step_module, CONTROL_CUTS,
-               tuple(captured[-1]), 5000)  # fmt: skip
+               tuple(sample_args), 5000)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -22,7 +22,13 @@ import numpy as np
 from numba import njit
 
 from coopadapt.kernels.integrate import rk4_combine_into, rk4_point
-from coopadapt.kernels.kkt_factors import chain_closure, chain_factor, chain_resolve, chain_solve
+from coopadapt.kernels.kkt_factors import (
+    chain_closure,
+    chain_factor,
+    chain_resolve,
+    chain_solve,
+    robots_regular,
+)
 from coopadapt.kernels.linalg import max_abs
 from coopadapt.kernels.rigid_body import pass_terms
 
@@ -121,29 +127,36 @@ def rk4_step_checked(
     check,
     state_qdot,
 ):
-    """A whole RK4 step of ``h`` seconds under ``tau`` held, and the grasp check at its end.
+    """A whole RK4 step of ``h`` seconds under ``tau`` held; the grasp check and factors at its end.
 
     The ``state_`` arrays hold the terms at (q, qdot) (as
     :func:`~coopadapt.kernels.rigid_body.pass_terms` leaves them) and ``state_work`` their
-    factors where ``factored``; the first stage factors there if not, and solves into
-    ``rates[0]``. Then :func:`rk4_inner_stages` in its own arrays (``points`` to
+    factors where ``factored``; the first stage factors there if not (with the A4 test), and
+    solves into ``rates[0]``. Then :func:`rk4_inner_stages` in its own arrays (``points`` to
     ``terms_work``, ``end``). Then the terms at the end state overwrite the ``state_``
-    arrays (its factors are not made) and ``check`` (2,) receives
-    :func:`~coopadapt.kernels.kkt_factors.chain_closure` there: the largest grasp pose error
-    (m, rad) and velocity mismatch (m/s, rad/s), with ``grasp_to_load`` (k, 4, 4);
-    ``state_qdot`` (n,) the end state's qdot, which the ``state_`` terms are now of.
+    arrays, ``check`` (2,) receives :func:`~coopadapt.kernels.kkt_factors.chain_closure`
+    there: the largest grasp pose error (m, rad) and velocity mismatch (m/s, rad/s), with
+    ``grasp_to_load`` (k, 4, 4); ``state_qdot`` (n,) the end state's qdot, which the
+    ``state_`` terms are now of; and ``state_work`` the end state's factors, with the A4
+    test, which the next solve there (the sensors' sample, the next step's first stage)
+    shares. Those factors would otherwise be made by that solve, in a library of its own:
+    here they run in this call's code, warm in the cache.
 
-    Returns 0 when done; 1 or 2 when the first stage's factorisation failed or its qdd was
-    not finite, the ``state_`` arrays then unchanged but ``state_work``; the failing inner
-    stage's status plus 10, or 3 where the stages solved but ``end`` is not finite, the
-    ``state_`` arrays then unchanged and ``state_work`` holding the start's factors;
-    ``check`` and ``state_qdot`` are written only on 0.
+    Returns 0 when done; 4 when done but the end state's factorisation failed or a robot is
+    singular there (its terms and check stand, not its factors: the next solve there fails
+    as it would have); 1 or 2 when the first stage's factorisation failed (or a robot is
+    singular there) or its qdd was not finite, the ``state_`` arrays then unchanged but
+    ``state_work``; the failing inner stage's status plus 10, or 3 where the stages solved
+    but ``end`` is not finite, the ``state_`` arrays then unchanged and ``state_work``
+    holding the start's factors; ``check`` and ``state_qdot`` are written only on 0 and 4.
     """
     if not factored:
         if not chain_factor(chain_index, chain_constants, qdot, state_mass_upper, state_bias,
                             state_joint_jacobians, state_joint_placements,
                             state_joint_velocities, state_joint_bias_accelerations,
-                            state_grasps, state_work, True):  # fmt: skip
+                            state_grasps, state_work):  # fmt: skip
+            return 1
+        if not robots_regular(chain_index, chain_constants, state_work):
             return 1
     if not chain_resolve(chain_index, state_work, tau, load_wrench6, rates[0]):
         return 2
@@ -166,6 +179,12 @@ def rk4_step_checked(
     check[0] = pose_error
     check[1] = mismatch
     state_qdot[:] = qdot_end
+    if not chain_factor(chain_index, chain_constants, qdot_end, state_mass_upper, state_bias,
+                        state_joint_jacobians, state_joint_placements, state_joint_velocities,
+                        state_joint_bias_accelerations, state_grasps, state_work):  # fmt: skip
+        return 4
+    if not robots_regular(chain_index, chain_constants, state_work):
+        return 4
     return 0
 
 
@@ -222,7 +241,7 @@ def rk4_replay(
     the step before s ended with a grasp pose error or velocity mismatch above ``tolerance``
     (or NaN), ``current`` then holding that end for the grasp projection; ``(s, status)``
     when step s failed with :func:`rk4_step_checked`'s status, ``current`` then still its
-    start.
+    start. Each step's end factors serve the next step's first stage.
     """
     total = torques.shape[0] * divisions
     s = first
@@ -237,9 +256,9 @@ def rk4_replay(
                                   joint_jacobians, joint_placements, joint_velocities,
                                   joint_bias_accelerations, grasps, chain_work, terms_work, end,
                                   check, state_qdot)  # fmt: skip
-        if status != 0:
+        if status != 0 and status != 4:
             return s, status
-        factored = False
+        factored = status == 0  # the next step's start is this end
         current[:] = end
         s += 1
         if s % divisions == 0:

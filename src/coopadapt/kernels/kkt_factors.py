@@ -57,6 +57,7 @@ __all__ = [
     "chain_grasps",
     "chain_closure",
     "chain_factor",
+    "robots_regular",
     "chain_resolve",
     "chain_solve",
 ]
@@ -184,7 +185,6 @@ def chain_factor(
     joint_bias_accelerations,
     grasps,
     work,
-    test_singular,
 ):
     """The state's part of the KKT solve, from Pinocchio's per-robot terms, into ``work``.
 
@@ -204,23 +204,20 @@ def chain_factor(
     xdot, xdot, 0) P_o`` (Eq. 18) in closed form
     (:func:`~coopadapt.kernels.geometry.load_bias6_into`).
 
-    Returns False if ``test_singular`` and a robot's ``J_i J_i^T`` has an eigenvalue at or
-    below the A4 bound (the controller's test), or if a factorisation fails (a pivot below
-    1e-13 of its matrix's largest diagonal entry, as
-    :func:`~coopadapt.kernels.linalg.cholesky_solve` decides; NaN fails it too). RK4's inner
-    stages skip the A4 test (0.85 us of a factorisation's 3.8 us on the development
-    machine): they are points inside a step, whose start is tested, as is the next one's;
-    and one robot singular alone leaves S positive definite (``F^T S F = sum |W_i F_i|^2 +
-    |B F|^2`` is zero only where every ``J_i^T F_i`` and ``G F`` are, and each grasp's block
-    of G is invertible), so its factorisation still guards the solve.
+    Returns False if a factorisation fails (a pivot below 1e-13 of its matrix's largest
+    diagonal entry, as :func:`~coopadapt.kernels.linalg.cholesky_solve` decides; NaN fails it
+    too). The A4 test on the grasp Jacobians it writes is :func:`robots_regular`'s, apart, so
+    that one compiled copy of this function serves every stage of an RK4 step (a flag here
+    would be a literal at each call, and each literal its own copy of some 8000
+    instructions).
     """
     n = bias.size
     rows, task_columns, starts, supports, grasp_joints = index_views(index)
     m = rows.size
     k = starts.size - 1
-    (singular_bound, gravity, load_to_grasp0, grasp_points, load_mass_body, load_parameters,
+    (_, gravity, load_to_grasp0, grasp_points, load_mass_body, load_parameters,
      grasp_in_joint, load_mass_inverse_body) = constant_views(constants, k)  # fmt: skip
-    (low_d, w_t, low_m, b, low_s, r_c, bias_out, load_bias, pose, jac6, drift6, gram_i,
+    (low_d, w_t, low_m, b, low_s, r_c, bias_out, load_bias, pose, jac6, drift6, _,
      load_mass, grasp_twist0, load_mass6, load_bias6, full, twist6, offsets,
      rotation, _, _) = work_views(work, n, m, k)  # fmt: skip
     chain_grasps(index, constants, joint_placements, grasps)
@@ -233,16 +230,6 @@ def chain_factor(
     wx, wy, wz = twist6[3], twist6[4], twist6[5]
     for i in range(k):
         a, e = starts[i], starts[i + 1]
-        if test_singular:
-            for r in range(m):  # assumption A4 on J_i (m, n_i), task rows
-                for c in range(r, m):
-                    s = 0.0
-                    for j in range(a, e):
-                        s += jac6[rows[r], j] * jac6[rows[c], j]
-                    gram_i[r, c] = s
-                    gram_i[c, r] = s
-            if not cholesky_into(gram_i, gram_i, singular_bound, 0.0):
-                return False
         block = low_d[a:e, a:e]
         scale = 0.0
         for j in range(a, e):
@@ -331,6 +318,38 @@ def chain_factor(
 
 
 @njit(cache=True)
+def robots_regular(index, constants, work):
+    """Assumption A4 at the state :func:`chain_factor` has just factored (the controller's test).
+
+    False if a robot's ``J_i J_i^T`` (task rows, from the grasp Jacobians in ``work``) has an
+    eigenvalue at or below the A4 bound, as its Cholesky factorisation with that pivot bound
+    decides (NaN fails it too). RK4's inner stages skip it (0.85 us of a factorisation's 3.8
+    us on the development machine): they are points inside a step, whose start is tested, as
+    is the next one's; and one robot singular alone leaves S positive definite (``F^T S F =
+    sum |W_i F_i|^2 + |B F|^2`` is zero only where every ``J_i^T F_i`` and ``G F`` are, and
+    each grasp's block of G is invertible), so :func:`chain_factor`'s factorisation of S
+    still guards the solve.
+    """
+    rows, _, starts, _, _ = index_views(index)
+    n, m, k = index[0], rows.size, starts.size - 1
+    singular_bound = constant_views(constants, k)[0]
+    (_, _, _, _, _, _, _, _, _, jac6, _, gram_i, _, _, _, _, _, _, _, _, _,
+     _) = work_views(work, n, m, k)  # fmt: skip
+    for i in range(k):
+        a, e = starts[i], starts[i + 1]
+        for r in range(m):  # J_i (m, n_i), task rows
+            for c in range(r, m):
+                s = 0.0
+                for j in range(a, e):
+                    s += jac6[rows[r], j] * jac6[rows[c], j]
+                gram_i[r, c] = s
+                gram_i[c, r] = s
+        if not cholesky_into(gram_i, gram_i, singular_bound, 0.0):
+            return False
+    return True
+
+
+@njit(cache=True)
 def chain_resolve(index, work, tau, load_wrench6, out):
     """The solve under ``tau`` with the factors of :func:`chain_factor`, into ``out``.
 
@@ -410,14 +429,16 @@ def chain_solve(
     out,
     test_singular,
 ):
-    """:func:`chain_factor` (``test_singular`` as there) then :func:`chain_resolve` in one call.
+    """:func:`chain_factor`, :func:`robots_regular` if ``test_singular``, :func:`chain_resolve`.
 
-    The same numbers as the two. Returns 0 when solved, 1 when the factorisation failed
-    (``work`` then holds no factors), 2 when qdd is not finite.
+    The same numbers as the three. Returns 0 when solved, 1 when the factorisation failed or a
+    robot is singular (``work`` then holds no factors to use), 2 when qdd is not finite.
     """
     if not chain_factor(index, constants, qdot, mass_upper, bias, joint_jacobians,
                         joint_placements, joint_velocities, joint_bias_accelerations, grasps,
-                        work, test_singular):  # fmt: skip
+                        work):  # fmt: skip
+        return 1
+    if test_singular and not robots_regular(index, constants, work):
         return 1
     if not chain_resolve(index, work, tau, load_wrench6, out):
         return 2

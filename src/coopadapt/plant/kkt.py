@@ -143,7 +143,9 @@ class KktChain:
         first stage at (q, qdot), sharing the pass and the factors at that state; the three
         inner ones in ``scratch`` (:class:`coopadapt.plant.integrate.Rk4Scratch`); then the
         pass at the end state and its grasp check, which :meth:`closure` there returns
-        without a pass of its own (the same numbers as one). None where a stage did not solve
+        without a pass of its own (the same numbers as one), and its factors, which the next
+        solve there (the sensors', the next step's first stage) shares, as it would share its
+        own. None where a stage did not solve
         (a singular or non-finite stage) or the model is not covered: the caller then runs
         the stages one by one (:func:`coopadapt.plant.integrate.rk4_step` over
         :meth:`solve_into`, the same terms and solves), which raises what failed.
@@ -158,11 +160,11 @@ class KktChain:
                                   tau, wrench, self._factored, self._grasp_to_load,
                                   *self._state_terms, scratch.points, scratch.rates,
                                   *self._stage_arrays, end, self._check, self._qdot)  # fmt: skip
-        if status != 0:  # the start's terms stand, and its factors but where they failed
+        if status != 0 and status != 4:  # the start's terms stand, its factors but where failed
             self._key = key
             self._factored = status != 1
             return None
-        self._factored = False
+        self._factored = status == 0  # the end's factors; 4: not made, the next solve says why
         self._checked = tuple(self._check.tolist())  # (pose error, mismatch), floats
         self._key = end.tobytes()  # q's bytes then qdot's, as _ensure_terms joins them
         return end
