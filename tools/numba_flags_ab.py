@@ -7,10 +7,13 @@ given, this tree's package with Numba's defaults (from its cache); then the defa
 and each ratio (flags over defaults) is printed with its quartiles. Flags: ``NAME=VALUE`` for
 ``numba.core.config`` (``LOOP_VECTORIZE=0``, ``SLP_VECTORIZE=1``, ``OPT=2``), and
 ``--fastmath`` for ``fastmath={contract, reassoc, nsz, arcp, afn}`` on every kernel (not
-``nnan`` or ``ninf``, which the kernels' NaN checks need). Compiling takes a minute or two.
+``nnan`` or ``ninf``, which the kernels' NaN checks need), and ``--error-model=numpy`` for
+``error_model="numpy"`` (a division by zero gives inf or NaN instead of raising, so no test and
+no raising code a division). Flags combine. Compiling takes a minute or two.
 
     .venv/bin/python tools/numba_flags_ab.py LOOP_VECTORIZE=0
     .venv/bin/python tools/numba_flags_ab.py --fastmath
+    .venv/bin/python tools/numba_flags_ab.py --error-model=numpy
 """
 
 from __future__ import annotations
@@ -30,20 +33,25 @@ import coopadapt.bench.work_precision as here_replay
 import coopadapt.scenario as here
 
 FASTMATH = {"contract", "reassoc", "nsz", "arcp", "afn"}
+#: the flags that are options of every kernel's ``njit``: (option, value)
+NJIT_OPTIONS = {
+    "--fastmath": ("fastmath", FASTMATH),
+    "--error-model=numpy": ("error_model", "numpy"),
+}
 DURATION = 0.4  # s
 
 
 def _apply(flags: list[str]) -> None:
     """Set the flags before the extracted package's kernels are compiled."""
     for flag in flags:
-        if flag == "--fastmath":
-            njit = numba.njit
+        if flag in NJIT_OPTIONS:
+            njit, (key, value) = numba.njit, NJIT_OPTIONS[flag]
 
-            def with_fastmath(*args, _njit=njit, **kwargs):
-                kwargs.setdefault("fastmath", FASTMATH)
+            def with_option(*args, _njit=njit, _key=key, _value=value, **kwargs):
+                kwargs.setdefault(_key, _value)
                 return _njit(*args, **kwargs)
 
-            numba.njit = with_fastmath  # the modules import it when extracted below
+            numba.njit = with_option  # the modules import it when extracted below
             continue
         name, value = flag.split("=")
         setattr(config, name, config._OptLevel(int(value)) if name == "OPT" else int(value))
