@@ -101,11 +101,9 @@ def _us(loop, args, calls=20000) -> float:
     return best
 
 
-def _truncated(function, module, cuts, args, calls):
-    """Each truncated copy's cost, and the difference from the one before."""
+def truncated_copies(function, module, cuts):
+    """``(label, compiled copy)`` of a kernel cut at each of ``cuts``' marks, in order."""
     source = inspect.getsource(function.py_func).replace("@njit(cache=True)\n", "")
-    names = list(inspect.signature(function.py_func).parameters)
-    previous = 0.0
     for label, mark, returned in cuts:
         body = source
         if mark is not None:
@@ -113,7 +111,15 @@ def _truncated(function, module, cuts, args, calls):
         body = body.replace(f"def {function.__name__}(", "def truncated(")
         namespace = dict(vars(module))
         exec(body, namespace)  # noqa: S102 (the module's own source, cut)
-        loop = compiled_loop(njit(namespace["truncated"]), names, returns=False)
+        yield label, njit(namespace["truncated"])
+
+
+def _truncated(function, module, cuts, args, calls):
+    """Each truncated copy's cost, and the difference from the one before."""
+    names = list(inspect.signature(function.py_func).parameters)
+    previous = 0.0
+    for label, copy in truncated_copies(function, module, cuts):
+        loop = compiled_loop(copy, names, returns=False)
         cost = _us(loop, args, calls)
         print(f"  {label:52s} {cost:6.2f} us (+{cost - previous:.2f})")
         previous = cost
