@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from coopadapt.bench.systems import pandas_around_load
+from coopadapt.errors import SingularJacobianError
 from coopadapt.kernels.kkt_layout import (
     WORK_FIELDS,
     constant_views,
@@ -111,6 +112,44 @@ def test_the_one_call_solve_equals_the_two_calls_bit_for_bit(name):
     calls = two._chain.solve(state.q, state.qdot, tau, wrench6, fresh=False)
     for a, b in zip(fresh, calls, strict=True):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("name", list(SYSTEMS))
+def test_a_steps_end_factors_give_a_fresh_solve_there_bit_for_bit(name):
+    """The compiled step factors its end state; the sensors' solve there shares those factors.
+
+    A factorisation at the wrong velocity (the step's start, say) or a stale one would move
+    the wrenches by O(1) of their size.
+    """
+    system, q0, pose = SYSTEMS[name]()
+    rng = np.random.default_rng(7)
+    stepped, fresh = Plant(system, box_load()), Plant(system, box_load())
+    state, tau = _random_state(stepped, q0, pose, rng)
+    end = stepped.step(state, tau, 2e-3)
+    assert stepped._chain._factored  # the end's factors, made by the step (no projection)
+    shared = stepped._chain.solve(end.q, end.qdot, tau)
+    alone = fresh._chain.solve(end.q.copy(), end.qdot.copy(), tau)
+    for a, b in zip(shared, alone, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_a_step_whose_end_fails_the_a4_test_leaves_no_factors_there():
+    """Status 4: the step stands, its end's factors are not used, the next solve refactors."""
+    system, q0, pose = two_planar_arms()
+    plant = Plant(system, box_load())
+    state, tau = _random_state(plant, q0, pose, np.random.default_rng(11))
+    chain = plant._chain
+    chain.solve(state.q, state.qdot, tau)  # the start factored, with the A4 test, as usual
+    bound = chain._constants[0, 0]
+    chain._constants[0, 0] = 1e6  # every robot now below the A4 bound, at the end's test
+    try:
+        end = plant.step(state, tau, 2e-3)  # the start's factors are shared: no test there
+        assert np.isfinite(end.q).all()
+        assert not chain._factored
+        with pytest.raises(SingularJacobianError):
+            chain.solve(end.q, end.qdot, tau)
+    finally:
+        chain._constants[0, 0] = bound
 
 
 # (n, m, k): the default's two Pandas, planar arms, three spatial robots, a wide task

@@ -145,10 +145,10 @@ class KktChain:
         pass at the end state and its grasp check, which :meth:`closure` there returns
         without a pass of its own (the same numbers as one), and its factors, which the next
         solve there (the sensors', the next step's first stage) shares, as it would share its
-        own. None where a stage did not solve
-        (a singular or non-finite stage) or the model is not covered: the caller then runs
-        the stages one by one (:func:`coopadapt.plant.integrate.rk4_step` over
-        :meth:`solve_into`, the same terms and solves), which raises what failed.
+        own. None where a stage did not solve (a singular or non-finite stage) or the model
+        is not covered: the caller then runs the stages one by one
+        (:func:`coopadapt.plant.integrate.rk4_step` over :meth:`solve_into`, the same terms
+        and solves), which raises what failed.
         """
         if self._stage_arrays is None:
             return None
