@@ -50,6 +50,7 @@ __all__ = [
     "velocity_mismatches",
     "velocity_steps",
     "closure_check",
+    "closure_errors",
 ]
 
 
@@ -304,6 +305,13 @@ def closure_check(
     """
     jac6 = np.empty((6, qdot.size))
     frame_jacobians(joint_jacobians, supports, starts, grasps, jac6)
+    return closure_errors(rows, starts, qdot, jac6, grasps, load_to_grasp0, grasp_to_load,
+                          grasp_points)  # fmt: skip
+
+
+@njit(cache=True)
+def closure_errors(rows, starts, qdot, jac6, grasps, load_to_grasp0, grasp_to_load, grasp_points):
+    """:func:`closure_check` from the grasp Jacobians ``jac6`` (6, n), world-aligned, given."""
     pose_error = np.abs(grasp_errors(rows, grasps, load_to_grasp0, grasp_to_load)).max()
     mismatch = velocity_mismatches(
         rows, starts, qdot, jac6, grasps[0], load_to_grasp0, grasp_points

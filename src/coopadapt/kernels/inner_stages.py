@@ -9,11 +9,12 @@ solve (:func:`coopadapt.kernels.kkt_factors.chain_solve`), and at the end RK4's 
 same arithmetic as :func:`~coopadapt.kernels.integrate.rk4_point` and
 :func:`~coopadapt.kernels.integrate.rk4_combine`. :func:`rk4_step_checked` is the whole
 step: the first stage's solve at the start (its terms given, its factors shared when
-already made), the three inner stages, then the end state's terms in the start's arrays
-and the grasp check there (:func:`~coopadapt.kernels.kkt_factors.chain_closure`), which the
-next step, the sensors and the grasp projection's test read. :func:`rk4_replay` runs such steps
-one after another under a torque sequence (:meth:`coopadapt.plant.Plant.replay`), stopping
-where the grasp projection or a failed step needs Python.
+already made), the three inner stages, then the end state's terms in the start's arrays,
+its factors and the grasp check there (:func:`~coopadapt.kernels.kkt_factors.chain_closure`'s
+numbers), which the next step, the sensors and the grasp projection's test read.
+:func:`rk4_replay` runs such steps one after another under a torque sequence
+(:meth:`coopadapt.plant.Plant.replay`), stopping where the grasp projection or a failed step
+needs Python.
 """
 
 from __future__ import annotations
@@ -23,8 +24,8 @@ from numba import njit
 
 from coopadapt.kernels.integrate import rk4_combine_into, rk4_point
 from coopadapt.kernels.kkt_factors import (
-    chain_closure,
     chain_factor,
+    chain_factored_closure,
     chain_resolve,
     chain_solve,
     robots_regular,
@@ -134,13 +135,15 @@ def rk4_step_checked(
     factors where ``factored``; the first stage factors there if not (with the A4 test), and
     solves into ``rates[0]``. Then :func:`rk4_inner_stages` in its own arrays (``points`` to
     ``terms_work``, ``end``). Then the terms at the end state overwrite the ``state_``
-    arrays, ``check`` (2,) receives :func:`~coopadapt.kernels.kkt_factors.chain_closure`
-    there: the largest grasp pose error (m, rad) and velocity mismatch (m/s, rad/s), with
-    ``grasp_to_load`` (k, 4, 4); ``state_qdot`` (n,) the end state's qdot, which the
-    ``state_`` terms are now of; and ``state_work`` the end state's factors, with the A4
-    test, which the next solve there (the sensors' sample, the next step's first stage)
-    shares. Those factors would otherwise be made by that solve, in a library of its own:
-    here they run in this call's code, warm in the cache.
+    arrays, ``state_work`` receives the end state's factors, with the A4 test, which the
+    next solve there (the sensors' sample, the next step's first stage) shares, and ``check``
+    (2,) the grasp check there (:func:`~coopadapt.kernels.kkt_factors.chain_closure`'s
+    numbers, from the factorisation's grasp placements and Jacobians:
+    :func:`~coopadapt.kernels.kkt_factors.chain_factored_closure`): the largest grasp pose
+    error (m, rad) and velocity mismatch (m/s, rad/s), with ``grasp_to_load`` (k, 4, 4);
+    ``state_qdot`` (n,) the end state's qdot, which the ``state_`` terms are now of. The
+    end's factors would otherwise be made by that next solve, in a library of its own: here
+    they run in this call's code, warm in the cache.
 
     Returns 0 when done; 4 when done but the end state's factorisation failed or a robot is
     singular there (its terms and check stand, not its factors: the next solve there fails
@@ -173,15 +176,18 @@ def rk4_step_checked(
     pass_terms(terms_index, terms_constants, gravity6, q_end, qdot_end, state_mass_upper,
                state_bias, state_joint_jacobians, state_joint_placements,
                state_joint_velocities, state_joint_bias_accelerations, terms_work)  # fmt: skip
-    pose_error, mismatch = chain_closure(chain_index, chain_constants, qdot_end,
-                                         state_joint_jacobians, state_joint_placements,
-                                         grasp_to_load, state_grasps)  # fmt: skip
+    end_factored = chain_factor(chain_index, chain_constants, qdot_end, state_mass_upper,
+                                state_bias, state_joint_jacobians, state_joint_placements,
+                                state_joint_velocities, state_joint_bias_accelerations,
+                                state_grasps, state_work)  # fmt: skip
+    # the grasp check from the grasp placements and Jacobians the factorisation just made
+    pose_error, mismatch = chain_factored_closure(
+        chain_index, chain_constants, qdot_end, state_work, grasp_to_load, state_grasps
+    )
     check[0] = pose_error
     check[1] = mismatch
     state_qdot[:] = qdot_end
-    if not chain_factor(chain_index, chain_constants, qdot_end, state_mass_upper, state_bias,
-                        state_joint_jacobians, state_joint_placements, state_joint_velocities,
-                        state_joint_bias_accelerations, state_grasps, state_work):  # fmt: skip
+    if not end_factored:
         return 4
     if not robots_regular(chain_index, chain_constants, state_work):
         return 4

@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from coopadapt.kernels.closed_chain import closure_check, load_state_into
+from coopadapt.kernels.closed_chain import closure_check, closure_errors, load_state_into
 from coopadapt.kernels.geometry import (
     frame_bias_acceleration,
     frame_jacobians,
@@ -56,6 +56,7 @@ from coopadapt.kernels.linalg import cholesky_into, forward_substitute, matvec_i
 __all__ = [
     "chain_grasps",
     "chain_closure",
+    "chain_factored_closure",
     "chain_factor",
     "robots_regular",
     "chain_resolve",
@@ -315,6 +316,22 @@ def chain_factor(
     for j in range(m):
         pose[12 + j] = twist6[rows[j]]
     return True
+
+
+@njit(cache=True)
+def chain_factored_closure(index, constants, qdot, work, grasp_to_load, grasps):
+    """:func:`chain_closure` at the state :func:`chain_factor` has just worked on.
+
+    Its grasp placements (``grasps``) and grasp Jacobians (in ``work``), which it writes
+    before it factors anything, so also where a factorisation failed; the same numbers as
+    :func:`chain_closure`, without making them again.
+    """
+    rows, _, starts, _, _ = index_views(index)
+    n, m, k = index[0], rows.size, starts.size - 1
+    load_to_grasp0, grasp_points = constant_views(constants, k)[2:4]
+    jac6 = work_views(work, n, m, k)[9]
+    return closure_errors(rows, starts, qdot, jac6, grasps, load_to_grasp0, grasp_to_load,
+                          grasp_points)  # fmt: skip
 
 
 @njit(cache=True)
