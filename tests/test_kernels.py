@@ -14,7 +14,14 @@ from coopadapt.kernels.geometry import (
     frame_jacobians,
     frame_placement,
 )
-from coopadapt.kernels.linalg import cholesky_solve, quadratic_form_upper
+from coopadapt.kernels.linalg import (
+    cholesky_solve,
+    cholesky_solve_into,
+    gram_into,
+    matmul_into,
+    matmul_tn_into,
+    quadratic_form_upper,
+)
 from coopadapt.kernels.so3 import exp3, jlog3, log3, pose_xyzquat
 from coopadapt.model.placements import FramePlacements, JointKinematics
 from coopadapt.model.robot import polarised_regressor_terms
@@ -114,6 +121,37 @@ def test_cholesky_solve_solves_and_reports_a_singular_matrix():
     assert not cholesky_solve(rank_deficient, b)[1]
     assert not cholesky_solve(np.full((6, 6), np.nan), b)[1]
     assert not cholesky_solve(-spd, b)[1]
+
+
+@pytest.mark.parametrize("rows, columns", [(6, 7), (3, 4), (6, 6)], ids=["6x7", "3x4", "6x6"])
+def test_in_place_products_equal_numpys_in_views_of_a_stale_scratch_array(rows, columns):
+    # the kernels carve their matrices out of one uninitialised array: NaN there catches an
+    # entry a product accumulates onto without zeroing it first, or leaves unwritten
+    rng = np.random.default_rng(rows * columns)
+    a = rng.normal(size=(rows, columns))
+    b = rng.normal(size=(columns, 4))
+    c = rng.normal(size=(rows, 4))
+    scratch = np.full(3 * rows * 4 + 3 * rows * rows + columns * 4, np.nan)
+    views, at = [], 0
+    for shape in ((rows, 4), (columns, 4), (rows, rows), (rows, rows), (rows, 4), (rows, 4)):
+        size = shape[0] * shape[1]
+        views.append(scratch[at : at + size].reshape(shape))
+        at += size
+    product, product_tn, gram, low, solved, in_place = views
+    matmul_into(a, b, product)
+    matmul_tn_into(a, c, product_tn)
+    gram_into(a, gram)
+    tolerance = 1e-14 * columns * np.abs(a).max() * max(np.abs(b).max(), np.abs(c).max())
+    np.testing.assert_allclose(product, a @ b, rtol=0, atol=tolerance)
+    np.testing.assert_allclose(product_tn, a.T @ c, rtol=0, atol=tolerance)
+    np.testing.assert_allclose(gram, a @ a.T, rtol=0, atol=tolerance * np.abs(a).max())
+    spd = a @ a.T + np.eye(rows)  # positive definite however many columns
+    assert cholesky_solve_into(spd, c, low, solved)
+    np.testing.assert_allclose(spd @ solved, c, rtol=0, atol=1e-12)
+    in_place[:] = c
+    assert cholesky_solve_into(spd, in_place, low, in_place)  # B and X one array
+    np.testing.assert_array_equal(in_place, solved)
+    assert not cholesky_solve_into(-spd, c, low, solved)
 
 
 def test_quadratic_form_upper_reads_only_the_upper_triangle():

@@ -29,7 +29,11 @@ def _readable(symbol: str) -> str:
         return symbol[:60]
     parts, text = [], match.group(1)
     while text:
-        digits = re.match(r"\d+", text).group()
+        found = re.match(r"\d+", text)
+        if found is None:  # a tail the pattern did not split: kept as it is
+            parts.append(text)
+            break
+        digits = found.group()
         size = int(digits)
         parts.append(text[len(digits) : len(digits) + size])
         text = text[len(digits) + size :]

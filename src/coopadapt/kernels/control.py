@@ -28,19 +28,17 @@ from coopadapt.kernels.control_layout import control_offsets, unpack_constants
 from coopadapt.kernels.geometry import (
     cross3,
     frame_jacobian_rates,
-    grasp_matrix6,
-    load_regressor6,
+    grasp_matrix6_into,
+    load_regressor6_into,
     matvec3,
-    restrict_rows,
 )
 from coopadapt.kernels.linalg import (
-    cholesky_solve,
-    eigenvalues_above,
-    gram,
-    matmul,
-    matmul_tn,
-    matvec,
-    matvec_t,
+    cholesky_solve_into,
+    eigenvalues_above_into,
+    gram_into,
+    matmul_into,
+    matmul_tn_into,
+    matvec_into,
     max_abs,
 )
 from coopadapt.kernels.paths import path_sample_into
@@ -171,102 +169,140 @@ def _reference_into(
         has_rotation,
         gamma,
     )
-    # the load regressor's arguments, task rows only (zero elsewhere)
-    a_o6 = np.zeros(6)
-    v_ff_o6 = np.zeros(6)
-    s_o = np.empty(m)
+    # the load's fields in out, and the load regressor's arguments on the task rows only
+    at = 5 * m
+    a_o6 = out[at : at + 6]  # zero off the task rows
+    v_ff_o6 = out[at + 6 : at + 12]
+    a_o6[:] = 0.0
+    v_ff_o6[:] = 0.0
     for j in range(m):
         row = rows[j]
-        s_o[j] = twist6[row] - v_o6[row]
-        a_o6[row] = vdot_o6[row] - weight_rate * s_o[j]  # Eq. (42)
+        s_o = twist6[row] - v_o6[row]
+        out[j] = e6[row]
+        out[m + j] = edot6[row]
+        out[2 * m + j] = v_o6[row]
+        out[3 * m + j] = vdot_o6[row]
+        out[4 * m + j] = s_o
+        a_o6[row] = vdot_o6[row] - weight_rate * s_o  # Eq. (42)
         v_ff_o6[row] = twist6[row] if feedforward_measured else v_o6[row]
-    v_r = np.empty(n)
-    vdot_r = np.empty(n)
-    grad_norm = np.zeros(k)
+    at += 12
+    v_r = out[at : at + n]
+    vdot_r = out[at + n : at + 2 * n]
+    grad_norm = out[at + 6 * n : at + 6 * n + k]
+    widest = 0
+    for i in range(k):
+        widest = max(widest, starts[i + 1] - starts[i])
+    # one scratch array for every robot's matrices (C-contiguous views of its pieces)
+    scratch = np.empty(3 * m * m + 14 * m + 12 + widest * (3 * m + 20))
+    gram_jac = scratch[: m * m].reshape((m, m))
+    gram_inv = scratch[m * m : 2 * m * m].reshape((m, m))
+    low = scratch[2 * m * m : 3 * m * m].reshape((m, m))
+    piece = scratch[3 * m * m :]
+    rhs = piece[: 3 * m].reshape((m, 3))  # [u, J g, u_dot]
+    lam = piece[3 * m : 6 * m].reshape((m, 3))
+    jdx = piece[6 * m : 9 * m].reshape((m, 3))
+    jy = piece[9 * m : 13 * m].reshape((m, 4))
+    jg = piece[13 * m : 14 * m]
+    wide = piece[14 * m :]
+    u6 = wide[:6]
+    udot6 = wide[6:12]
+    wide = wide[12:]
     w_o = v_o6[3:]
     w_o_rate = vdot_o6[3:]
     w_meas = twist6[3:]
     singular = -1
-    u6 = np.empty(6)
-    udot6 = np.empty(6)
     for i in range(k):
         a, b = starts[i], starts[i + 1]
         ni = b - a
-        jac = restrict_rows(jac6[:, a:b], rows)  # (m, n_i)
-        jac_dot = restrict_rows(jacdot6[:, a:b], rows)  # (m, n_i)
-        r = matvec3(rotation, grasp_points[:, i])
-        # the grasp twist that moves with the load, T_i^T v_o, and its rate
-        r_dot = cross3(w_meas, r)
-        lin = v_o6[:3] + cross3(w_o, r)
-        lin_rate = vdot_o6[:3] + cross3(w_o_rate, r) + cross3(w_o, r_dot)
+        jac = wide[: m * ni].reshape((m, ni))  # the task rows of J_i, (m, n_i)
+        jac_dot = wide[m * ni : 2 * m * ni].reshape((m, ni))  # (m, n_i)
+        cut = 2 * m * ni
+        pinv = wide[cut : cut + ni * m].reshape((ni, m))  # J^+, (n_i, m)
+        cut += ni * m
+        jt_lam = wide[cut : cut + 3 * ni].reshape((ni, 3))
+        x = wide[cut + 3 * ni : cut + 6 * ni].reshape((ni, 3))
+        pinv_jd_x = wide[cut + 6 * ni : cut + 9 * ni].reshape((ni, 3))
+        jdt_lam = wide[cut + 9 * ni : cut + 12 * ni].reshape((ni, 3))
+        y = wide[cut + 12 * ni : cut + 16 * ni].reshape((ni, 4))
+        pjy = wide[cut + 16 * ni : cut + 20 * ni].reshape((ni, 4))
+        for j in range(m):
+            for c in range(ni):
+                jac[j, c] = jac6[rows[j], a + c]
+                jac_dot[j, c] = jacdot6[rows[j], a + c]
+        # r = R p_i; the grasp twist that moves with the load, T_i^T v_o, and its rate
+        p0, p1, p2 = grasp_points[0, i], grasp_points[1, i], grasp_points[2, i]
+        r0 = rotation[0, 0] * p0 + rotation[0, 1] * p1 + rotation[0, 2] * p2
+        r1 = rotation[1, 0] * p0 + rotation[1, 1] * p1 + rotation[1, 2] * p2
+        r2 = rotation[2, 0] * p0 + rotation[2, 1] * p1 + rotation[2, 2] * p2
+        d0 = w_meas[1] * r2 - w_meas[2] * r1  # r_dot = w x r
+        d1 = w_meas[2] * r0 - w_meas[0] * r2
+        d2 = w_meas[0] * r1 - w_meas[1] * r0
+        u6[0] = v_o6[0] + (w_o[1] * r2 - w_o[2] * r1)
+        u6[1] = v_o6[1] + (w_o[2] * r0 - w_o[0] * r2)
+        u6[2] = v_o6[2] + (w_o[0] * r1 - w_o[1] * r0)
+        udot6[0] = vdot_o6[0] + (w_o_rate[1] * r2 - w_o_rate[2] * r1) + (w_o[1] * d2 - w_o[2] * d1)
+        udot6[1] = vdot_o6[1] + (w_o_rate[2] * r0 - w_o_rate[0] * r2) + (w_o[2] * d0 - w_o[0] * d2)
+        udot6[2] = vdot_o6[2] + (w_o_rate[0] * r1 - w_o_rate[1] * r0) + (w_o[0] * d1 - w_o[1] * d0)
         for j in range(3):
-            u6[j], u6[3 + j] = lin[j], w_o[j]
-            udot6[j], udot6[3 + j] = lin_rate[j], w_o_rate[j]
+            u6[3 + j] = w_o[j]
+            udot6[3 + j] = w_o_rate[j]
         g = gradients[a:b]
-        rhs = np.empty((m, 3))  # [u, J g, u_dot]
-        jg = matvec(jac, g)
+        matvec_into(jac, g, jg)
         for j in range(m):
             rhs[j, 0] = u6[rows[j]]
             rhs[j, 1] = jg[j]
             rhs[j, 2] = udot6[rows[j]]
-        gram_jac = gram(jac)  # J J^T, (m, m)
-        gram_inv, ok = cholesky_solve(gram_jac, np.eye(m))  # (J J^T)^-1, (m, m)
-        if not (ok and eigenvalues_above(gram_jac, singular_bound)):  # A4
+        gram_into(jac, gram_jac)  # J J^T, (m, m)
+        for j in range(m):
+            for c in range(m):
+                gram_inv[j, c] = 1.0 if j == c else 0.0
+        # (J J^T)^-1, (m, m), solved in place; then the A4 test
+        ok = cholesky_solve_into(gram_jac, gram_inv, low, gram_inv)
+        if not (ok and eigenvalues_above_into(gram_jac, singular_bound, low)):  # A4
             if singular < 0:
                 singular = i
             v_r[a:b] = np.nan
             vdot_r[a:b] = np.nan
+            grad_norm[i] = 0.0
             continue
-        pinv = matmul_tn(jac, gram_inv)  # J^+, (n_i, m)
-        lam = matmul(gram_inv, rhs)  # (m, 3)
-        jt_lam = matmul_tn(jac, lam)  # [J^+ u = v0, J^+ J g, J^+ u_dot], (n_i, 3)
-        x = np.empty((ni, 3))  # Jdot applied to [v0, J^+ J g, g]
-        x[:, 0] = jt_lam[:, 0]
-        x[:, 1] = jt_lam[:, 1]
-        x[:, 2] = g
-        pinv_jd_x = matmul(pinv, matmul(jac_dot, x))  # (n_i, 3)
-        y = np.empty((ni, 4))  # P applied to [Jdot^T lam_u, Jdot^T lam_z, g, Hess qdot]
-        jdt_lam = matmul_tn(jac_dot, lam)
-        y[:, 0] = jdt_lam[:, 0]
-        y[:, 1] = jdt_lam[:, 1]
-        y[:, 2] = g
-        y[:, 3] = hessian_qdot[a:b]
-        proj_terms = y - matmul(pinv, matmul(jac, y))  # P_J y = y - J^+ J y, (n_i, 4)
+        matmul_tn_into(jac, gram_inv, pinv)  # J^+ = J^T (J J^T)^-1, (n_i, m)
+        matmul_into(gram_inv, rhs, lam)  # (m, 3)
+        matmul_tn_into(jac, lam, jt_lam)  # [J^+ u = v0, J^+ J g, J^+ u_dot], (n_i, 3)
+        for j in range(ni):  # Jdot applied to [v0, J^+ J g, g]
+            x[j, 0] = jt_lam[j, 0]
+            x[j, 1] = jt_lam[j, 1]
+            x[j, 2] = g[j]
+        matmul_into(jac_dot, x, jdx)
+        matmul_into(pinv, jdx, pinv_jd_x)  # (n_i, 3)
+        matmul_tn_into(jac_dot, lam, jdt_lam)
+        for j in range(ni):  # P applied to [Jdot^T lam_u, Jdot^T lam_z, g, Hess qdot]
+            y[j, 0] = jdt_lam[j, 0]
+            y[j, 1] = jdt_lam[j, 1]
+            y[j, 2] = g[j]
+            y[j, 3] = hessian_qdot[a + j]
+        matmul_into(jac, y, jy)
+        matmul_into(pinv, jy, pjy)  # J^+ J y: P_J y = y - J^+ J y, (n_i, 4)
         kh = null_space_gains[i]
         norm2 = 0.0
         for j in range(ni):
             v0 = jt_lam[j, 0]
             # d(J^+)/dt x = -J^+ Jdot J^+ x + P Jdot^T (J J^T)^-1 x, for x = u and x = J g
-            vdot0 = -pinv_jd_x[j, 0] + proj_terms[j, 0] + jt_lam[j, 2]
-            pinv_rate_z = -pinv_jd_x[j, 1] + proj_terms[j, 1]
-            grad_p = proj_terms[j, 2]  # P g
+            vdot0 = -pinv_jd_x[j, 0] + (y[j, 0] - pjy[j, 0]) + jt_lam[j, 2]
+            pinv_rate_z = -pinv_jd_x[j, 1] + (y[j, 1] - pjy[j, 1])
+            grad_p = y[j, 2] - pjy[j, 2]  # P g
             # d/dt (P g) = -(d(J^+)/dt (J g) + J^+ Jdot g) + P Hess qdot
-            grad_p_rate = -(pinv_rate_z + pinv_jd_x[j, 2]) + proj_terms[j, 3]
+            grad_p_rate = -(pinv_rate_z + pinv_jd_x[j, 2]) + (y[j, 3] - pjy[j, 3])
             v_r[a + j] = v0 - kh * grad_p
             vdot_r[a + j] = vdot0 - kh * grad_p_rate
             norm2 += grad_p * grad_p
         grad_norm[i] = np.sqrt(norm2)
-    s_r = qdot - v_r
-    a_r = vdot_r - weight_rate * s_r  # Eq. (41)
-    v_ff = qdot if feedforward_measured else v_r
-    for j in range(m):
-        row = rows[j]
-        out[j] = e6[row]
-        out[m + j] = edot6[row]
-        out[2 * m + j] = v_o6[row]
-        out[3 * m + j] = vdot_o6[row]
-        out[4 * m + j] = s_o[j]
-    at = 5 * m
-    out[at : at + 6] = a_o6
-    out[at + 6 : at + 12] = v_ff_o6
-    at += 12
-    out[at : at + n] = v_r
-    out[at + n : at + 2 * n] = vdot_r
-    out[at + 2 * n : at + 3 * n] = s_r
-    out[at + 3 * n : at + 4 * n] = a_r
-    out[at + 4 * n : at + 5 * n] = 0.5 * (qdot + v_ff)
-    out[at + 5 * n : at + 6 * n] = 0.5 * (qdot - v_ff)
-    out[at + 6 * n : at + 6 * n + k] = grad_norm
+    for j in range(n):
+        s_r = qdot[j] - v_r[j]
+        v_ff = qdot[j] if feedforward_measured else v_r[j]
+        out[at + 2 * n + j] = s_r
+        out[at + 3 * n + j] = vdot_r[j] - weight_rate * s_r  # Eq. (41)
+        out[at + 4 * n + j] = 0.5 * (qdot[j] + v_ff)
+        out[at + 5 * n + j] = 0.5 * (qdot[j] - v_ff)
     return singular
 
 
@@ -313,38 +349,98 @@ def _grasp_wrenches_into(
     s_o = out[at[4] : at[4] + m]
     load_acceleration6 = out[at[5] : at[5] + 6]
     load_velocity_ff6 = out[at[6] : at[6] + 6]
+    f_i = out[at[15] : at[15] + mk]
+    f_id = out[at[16] : at[16] + mk]
     w2 = weight * weight
-    y_o6 = load_regressor6(rotation, twist6, load_velocity_ff6, load_acceleration6, gravity)
-    y_o = restrict_rows(y_o6, rows)  # (m, 10)
-    load_wrench = matvec(y_o, load_parameters) - k_o * s_o
-    out[at[14] : at[14] + 10] = -w2 * load_rate_gains * matvec_t(y_o, s_o)  # Eq. (46)
-    offsets = np.empty((k, 3))
+    # one scratch array for the matrices (C-contiguous views of its pieces)
+    scratch = np.empty(60 + 12 * m + 2 * m * m + 2 * m * mk + 51 * k + 3 * mk)
+    y_o6 = scratch[:60].reshape((6, 10))
+    y_o = scratch[60 : 60 + 10 * m].reshape((m, 10))  # the task rows of Y_o, (m, 10)
+    cut = 60 + 10 * m
+    gram_g = scratch[cut : cut + m * m].reshape((m, m))
+    low = scratch[cut + m * m : cut + 2 * m * m].reshape((m, m))
+    cut += 2 * m * m
+    grasp = scratch[cut : cut + m * mk].reshape((m, mk))  # G, (m, m k)
+    gram_inv_g = scratch[cut + m * mk : cut + 2 * m * mk].reshape((m, mk))
+    cut += 2 * m * mk
+    full = scratch[cut : cut + 36 * k].reshape((6, 6 * k))  # G in 6-D
+    offsets = scratch[cut + 36 * k : cut + 39 * k].reshape((k, 3))  # r_i
+    f_world6 = scratch[cut + 39 * k : cut + 45 * k]  # [R f; R eta] per grasp
+    held6 = scratch[cut + 45 * k : cut + 51 * k]  # K_i z, then R K_i z per grasp
+    cut += 51 * k
+    f_world = scratch[cut : cut + mk]
+    wrench_cmd = scratch[cut + mk : cut + 2 * mk]
+    held = scratch[cut + 2 * mk : cut + 3 * mk]
+    load_wrench = scratch[cut + 3 * mk : cut + 3 * mk + m]
+    grasp_x = scratch[cut + 3 * mk + m : cut + 3 * mk + 2 * m]  # G x, (m,)
+    load_regressor6_into(rotation, twist6, load_velocity_ff6, load_acceleration6, gravity, y_o6)
+    for j in range(m):
+        for c in range(10):
+            y_o[j, c] = y_o6[rows[j], c]
+    matvec_into(y_o, load_parameters, load_wrench)
+    for j in range(m):
+        load_wrench[j] = load_wrench[j] - k_o[j] * s_o[j]
+    rate_o = out[at[14] : at[14] + 10]  # Eq. (46)
+    rate_o[:] = 0.0
+    for t in range(m):
+        for c in range(10):
+            rate_o[c] += y_o[t, c] * s_o[t]
+    for c in range(10):
+        rate_o[c] = -w2 * load_rate_gains[c] * rate_o[c]
     for i in range(k):
-        offsets[i] = matvec3(rotation, grasp_points[:, i])  # r_i
-    grasp = restrict_rows(grasp_matrix6(offsets), rows)[:, task_columns]  # G, (m, m k)
+        for j in range(3):
+            offsets[i, j] = (
+                rotation[j, 0] * grasp_points[0, i]
+                + rotation[j, 1] * grasp_points[1, i]
+                + rotation[j, 2] * grasp_points[2, i]
+            )
+    grasp_matrix6_into(offsets, full)
+    for j in range(m):
+        for c in range(mk):
+            grasp[j, c] = full[rows[j], task_columns[c]]
     # (G G^T)^-1 G, (m, m k): G^+ = G^T (G G^T)^-1 is its transpose, so G^+ x is
-    # matvec_t(gram_inv_g, x) (contiguous rows; the sums of matvec(G^+, x) in their order)
-    gram_inv_g, ok = cholesky_solve(gram(grasp), grasp)
-    f_world6 = np.empty(6 * k)  # [R f; R eta] per grasp
+    # A^T x for A = gram_inv_g (contiguous rows; the sums of G^+ x in their order)
+    gram_into(grasp, gram_g)
+    ok = cholesky_solve_into(gram_g, grasp, low, gram_inv_g)
     for i in range(k):
-        f_world6[6 * i : 6 * i + 3] = matvec3(rotation, internal_force_load[i, :3])
-        f_world6[6 * i + 3 : 6 * i + 6] = matvec3(rotation, internal_force_load[i, 3:])
-    f_world = f_world6[task_columns]
+        for j in range(3):
+            f_world6[6 * i + j] = (
+                rotation[j, 0] * internal_force_load[i, 0]
+                + rotation[j, 1] * internal_force_load[i, 1]
+                + rotation[j, 2] * internal_force_load[i, 2]
+            )
+            f_world6[6 * i + 3 + j] = (
+                rotation[j, 0] * internal_force_load[i, 3]
+                + rotation[j, 1] * internal_force_load[i, 4]
+                + rotation[j, 2] * internal_force_load[i, 5]
+            )
+    for c in range(mk):
+        f_world[c] = f_world6[task_columns[c]]
     # (I - G^+ G) x = x - G^+ (G x)
-    f_id = f_world - matvec_t(gram_inv_g, matvec(grasp, f_world))
-    f_i = wrenches - matvec_t(gram_inv_g, matvec(grasp, wrenches))
-    out[at[15] : at[15] + mk] = f_i
-    out[at[16] : at[16] + mk] = f_id
-    wrench_cmd = matvec_t(gram_inv_g, load_wrench) + f_id + k_f * (f_id - f_i)  # Eq. (44)
+    _null_projection_into(grasp, gram_inv_g, f_world, grasp_x, f_id)
+    _null_projection_into(grasp, gram_inv_g, wrenches, grasp_x, f_i)
+    for c in range(mk):  # G^+ (Y_o Phat_o - K_o s_o), Eq. (44) with F_Id and K_F
+        g_plus = 0.0
+        for t in range(m):
+            g_plus += gram_inv_g[t, c] * load_wrench[t]
+        wrench_cmd[c] = g_plus + f_id[c] + k_f[c] * (f_id[c] - f_i[c])
     if use_integral:  # K_i z in world axes, kept in the null space of G
-        held6 = np.zeros(6 * k)
-        scaled = np.zeros(6 * k)
-        scaled[task_columns] = k_i * force_integral
+        held6[:] = 0.0
+        for c in range(mk):
+            held6[task_columns[c]] = k_i[c] * force_integral[c]
         for i in range(k):
-            held6[6 * i : 6 * i + 3] = matvec3(rotation, scaled[6 * i : 6 * i + 3])
-            held6[6 * i + 3 : 6 * i + 6] = matvec3(rotation, scaled[6 * i + 3 : 6 * i + 6])
-        held = held6[task_columns]
-        wrench_cmd += held - matvec_t(gram_inv_g, matvec(grasp, held))
+            for h in range(2):
+                base = 6 * i + 3 * h
+                z0, z1, z2 = held6[base], held6[base + 1], held6[base + 2]
+                for j in range(3):
+                    held6[base + j] = (
+                        rotation[j, 0] * z0 + rotation[j, 1] * z1 + rotation[j, 2] * z2
+                    )
+        for c in range(mk):
+            held[c] = held6[task_columns[c]]
+        _null_projection_into(grasp, gram_inv_g, held, grasp_x, held)  # in place
+        for c in range(mk):
+            wrench_cmd[c] += held[c]
     jt_wrench = out[at[17] : at[17] + n]
     for i in range(k):  # J_i^T wrench_i on the task rows (matvec_t's sums in their order)
         a, b = starts[i], starts[i + 1]
@@ -354,6 +450,23 @@ def _grasp_wrenches_into(
             for c in range(a, b):
                 jt_wrench[c] += jac6[row, c] * wt  # Eq. (43)
     return ok
+
+
+@njit(cache=True)
+def _null_projection_into(grasp, gram_inv_g, x, grasp_x, out):
+    """``out = x - G^+ (G x)``, the part of ``x`` (m k,) in the null space of G.
+
+    ``gram_inv_g`` is ``(G G^T)^-1 G`` (m, m k), so ``G^+ y`` is its transpose times y;
+    ``grasp_x`` (m,) is scratch. The sums in :func:`~.linalg.matvec` and
+    :func:`~.linalg.matvec_t`'s order. ``out`` may be ``x`` itself (each entry of x is read
+    before its place in ``out`` is written).
+    """
+    matvec_into(grasp, x, grasp_x)
+    for c in range(x.size):
+        g_plus = 0.0
+        for t in range(grasp_x.size):
+            g_plus += gram_inv_g[t, c] * grasp_x[t]
+        out[c] = x[c] - g_plus
 
 
 @njit(cache=True)

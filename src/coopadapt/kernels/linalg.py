@@ -12,12 +12,17 @@ from numba import njit
 __all__ = [
     "cholesky_into",
     "cholesky_solve",
+    "cholesky_solve_into",
     "forward_substitute",
     "back_substitute",
     "eigenvalues_above",
+    "eigenvalues_above_into",
     "matmul",
+    "matmul_into",
     "matmul_tn",
+    "matmul_tn_into",
     "gram",
+    "gram_into",
     "matvec",
     "matvec_into",
     "matvec_t",
@@ -66,20 +71,30 @@ def cholesky_solve(a, b):
     condition number beyond about 1e13), or not finite.
     """
     m = a.shape[0]
+    x = np.empty((m, b.shape[1]))
+    return x, cholesky_solve_into(a, b, np.zeros((m, m)), x)
+
+
+@njit(cache=True)
+def cholesky_solve_into(a, b, low, x):
+    """:func:`cholesky_solve` into ``x`` (m, c), its factor into ``low`` (m, m): ``ok``.
+
+    The same arithmetic; only ``low``'s lower triangle is written and read. ``x`` is
+    undefined where ``ok`` is False.
+    """
+    m = a.shape[0]
     c = b.shape[1]
     scale = 0.0
     for j in range(m):
         scale = max(scale, abs(a[j, j]))
-    low, ok = _cholesky_lower(a, 0.0, 1e-13 * scale)
-    if not ok:
-        return np.empty((m, c)), False
-    x = np.empty((m, c))
+    if not cholesky_into(a, low, 0.0, 1e-13 * scale):
+        return False
     for i in range(m):
         for col in range(c):
             x[i, col] = b[i, col]
     forward_substitute(low, x)  # L y = b, all columns at once
     back_substitute(low, x)  # L^T x = y
-    return x, True
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -123,38 +138,68 @@ def eigenvalues_above(a, bound):
 
 
 @njit(cache=True)
+def eigenvalues_above_into(a, bound, low):
+    """:func:`eigenvalues_above` with its factor in ``low`` (m, m), lower triangle."""
+    return cholesky_into(a, low, bound, 0.0)
+
+
+@njit(cache=True)
 def matmul(a, b):
     """``A B`` by loops (BLAS calls cost more than the arithmetic at these sizes)."""
+    out = np.empty((a.shape[0], b.shape[1]))
+    matmul_into(a, b, out)
+    return out
+
+
+@njit(cache=True)
+def matmul_into(a, b, out):
+    """``A B`` by loops into ``out`` (p, r): each entry one sum over A's columns in order."""
     p, q = a.shape
     r = b.shape[1]
-    out = np.zeros((p, r))
     for i in range(p):
+        for j in range(r):
+            out[i, j] = 0.0
         for t in range(q):
             x = a[i, t]
             for j in range(r):
                 out[i, j] += x * b[t, j]
-    return out
 
 
 @njit(cache=True)
 def matmul_tn(a, b):
     """``A^T B`` by loops."""
+    out = np.empty((a.shape[1], b.shape[1]))
+    matmul_tn_into(a, b, out)
+    return out
+
+
+@njit(cache=True)
+def matmul_tn_into(a, b, out):
+    """``A^T B`` by loops into ``out`` (p, r): each entry one sum over A's rows in order."""
     q, p = a.shape
     r = b.shape[1]
-    out = np.zeros((p, r))
+    for i in range(p):
+        for j in range(r):
+            out[i, j] = 0.0
     for t in range(q):
         for i in range(p):
             x = a[t, i]
             for j in range(r):
                 out[i, j] += x * b[t, j]
-    return out
 
 
 @njit(cache=True)
 def gram(a):
     """``A A^T`` by loops."""
+    out = np.empty((a.shape[0], a.shape[0]))
+    gram_into(a, out)
+    return out
+
+
+@njit(cache=True)
+def gram_into(a, out):
+    """``A A^T`` by loops into ``out`` (p, p), both triangles."""
     p, q = a.shape
-    out = np.empty((p, p))
     for i in range(p):
         for j in range(i, p):
             s = 0.0
@@ -162,7 +207,6 @@ def gram(a):
                 s += a[i, t] * a[j, t]
             out[i, j] = s
             out[j, i] = s
-    return out
 
 
 @njit(cache=True)
