@@ -50,7 +50,7 @@ from coopadapt.model.placements import FramePlacements, JointKinematics
 from coopadapt.model.robot import polarised_regressor_terms
 from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_jacobian_error
 from coopadapt.plant.sensors import Measurement
-from coopadapt.trajectory import Trajectory, pack_desired, unpack_desired
+from coopadapt.trajectory import DesiredState, Trajectory, pack_desired
 
 __all__ = [
     "Gains",
@@ -66,8 +66,10 @@ VARIANTS = ("adaptive", "no_adaptation", "no_null_space", "computed_torque")
 # the fields of the kernels' flat array that the controller reads, in compute's order
 _OUTPUT_FIELDS = (
     "e", "e_rate", "v_o", "vdot_o", "s_r", "s_o", "a_r", "v_r", "vdot_r", "null_gradient",
-    "rate_o", "f_i", "f_id", "cost", "tau", "rate_r", "desired",
+    "rate_o", "f_i", "f_id", "cost", "tau", "rate_r",
 )  # fmt: skip
+#: the desired state's fields within the signals' ``desired`` (:func:`pack_desired`'s order)
+_DESIRED_FIELDS = ((0, 3), (3, 12), (12, 18), (18, 24))
 
 
 def _diag(name: str, value, size: int) -> np.ndarray:
@@ -342,8 +344,11 @@ class AdaptiveController:
         object.__setattr__(self, "_step_args", step_args)
         layout = control_layout(m, n, k, n_params)
         object.__setattr__(self, "_layout", layout)
-        # the signals' views in compute's order, made in one call
-        object.__setattr__(self, "_views", itemgetter(*(layout[f] for f in _OUTPUT_FIELDS)))
+        # the signals' views in compute's order, the desired state's four last, in one call
+        start = layout["desired"].start
+        desired = [slice(start + a, start + b) for a, b in _DESIRED_FIELDS]
+        fields = [layout[f] for f in _OUTPUT_FIELDS] + desired
+        object.__setattr__(self, "_views", itemgetter(*fields))
         object.__setattr__(self, "_status", layout["status"].start)
         object.__setattr__(self, "_path_input", getattr(self.trajectory, "path_input", None))
 
@@ -524,7 +529,7 @@ class AdaptiveController:
             self._raise_singular(meas, state)
         (
             e, e_rate, v_o, vdot_o, s_r, s_o, a_r, v_r, vdot_r, null_gradient, rate_o, f_i,
-            f_id, kernel_costs, tau, rate_r, desired,
+            f_id, kernel_costs, tau, rate_r, position_d, rotation_d, twist_d, acceleration_d,
         ) = self._views(signals)  # fmt: skip
         if self._costs_in_kernel:
             costs = kernel_costs
@@ -532,6 +537,9 @@ class AdaptiveController:
             raise self._non_finite(meas, state)  # or the load's terms non-finite
         if self.robust.active:
             rate_r, rate_o = self._robust_rates(rate_r, rate_o, s_r, s_o, state)
+        # as unpack_desired gives it, with tuple.__new__ (_make) instead of the keywords' path
+        rotation_d = rotation_d.reshape(3, 3)
+        desired = DesiredState._make((position_d, rotation_d, twist_d, acceleration_d))
         next_internal = None
         if self._integral:
             z = integral_step(self._columns, rotation, f_id, f_i, integral, self.control_period)
@@ -540,7 +548,7 @@ class AdaptiveController:
         return ControlOutput._make(  # _make: tuple.__new__, without the keyword handling
             (
                 tau, rate_r, rate_o, e, e_rate, s_r, s_o, w, lam, costs, null_gradient, f_i,
-                f_id, v_r, a_r, vdot_r, v_o, vdot_o, unpack_desired(desired), next_internal,
+                f_id, v_r, a_r, vdot_r, v_o, vdot_o, desired, next_internal,
                 None,
             )
         )  # fmt: skip
