@@ -26,11 +26,9 @@ from numba import njit
 
 from coopadapt.kernels.control_layout import control_offsets, unpack_constants
 from coopadapt.kernels.geometry import (
-    cross3,
     frame_jacobian_rates,
     grasp_matrix6_into,
     load_regressor6_into,
-    matvec3,
 )
 from coopadapt.kernels.linalg import (
     cholesky_solve_into,
@@ -84,28 +82,57 @@ def load_reference6(
     edot6 = np.empty(6)
     v_o6 = np.empty(6)
     vdot_o6 = np.empty(6)
-    w = twist6[3:]
-    w_d = desired_twist[3:]
+    # in edot6 and vdot_o6's angular rows until they are written: R_e w_d (w_d moved) and
+    # w_err = w - R_e w_d
+    w_d_moved = v_o6[3:]
+    w_err = vdot_o6[3:]
+    e_o = e6[3:]
+    edot_o = edot6[3:]
     if has_rotation:
-        w_d_moved = matvec3(rotation_error, w_d)
-        w_err = w - w_d_moved
-        e_o, theta = log3(rotation_error)
-        edot_o = matvec3(jlog3(e_o, theta).T, w_err)  # left-Jacobian inverse at e_o
+        for i in range(3):
+            w_d_moved[i] = (
+                rotation_error[i, 0] * desired_twist[3]
+                + rotation_error[i, 1] * desired_twist[4]
+                + rotation_error[i, 2] * desired_twist[5]
+            )
+            w_err[i] = twist6[3 + i] - w_d_moved[i]
+        log, theta = log3(rotation_error)
+        e_o[:] = log
+        jlog = jlog3(log, theta)  # its transpose is the left-Jacobian inverse at e_o
+        for i in range(3):
+            edot_o[i] = jlog[0, i] * w_err[0] + jlog[1, i] * w_err[1] + jlog[2, i] * w_err[2]
     else:  # no orientation task: only positions are controlled
-        w_d_moved = w_d.copy()
-        w_err = np.zeros(3)
-        e_o = np.zeros(3)
-        edot_o = np.zeros(3)
-    turn = cross3(w_err, w_d_moved) + matvec3(rotation_error, desired_acceleration[3:])
+        for i in range(3):
+            w_d_moved[i] = desired_twist[3 + i]
+            w_err[i] = 0.0
+            e_o[i] = 0.0
+            edot_o[i] = 0.0
+    acceleration_d = desired_acceleration
+    turn0 = (w_err[1] * w_d_moved[2] - w_err[2] * w_d_moved[1]) + (
+        rotation_error[0, 0] * acceleration_d[3]
+        + rotation_error[0, 1] * acceleration_d[4]
+        + rotation_error[0, 2] * acceleration_d[5]
+    )
+    turn1 = (w_err[2] * w_d_moved[0] - w_err[0] * w_d_moved[2]) + (
+        rotation_error[1, 0] * acceleration_d[3]
+        + rotation_error[1, 1] * acceleration_d[4]
+        + rotation_error[1, 2] * acceleration_d[5]
+    )
+    turn2 = (w_err[0] * w_d_moved[1] - w_err[1] * w_d_moved[0]) + (
+        rotation_error[2, 0] * acceleration_d[3]
+        + rotation_error[2, 1] * acceleration_d[4]
+        + rotation_error[2, 2] * acceleration_d[5]
+    )
+    for i in range(3):
+        v_o6[3 + i] = w_d_moved[i] - gamma * e_o[i]
+    vdot_o6[3] = turn0 - gamma * edot_o[0]
+    vdot_o6[4] = turn1 - gamma * edot_o[1]
+    vdot_o6[5] = turn2 - gamma * edot_o[2]
     for i in range(3):
         e6[i] = position[i] - desired_position[i]
-        e6[3 + i] = e_o[i]
         edot6[i] = twist6[i] - desired_twist[i]
-        edot6[3 + i] = edot_o[i]
         v_o6[i] = desired_twist[i] - gamma * e6[i]
-        v_o6[3 + i] = w_d_moved[i] - gamma * e_o[i]
         vdot_o6[i] = desired_acceleration[i] - gamma * edot6[i]
-        vdot_o6[3 + i] = turn[i] - gamma * edot_o[i]
     return e6, edot6, v_o6, vdot_o6
 
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from coopadapt.kernels.linalg import matmul
 from coopadapt.kernels.so3 import exp3
 
 __all__ = ["min_jerk", "leg_sample", "leg_sample_into", "path_sample_into"]
@@ -42,16 +41,25 @@ def leg_sample_into(t, leg, out):
     rotation ``R0 exp(s theta)`` (theta: the leg's body rotation vector).
     """
     t0, duration = leg[0], leg[1]
-    p0, r0, dp = leg[2:5], leg[5:14].reshape((3, 3)), leg[14:17]
-    theta, axis_world = leg[17:20], leg[20:23]
     s, ds, dds = min_jerk((t - t0) / duration)
     ds, dds = ds / duration, dds / duration**2
-    out[:3] = p0 + s * dp
-    out[3:12] = matmul(r0, exp3(s * theta)).ravel()
-    out[12:15] = ds * dp
-    out[15:18] = ds * axis_world
-    out[18:21] = dds * dp
-    out[21:24] = dds * axis_world
+    turn = out[12:15]  # s theta, until the twist is written
+    for i in range(3):
+        turn[i] = s * leg[17 + i]
+    step = exp3(turn)  # exp(s theta), (3, 3)
+    for i in range(3):  # R0 exp(s theta), row-major, each entry matmul's sum in order
+        for j in range(3):
+            entry = 0.0
+            for c in range(3):
+                entry += leg[5 + 3 * i + c] * step[c, j]
+            out[3 + 3 * i + j] = entry
+    for i in range(3):
+        dp, axis_world = leg[14 + i], leg[20 + i]
+        out[i] = leg[2 + i] + s * dp
+        out[12 + i] = ds * dp
+        out[15 + i] = ds * axis_world
+        out[18 + i] = dds * dp
+        out[21 + i] = dds * axis_world
 
 
 @njit(cache=True)
