@@ -254,34 +254,8 @@ def test_the_compiled_steps_grasp_check_is_the_check_a_fresh_pass_gives():
     assert chain._checked is not None and check[0] > 0.0
     shared = np.empty(chain.out_size)
     chain.solve_into(q_end, qdot_end, tau, None, shared)
-    chain._forget_state()  # a fresh pass at the same state
+    chain._key = b""  # a fresh pass at the same state
     assert chain.closure(q_end, qdot_end) == check
     fresh = np.empty(chain.out_size)
     chain.solve_into(q_end, qdot_end, tau, None, fresh)
     np.testing.assert_array_equal(shared, fresh)
-
-
-@pytest.mark.parametrize("fresh", [True, False], ids=["an-inner-stage-solve", "a-solve"])
-def test_a_steps_end_known_by_identity_is_forgotten_once_another_state_is_solved(fresh):
-    """The chain knows its step's end by the arrays' identity, until it solves elsewhere.
-
-    The end's arrays are read-only (nothing can change them under the chain's terms). After
-    a solve at another state, a solve at the end again must use the end's terms, not the
-    other state's: the same numbers as the solve at the end before.
-    """
-    system, q, load_pose = two_pandas()
-    plant = Plant(system, box_load(), step=2e-3)
-    chain = plant._chain
-    state = plant.initial_state(load_pose, q)
-    tau = plant.holding_torques(state, np.zeros(system.task.dim * system.n_robots)) + 1.0
-    q_end, qdot_end = chain.rk4_step(state.q, state.qdot, tau, None, 2e-3, plant._rk4)
-    with pytest.raises(ValueError, match="read-only"):
-        q_end[0] = 0.0
-    expected = np.empty(chain.out_size)
-    chain.solve_into(q_end, qdot_end, tau, None, expected)
-    mass = chain.mass_matrix_upper(q_end, qdot_end).copy()
-    chain.solve_into(state.q + 0.01, state.qdot, tau, None, np.empty(chain.out_size), fresh)
-    again = np.empty(chain.out_size)
-    chain.solve_into(q_end, qdot_end, tau, None, again)
-    np.testing.assert_array_equal(again, expected)
-    np.testing.assert_array_equal(chain.mass_matrix_upper(q_end, qdot_end), mass)

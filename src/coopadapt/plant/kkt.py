@@ -37,8 +37,6 @@ from coopadapt.model.system import SINGULAR_BOUND, CooperativeSystem, singular_j
 
 __all__ = ["KktChain"]
 
-_NOTHING = (None, None)  # no arrays known by identity
-
 
 def _symmetric_inverse(matrix: np.ndarray) -> np.ndarray:
     """The inverse of a symmetric positive definite matrix, symmetric to the last bit."""
@@ -64,9 +62,6 @@ class KktChain:
         self._load_to_grasp0 = system.transform_load_to_grasp0.homogeneous
         self._no_wrench = np.zeros(6)
         self._key = b""  # the (q, qdot) of the state's terms, as bytes
-        # the read-only views of the last RK4 step's end while the terms are that state's:
-        # _ensure_terms knows them by identity, without their bytes
-        self._same = _NOTHING
         self._grasps = np.empty((k, 4, 4))  # the grasp frames' world placements
         self._grasp_to_load = np.array([g.homogeneous for g in system.transform_grasp_to_load])
         cuts = np.cumsum([0, n, m, m * k]).tolist()
@@ -141,11 +136,8 @@ class KktChain:
         """Whether the compiled recursions give the terms (else Pinocchio's passes do)."""
         return self._recursion is not None
 
-    def rk4_step(self, q, qdot, tau, load_wrench, h, scratch) -> tuple | None:
-        """One RK4 step of ``h`` seconds under ``tau`` held: ``(q, qdot)``, new and read-only.
-
-        The two are views of one new (2, n) array, read-only so that the chain knows the
-        state by the arrays' identity (its terms, factors and check are theirs).
+    def rk4_step(self, q, qdot, tau, load_wrench, h, scratch) -> np.ndarray | None:
+        """One RK4 step of ``h`` seconds under ``tau`` held: ``[q; qdot]`` (2, n), a new array.
 
         One compiled call (:func:`coopadapt.kernels.inner_stages.rk4_step_checked`): the
         first stage at (q, qdot), sharing the pass and the factors at that state; the three
@@ -162,23 +154,20 @@ class KktChain:
             return None
         wrench = self._no_wrench if load_wrench is None else load_wrench
         self._ensure_terms(q, qdot)
-        key, same = self._key, self._same
-        self._forget_state()  # until the end state's pass has completed
+        key, self._key = self._key, b""  # until the end state's pass has completed
         end = np.empty((2, q.size))
         status = rk4_step_checked(*self._recursion, self._index, self._constants, q, qdot, h,
                                   tau, wrench, self._factored, self._grasp_to_load,
                                   *self._state_terms, scratch.points, scratch.rates,
                                   *self._stage_arrays, end, self._check, self._qdot)  # fmt: skip
         if status != 0 and status != 4:  # the start's terms stand, its factors but where failed
-            self._key, self._same = key, same
+            self._key = key
             self._factored = status != 1
             return None
         self._factored = status == 0  # the end's factors; 4: not made, the next solve says why
         self._checked = tuple(self._check.tolist())  # (pose error, mismatch), floats
         self._key = end.tobytes()  # q's bytes then qdot's, as _ensure_terms joins them
-        end.flags.writeable = False
-        self._same = (end[0], end[1])
-        return self._same
+        return end
 
     def rk4_replay(self, current, torques, divisions, h, load_wrench, tolerance, first, ends,
                    scratch) -> tuple[int, int] | None:  # fmt: skip
@@ -195,7 +184,7 @@ class KktChain:
             return None
         wrench = self._no_wrench if load_wrench is None else load_wrench
         self._ensure_terms(current[0], current[1])
-        self._forget_state()  # until the call has returned
+        self._key = b""  # until the call has returned
         step, status = rk4_replay(*self._recursion, self._index, self._constants, torques,
                                   divisions, h, wrench, tolerance, first, self._factored,
                                   self._grasp_to_load, *self._state_terms, scratch.points,
@@ -237,18 +226,10 @@ class KktChain:
         if self._refresh is not None:  # the joints' terms are copies, not views
             self._refresh()
 
-    def _forget_state(self) -> None:
-        """No state's terms are known (until a pass sets the key again)."""
-        self._key = b""
-        self._same = _NOTHING
-
     def _ensure_terms(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        same = self._same
-        if q is same[0] and qdot is same[1]:  # the step's own read-only end
-            return
         key = q.tobytes() + qdot.tobytes()
         if key != self._key:  # the grasp check, the sensors and RK4's first stage share a state
-            self._forget_state()  # until the pass has completed
+            self._key = b""  # until the pass has completed
             self._terms(q, qdot)
             self._qdot[:] = qdot
             self._key = key
@@ -301,7 +282,7 @@ class KktChain:
         """
         wrench = self._no_wrench if load_wrench is None else load_wrench
         if fresh:
-            self._forget_state()
+            self._key = b""
             self._terms(q, qdot)
             self._qdot[:] = qdot
         else:
