@@ -33,7 +33,6 @@ CALLS = (
     (sim, "poses_xyzquat", "the record's poses (poses_xyzquat)"),
     (sim, "max_abs", "the loop's checks (max_abs)"),
     (plant, "max_abs", "the plant's checks (max_abs)"),
-    (adaptive, "unpack_desired", "the desired state's views (unpack_desired)"),
     (sim, "_sample_row", "the record's row (_sample_row, Python, with the poses)"),
 )
 
