@@ -11,7 +11,10 @@ recursion does not cover, the caller evaluates the robot regressors with Pinocch
 derived in :mod:`coopadapt.control.reference` and :mod:`coopadapt.control.adaptive`. Two
 calls a sample, with the constants in two arrays (:func:`~.control_layout.control_constants`),
 because Numba's dispatch costs about 60 ns an argument and each returned array about
-0.35 us.
+0.35 us. Each kernel takes its matrices as views of one scratch array a call (the
+``*_into`` products of :mod:`~coopadapt.kernels.linalg`, the same sums in the same order as
+the allocating ones): a temporary array costs some 20 ns to make and free, and its code
+crowds the instruction cache that the plant's step shares.
 
 Array conventions: robot i owns the joint columns ``starts[i]:starts[i + 1]`` of the stacked
 vectors and of the world-aligned grasp Jacobians ``jac6`` and their rates ``jacdot6`` (6, n,
